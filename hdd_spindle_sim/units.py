@@ -1,0 +1,42 @@
+"""Unit conversions at the edges of the package (YAML, CLI, ROS parameters, reports).
+
+Everything inside the package is SI: rad/s for spindle speeds and angular frequencies, metres,
+newtons, seconds. rpm and Hz appear only in names that cross a boundary (``speed_rpm``,
+``frequency_hz``) and are converted here and nowhere else.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+
+TWO_PI = 2.0 * math.pi
+RPM_PER_RAD_S = 60.0 / TWO_PI
+
+
+def _scaled(value: float | npt.ArrayLike, factor: float) -> float | np.ndarray:
+    if np.ndim(value) == 0:
+        return float(value) * factor
+    return np.asarray(value, dtype=float) * factor
+
+
+def rpm_to_rad_s(speed_rpm: float | npt.ArrayLike) -> float | np.ndarray:
+    """Convert a spindle speed from rev/min to rad/s."""
+    return _scaled(speed_rpm, 1.0 / RPM_PER_RAD_S)
+
+
+def rad_s_to_rpm(speed_rad_s: float | npt.ArrayLike) -> float | np.ndarray:
+    """Convert a spindle speed from rad/s to rev/min."""
+    return _scaled(speed_rad_s, RPM_PER_RAD_S)
+
+
+def rad_s_to_hz(omega_rad_s: float | npt.ArrayLike) -> float | np.ndarray:
+    """Convert an angular frequency [rad/s] to a frequency [Hz]."""
+    return _scaled(omega_rad_s, 1.0 / TWO_PI)
+
+
+def hz_to_rad_s(frequency_hz: float | npt.ArrayLike) -> float | np.ndarray:
+    """Convert a frequency [Hz] to an angular frequency [rad/s]."""
+    return _scaled(frequency_hz, TWO_PI)
