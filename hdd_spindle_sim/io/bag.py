@@ -1,0 +1,696 @@
+"""rosbag2-compatible MCAP bags, written and read without ROS.
+
+A bag is a directory ``<dir>/`` holding ``<name>_0.mcap`` (profile ``ros2``; schemas
+``pkg/msg/Type`` in ``ros2msg`` encoding; channels in ``cdr`` with the rosbag2 channel metadata
+``offered_qos_profiles`` and ``topic_type_hash``) and a rosbag2 ``metadata.yaml`` (version 9).
+
+Crash safety
+------------
+:class:`BagWriter` keeps the file valid at every checkpoint: every ``flush_interval_s`` it closes
+the open chunk, writes the new chunks followed by a provisional ``DataEnd`` + ``Footer`` (no
+summary) + magic in one ``pwrite``, ``fsync``s, and replaces ``metadata.yaml`` atomically with the
+counts so far. The next checkpoint overwrites that provisional trailer; :meth:`BagWriter.close`
+writes the real summary. A writer killed at any moment therefore leaves a bag that ``rosbags`` and
+the ``mcap`` readers open, holding everything up to the last checkpoint. :func:`read_bag` also
+salvages a file cut at an arbitrary byte (it stops at the first unreadable record and warns).
+"""
+
+from __future__ import annotations
+
+import enum
+import os
+import shutil
+import struct
+import time
+import warnings
+from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+
+from hdd_spindle_sim.errors import BagError
+from hdd_spindle_sim.io import msg_schema
+
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+METADATA_FILE = "metadata.yaml"
+ROSBAG2_VERSION = 9
+# rosbag2 (Jazzy and later) writes an infinite QoS duration as RMW_DURATION_INFINITE split so.
+_INFINITE = {"sec": 9223372036, "nsec": 854775807}
+
+
+class Compression(enum.Enum):
+    """Chunk compression of the MCAP file."""
+
+    NONE = ""
+    ZSTD = "zstd"
+    LZ4 = "lz4"
+
+
+class BagWarning(UserWarning):
+    """A bag was read only in part (truncated or corrupt tail); the message says how much."""
+
+
+@dataclass(frozen=True)
+class Qos:
+    """The offered QoS profile recorded for a topic (rosbag2 ``offered_qos_profiles`` entry)."""
+
+    reliability: Literal["reliable", "best_effort"] = "reliable"
+    durability: Literal["volatile", "transient_local"] = "volatile"
+    history: Literal["keep_last", "keep_all"] = "keep_last"
+    depth: int = 10
+
+    def __post_init__(self) -> None:
+        if self.reliability not in ("reliable", "best_effort"):
+            raise BagError(f"qos.reliability={self.reliability!r}: must be 'reliable' or 'best_effort'")
+        if self.durability not in ("volatile", "transient_local"):
+            raise BagError(f"qos.durability={self.durability!r}: must be 'volatile' or 'transient_local'")
+        if self.history not in ("keep_last", "keep_all"):
+            raise BagError(f"qos.history={self.history!r}: must be 'keep_last' or 'keep_all'")
+        if not isinstance(self.depth, int) or self.depth < 0:
+            raise BagError(f"qos.depth={self.depth!r}: must be an int >= 0")
+
+    def as_dict(self) -> dict[str, Any]:
+        """Return the rosbag2 (metadata version 9) dictionary of this profile."""
+        return {
+            "history": self.history,
+            "depth": self.depth,
+            "reliability": self.reliability,
+            "durability": self.durability,
+            "deadline": dict(_INFINITE),
+            "lifespan": dict(_INFINITE),
+            "liveliness": "automatic",
+            "liveliness_lease_duration": dict(_INFINITE),
+            "avoid_ros_namespace_conventions": False,
+        }
+
+
+#: Sample blocks, FRFs, status: reliable, volatile, depth 10.
+QOS_DEFAULT = Qos()
+#: Commands and latched state: reliable, transient_local, depth 1 (ROS.md).
+QOS_LATCHED = Qos(durability="transient_local", depth=1)
+
+
+def qos_yaml(profiles: Iterable[Qos]) -> str:
+    """Dump QoS profiles as the YAML rosbag2 stores in the channel's ``offered_qos_profiles``."""
+    return yaml.safe_dump([p.as_dict() for p in profiles], sort_keys=False, default_flow_style=False)
+
+
+def _trailer() -> bytes:
+    """DataEnd (crc 0) + Footer (no summary) + magic: the provisional end of a checkpointed file."""
+    data_end = struct.pack("<BQI", 0x0F, 4, 0)
+    footer = struct.pack("<BQQQI", 0x02, 20, 0, 0, 0)
+    return data_end + footer + MCAP_MAGIC
+
+
+class _CheckpointStream:
+    """A write-only stream for ``mcap.writer.Writer`` that reaches the disk only at checkpoints.
+
+    Bytes written since the last checkpoint stay in memory; :meth:`checkpoint` writes them and a
+    trailer in one ``pwrite`` at the end of the committed data, truncates, and ``fsync``s.
+    """
+
+    def __init__(self, fd: int):
+        self._fd = fd
+        self._committed = 0  # bytes of real data on disk (the trailer is not counted)
+        self._pending = bytearray()
+
+    def write(self, data: bytes) -> int:
+        self._pending += data
+        return len(data)
+
+    def tell(self) -> int:
+        return self._committed + len(self._pending)
+
+    def flush(self) -> None:  # the mcap writer calls this; durability comes from checkpoint()
+        pass
+
+    @property
+    def n_pending(self) -> int:
+        return len(self._pending)
+
+    def checkpoint(self, trailer: bytes = b"") -> None:
+        data = bytes(self._pending) + trailer
+        view = memoryview(data)
+        offset = self._committed
+        while view:
+            n = os.pwrite(self._fd, view, offset)
+            view, offset = view[n:], offset + n
+        os.ftruncate(self._fd, self._committed + len(data))
+        os.fsync(self._fd)
+        self._committed += len(self._pending)
+        self._pending.clear()
+
+
+@dataclass
+class _Topic:
+    name: str
+    type_name: str
+    qos: Qos
+    channel_id: int
+    encoder: Any = None
+    message_count: int = 0
+    sequence: int = 0
+
+
+class BagWriter:
+    """Write a rosbag2-compatible MCAP bag directory without ROS.
+
+    Parameters
+    ----------
+    path : str or Path
+        The bag directory to create; its name also names the file ``<name>_0.mcap``.
+    chunk_size : int
+        Uncompressed chunk size [bytes] past which a chunk is closed.
+    compression : Compression
+        Chunk compression.
+    flush_interval_s : float
+        Wall-clock interval [s] between checkpoints (chunk closed, file fsynced, metadata.yaml
+        updated). A killed writer loses at most the data of the last interval. 0 checkpoints
+        after every message.
+    overwrite : bool
+        Replace an existing bag directory (only one that holds a bag: metadata.yaml or .mcap).
+    custom_data : mapping of str to str
+        Run metadata (seed, config name, ...) stored in metadata.yaml ``custom_data``.
+    ros_distro : str
+        Value of metadata.yaml ``ros_distro``.
+
+    Examples
+    --------
+    >>> with BagWriter("/tmp/run1", overwrite=True) as bag:  # doctest: +SKIP
+    ...     bag.add_topic("/clock", "rosgraph_msgs/msg/Clock")
+    ...     bag.write_message("/clock", {"clock": {"sec": 1, "nanosec": 0}}, log_time_ns=10**9)
+    """
+
+    def __init__(
+        self,
+        path: str | os.PathLike[str],
+        *,
+        chunk_size: int = 1024 * 1024,
+        compression: Compression = Compression.ZSTD,
+        flush_interval_s: float = 1.0,
+        overwrite: bool = False,
+        custom_data: Mapping[str, Any] | None = None,
+        ros_distro: str = "kilted",
+    ):
+        if not isinstance(compression, Compression):
+            raise BagError(f"compression={compression!r}: must be a Compression member")
+        if chunk_size <= 0:
+            raise BagError(f"chunk_size={chunk_size!r}: must be > 0 bytes")
+        if not flush_interval_s >= 0:
+            raise BagError(f"flush_interval_s={flush_interval_s!r}: must be >= 0 s")
+        from mcap.writer import CompressionType, Writer  # lazy: optional dependency
+
+        self.path = Path(path)
+        self.name = self.path.name
+        self.mcap_path = self.path / f"{self.name}_0.mcap"
+        self._chunk_size = chunk_size
+        self._flush_interval_s = float(flush_interval_s)
+        self._custom_data = {str(k): str(v) for k, v in (custom_data or {}).items()}
+        self._ros_distro = ros_distro
+        self._compression = compression
+        self._topics: dict[str, _Topic] = {}
+        self._schema_ids: dict[str, int] = {}
+        self._start_ns: int | None = None
+        self._end_ns: int | None = None
+        self._n_messages = 0
+        self._closed = False
+        self._fd: int | None = None
+
+        self._prepare_directory(overwrite)
+        try:
+            self._fd = os.open(self.mcap_path, os.O_RDWR | os.O_CREAT | os.O_TRUNC, 0o644)
+        except OSError as err:
+            raise BagError(f"bag path={str(self.path)!r}: cannot create {self.mcap_path.name}: {err.strerror}") from None
+        self._stream = _CheckpointStream(self._fd)
+        mcap_compression = {
+            Compression.NONE: CompressionType.NONE,
+            Compression.ZSTD: CompressionType.ZSTD,
+            Compression.LZ4: CompressionType.LZ4,
+        }[compression]
+        try:
+            self._writer = Writer(self._stream, chunk_size=chunk_size, compression=mcap_compression)
+        except Exception as err:  # UnsupportedCompressionError
+            self._abort()
+            raise BagError(f"compression={compression.name}: {err}") from None
+        self._writer.start(profile="ros2", library="hdd_spindle_sim")
+        self._checkpoint()
+        self._last_checkpoint = time.monotonic()
+
+    # -- opening ---------------------------------------------------------------------------------
+    def _prepare_directory(self, overwrite: bool) -> None:
+        path = self.path
+        if path.exists() and not path.is_dir():
+            raise BagError(f"bag path={str(path)!r}: exists and is not a directory")
+        if path.is_dir() and any(path.iterdir()):
+            looks_like_bag = (path / METADATA_FILE).exists() or any(path.glob("*.mcap"))
+            if not overwrite:
+                raise BagError(f"bag path={str(path)!r}: directory exists and is not empty (use overwrite=True)")
+            if not looks_like_bag:
+                raise BagError(f"bag path={str(path)!r}: not a bag directory, refusing to overwrite it")
+            try:
+                shutil.rmtree(path)
+            except OSError as err:
+                raise BagError(f"bag path={str(path)!r}: cannot remove old bag: {err.strerror}") from None
+        try:
+            path.mkdir(parents=True, exist_ok=True)
+        except OSError as err:
+            raise BagError(f"bag path={str(path)!r}: cannot create directory: {err.strerror}") from None
+        if not os.access(path, os.W_OK | os.X_OK):
+            raise BagError(f"bag path={str(path)!r}: directory is not writable")
+
+    def _abort(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+        self._closed = True
+
+    # -- topics ----------------------------------------------------------------------------------
+    def add_topic(self, topic: str, type_name: str, *, qos: Qos = QOS_DEFAULT) -> None:
+        """Register ``topic`` of ``type_name`` (``pkg/msg/Type``) with its offered QoS.
+
+        Adding a topic again with the same type is a no-op; with another type it is an error.
+        """
+        self._check_open()
+        full = msg_schema.normalize_type_name(type_name)
+        if topic in self._topics:
+            if self._topics[topic].type_name != full:
+                raise BagError(f"topic={topic!r}: already added as {self._topics[topic].type_name}, not {full}")
+            return
+        if not topic.startswith("/"):
+            raise BagError(f"topic={topic!r}: must be an absolute name starting with '/'")
+        if full not in self._schema_ids:
+            text = msg_schema.schema_text(full)
+            self._schema_ids[full] = self._writer.register_schema(
+                name=full, encoding="ros2msg", data=text.encode("utf-8")
+            )
+        metadata = {"offered_qos_profiles": qos_yaml([qos])}
+        type_hash = msg_schema.type_hash(full)
+        if type_hash:
+            metadata["topic_type_hash"] = type_hash
+        channel_id = self._writer.register_channel(
+            topic=topic, message_encoding="cdr", schema_id=self._schema_ids[full], metadata=metadata
+        )
+        self._topics[topic] = _Topic(topic, full, qos, channel_id)
+        self._write_metadata()
+
+    @property
+    def topics(self) -> dict[str, str]:
+        """Map each added topic to its type name."""
+        return {t.name: t.type_name for t in self._topics.values()}
+
+    # -- writing ---------------------------------------------------------------------------------
+    def write(
+        self, topic: str, cdr_bytes: bytes, *, log_time_ns: int, publish_time_ns: int | None = None
+    ) -> None:
+        """Write one CDR-serialized message (e.g. the bytes of a raw ROS subscription).
+
+        ``log_time_ns`` and ``publish_time_ns`` are nanoseconds since the epoch of the clock in
+        use (sim time: since the simulation start); publish time defaults to log time.
+        """
+        self._check_open()
+        entry = self._topics.get(topic)
+        if entry is None:
+            raise BagError(f"topic={topic!r}: not added (call add_topic first)")
+        log_time_ns = int(log_time_ns)
+        publish_time_ns = log_time_ns if publish_time_ns is None else int(publish_time_ns)
+        if log_time_ns < 0 or publish_time_ns < 0:
+            raise BagError(f"log_time_ns={log_time_ns}: must be >= 0")
+        self._writer.add_message(
+            channel_id=entry.channel_id,
+            log_time=log_time_ns,
+            data=bytes(cdr_bytes),
+            publish_time=publish_time_ns,
+            sequence=entry.sequence,
+        )
+        entry.sequence += 1
+        entry.message_count += 1
+        self._n_messages += 1
+        self._start_ns = log_time_ns if self._start_ns is None else min(self._start_ns, log_time_ns)
+        self._end_ns = log_time_ns if self._end_ns is None else max(self._end_ns, log_time_ns)
+        self._maybe_checkpoint()
+
+    def write_message(
+        self, topic: str, message: Any, *, log_time_ns: int, publish_time_ns: int | None = None
+    ) -> None:
+        """Serialize ``message`` (a dict, or any object with the fields as attributes) and write it.
+
+        Serialization uses mcap_ros2's dynamic CDR serializer on the topic's schema, so no ROS is
+        needed; missing fields take their zero values.
+        """
+        self._check_open()
+        entry = self._topics.get(topic)
+        if entry is None:
+            raise BagError(f"topic={topic!r}: not added (call add_topic first)")
+        if entry.encoder is None:
+            from mcap_ros2._dynamic import serialize_dynamic  # lazy: optional dependency
+
+            encoders = serialize_dynamic(entry.type_name, msg_schema.schema_text(entry.type_name))
+            entry.encoder = encoders[entry.type_name]
+        try:
+            data = entry.encoder(message)
+        except (TypeError, ValueError, AttributeError, OverflowError, struct.error) as err:
+            raise BagError(f"topic={topic!r}: cannot serialize message as {entry.type_name}: {err}") from None
+        self.write(topic, data, log_time_ns=log_time_ns, publish_time_ns=publish_time_ns)
+
+    def flush(self) -> None:
+        """Checkpoint now: close the open chunk, fsync the file, update metadata.yaml."""
+        self._check_open()
+        self._checkpoint()
+
+    def _maybe_checkpoint(self) -> None:
+        now = time.monotonic()
+        if (
+            now - self._last_checkpoint >= self._flush_interval_s
+            or self._stream.n_pending > 4 * self._chunk_size
+        ):
+            self._checkpoint()
+            self._last_checkpoint = now
+
+    def _checkpoint(self) -> None:
+        self._writer.flush()  # closes the open chunk and its message indexes
+        self._stream.checkpoint(_trailer())
+        self._write_metadata()
+
+    # -- metadata --------------------------------------------------------------------------------
+    def _metadata(self) -> dict[str, Any]:
+        start = self._start_ns or 0
+        duration = (self._end_ns - self._start_ns) if self._start_ns is not None else 0
+        return {
+            "rosbag2_bagfile_information": {
+                "version": ROSBAG2_VERSION,
+                "storage_identifier": "mcap",
+                "duration": {"nanoseconds": duration},
+                "starting_time": {"nanoseconds_since_epoch": start},
+                "message_count": self._n_messages,
+                "topics_with_message_count": [
+                    {
+                        "topic_metadata": {
+                            "name": t.name,
+                            "type": t.type_name,
+                            "serialization_format": "cdr",
+                            "offered_qos_profiles": [t.qos.as_dict()],
+                            "type_description_hash": msg_schema.type_hash(t.type_name),
+                        },
+                        "message_count": t.message_count,
+                    }
+                    for t in self._topics.values()
+                ],
+                "compression_format": "",
+                "compression_mode": "",
+                "relative_file_paths": [self.mcap_path.name],
+                "files": [
+                    {
+                        "path": self.mcap_path.name,
+                        "starting_time": {"nanoseconds_since_epoch": start},
+                        "duration": {"nanoseconds": duration},
+                        "message_count": self._n_messages,
+                    }
+                ],
+                "custom_data": dict(self._custom_data) or None,
+                "ros_distro": self._ros_distro,
+            }
+        }
+
+    def _write_metadata(self) -> None:
+        target = self.path / METADATA_FILE
+        tmp = self.path / f".{METADATA_FILE}.tmp"
+        text = yaml.safe_dump(self._metadata(), sort_keys=False, default_flow_style=False)
+        try:
+            with open(tmp, "w", encoding="utf-8") as f:
+                f.write(text)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, target)
+        except OSError as err:
+            raise BagError(f"bag path={str(self.path)!r}: cannot write {METADATA_FILE}: {err.strerror}") from None
+
+    # -- closing ---------------------------------------------------------------------------------
+    def _check_open(self) -> None:
+        if self._closed:
+            raise BagError(f"bag path={str(self.path)!r}: writer is closed")
+
+    def close(self) -> None:
+        """Finish the file (summary, footer), fsync it and write the final metadata.yaml. Idempotent."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self._writer.finish()
+            self._stream.checkpoint()
+            self._write_metadata()
+        finally:
+            if self._fd is not None:
+                os.close(self._fd)
+                self._fd = None
+
+    def __enter__(self) -> BagWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        fd = getattr(self, "_fd", None)
+        if fd is not None:
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+
+
+# ------------------------------------------------------------------------------------------------
+# Reading
+# ------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class TopicSummary:
+    """One topic of a bag: its type and how many messages were readable."""
+
+    type_name: str
+    message_count: int
+
+
+@dataclass(frozen=True)
+class BagSummary:
+    """What :func:`bag_summary` found: topics, message count, log-time range [ns], damage."""
+
+    path: Path
+    topics: dict[str, TopicSummary]
+    message_count: int
+    start_time_ns: int | None
+    end_time_ns: int | None
+    truncated: bool
+    custom_data: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def duration_ns(self) -> int:
+        if self.start_time_ns is None or self.end_time_ns is None:
+            return 0
+        return self.end_time_ns - self.start_time_ns
+
+
+def _mcap_files(path: Path) -> list[Path]:
+    if not path.exists():
+        raise BagError(f"bag path={str(path)!r}: does not exist")
+    if path.is_file():
+        return [path]
+    meta = path / METADATA_FILE
+    files: list[Path] = []
+    if meta.is_file():
+        try:
+            info = yaml.safe_load(meta.read_text(encoding="utf-8"))["rosbag2_bagfile_information"]
+            files = [path / Path(p).name for p in info["relative_file_paths"]]
+        except (yaml.YAMLError, KeyError, TypeError) as err:
+            raise BagError(f"bag path={str(path)!r}: unreadable {METADATA_FILE}: {type(err).__name__}") from None
+        if info.get("storage_identifier") != "mcap":
+            raise BagError(f"bag path={str(path)!r}: storage_identifier={info.get('storage_identifier')!r}: only 'mcap' is supported")
+        missing = [p.name for p in files if not p.is_file()]
+        if missing:
+            raise BagError(f"bag path={str(path)!r}: files listed in {METADATA_FILE} are missing: {missing}")
+    else:
+        files = sorted(path.glob("*.mcap"))
+    if not files:
+        raise BagError(f"bag path={str(path)!r}: not a bag (no {METADATA_FILE} and no .mcap file)")
+    return files
+
+
+def _custom_data(path: Path) -> dict[str, str]:
+    meta = path / METADATA_FILE
+    if not path.is_dir() or not meta.is_file():
+        return {}
+    try:
+        info = yaml.safe_load(meta.read_text(encoding="utf-8"))["rosbag2_bagfile_information"]
+        return dict(info.get("custom_data") or {})
+    except (yaml.YAMLError, KeyError, TypeError, ValueError):
+        return {}
+
+
+def _iter_records(
+    mcap_path: Path, state: dict[str, Any]
+) -> Iterator[tuple[Any, Any, Any]]:
+    """Yield ``(schema, channel, message_record)`` read linearly; stop at the first bad record.
+
+    ``state`` receives ``truncated`` (bool), ``n_read`` and ``offset`` (bytes consumed).
+    """
+    from mcap.exceptions import InvalidMagic  # lazy: optional dependency
+    from mcap.records import Channel, DataEnd, Message, Schema
+    from mcap.stream_reader import StreamReader
+
+    schemas: dict[int, Any] = {}
+    channels: dict[int, Any] = {}
+    state.setdefault("truncated", False)
+    state.setdefault("n_read", 0)
+    with open(mcap_path, "rb") as f:
+        head = f.read(8)
+        if head != MCAP_MAGIC:
+            raise BagError(f"bag file={str(mcap_path)!r}: not an MCAP file (bad magic)")
+        f.seek(0)
+        reader = StreamReader(f, validate_crcs=True, record_size_limit=1 << 32)
+        records = reader.records
+        seen_data_end = False
+        while True:
+            try:
+                record = next(records)
+            except StopIteration:
+                break
+            except InvalidMagic:
+                if not seen_data_end:
+                    state["truncated"] = True
+                break
+            except Exception as err:  # any damage: McapError, zstd, struct.error, ...
+                if not seen_data_end:
+                    state["truncated"] = True
+                    state["error"] = f"{type(err).__name__}"
+                state["offset"] = f.tell()
+                break
+            if isinstance(record, Schema):
+                schemas[record.id] = record
+            elif isinstance(record, Channel):
+                channels[record.id] = record
+            elif isinstance(record, Message):
+                channel = channels.get(record.channel_id)
+                if channel is None:
+                    continue
+                state["n_read"] += 1
+                yield schemas.get(channel.schema_id), channel, record
+            elif isinstance(record, DataEnd):
+                seen_data_end = True
+        state.setdefault("offset", f.tell())
+
+
+def _warn_truncated(mcap_path: Path, state: dict[str, Any]) -> None:
+    if state.get("truncated"):
+        warnings.warn(
+            BagWarning(
+                f"bag file={str(mcap_path)!r}: truncated or corrupt after {state['n_read']} messages "
+                f"(~byte {state.get('offset', '?')}); the rest was skipped"
+            ),
+            stacklevel=3,
+        )
+
+
+def read_bag(
+    path: str | os.PathLike[str], topics: Iterable[str] | None = None
+) -> Iterator[tuple[str, int, Any]]:
+    """Iterate over ``(topic, log_time_ns, message)`` in file order, decoded without ROS.
+
+    Parameters
+    ----------
+    path : str or Path
+        A bag directory (metadata.yaml and/or .mcap files) or one .mcap file.
+    topics : iterable of str, optional
+        Only these topics. If none of them is in the bag, raise BagError.
+
+    Notes
+    -----
+    The file is read linearly (no index needed), so a bag whose writer was killed, or a file cut
+    at any byte, yields every message up to the first unreadable record; then a
+    :class:`BagWarning` tells how many messages were read. Messages are decoded by
+    mcap_ros2's dynamic CDR decoder from the schema stored in the file.
+    """
+    from mcap_ros2.decoder import DecoderFactory  # lazy: optional dependency
+
+    root = Path(path)
+    files = _mcap_files(root)
+    wanted = None if topics is None else set(topics)
+    if wanted is not None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", BagWarning)
+            present = set(bag_summary(root).topics) if wanted else set()
+        if not wanted & present:
+            raise BagError(
+                f"bag path={str(root)!r}: none of topics={sorted(wanted)} present (has {sorted(present)})"
+            )
+    factory = DecoderFactory()
+    decoders: dict[int, Any] = {}
+    for mcap_path in files:
+        state: dict[str, Any] = {}
+        for schema, channel, message in _iter_records(mcap_path, state):
+            if wanted is not None and channel.topic not in wanted:
+                continue
+            decoder = decoders.get(channel.id)
+            if decoder is None:
+                if schema is None or channel.message_encoding != "cdr":
+                    raise BagError(f"topic={channel.topic!r}: no ros2msg schema / not cdr, cannot decode")
+                decoder = factory.decoder_for(channel.message_encoding, schema)
+                if decoder is None:
+                    raise BagError(f"topic={channel.topic!r}: no decoder for schema {schema.name!r} ({schema.encoding})")
+                decoders[channel.id] = decoder
+            try:
+                decoded = decoder(message.data)
+            except Exception as err:  # the CDR reader raises assorted errors on bad bytes
+                raise BagError(
+                    f"topic={channel.topic!r} log_time_ns={message.log_time}: cannot decode {schema.name}: {type(err).__name__}"
+                ) from None
+            yield channel.topic, message.log_time, decoded
+        _warn_truncated(mcap_path, state)
+
+
+def bag_summary(path: str | os.PathLike[str]) -> BagSummary:
+    """Summarize a bag: topics with type and readable message count, log-time range [ns].
+
+    Reads every record linearly (no decoding), so the counts are what :func:`read_bag` yields,
+    also for a truncated bag (``truncated=True``, with a :class:`BagWarning`).
+    """
+    root = Path(path)
+    topics: dict[str, list[Any]] = {}
+    start = end = None
+    n = 0
+    truncated = False
+    for mcap_path in _mcap_files(root):
+        state: dict[str, Any] = {}
+        for schema, channel, message in _iter_records(mcap_path, state):
+            entry = topics.setdefault(channel.topic, [schema.name if schema else "", 0])
+            entry[1] += 1
+            n += 1
+            start = message.log_time if start is None else min(start, message.log_time)
+            end = message.log_time if end is None else max(end, message.log_time)
+        truncated |= bool(state.get("truncated"))
+        _warn_truncated(mcap_path, state)
+        _add_empty_channels(mcap_path, topics)
+    return BagSummary(
+        path=root,
+        topics={k: TopicSummary(v[0], v[1]) for k, v in topics.items()},
+        message_count=n,
+        start_time_ns=start,
+        end_time_ns=end,
+        truncated=truncated,
+        custom_data=_custom_data(root),
+    )
+
+
+def _add_empty_channels(mcap_path: Path, topics: dict[str, list[Any]]) -> None:
+    """Add topics that have a channel in the summary section but no message."""
+    try:
+        from mcap.reader import make_reader
+
+        with open(mcap_path, "rb") as f:
+            summary = make_reader(f).get_summary()
+    except Exception:
+        return
+    if summary is None:
+        return
+    for channel in summary.channels.values():
+        schema = summary.schemas.get(channel.schema_id)
+        topics.setdefault(channel.topic, [schema.name if schema else "", 0])
