@@ -22,6 +22,9 @@ Conventions (stated once, used throughout the package)
     ``Hv = sqrt(k) v[1] / v[0]``; in closed form::
 
         Hv = (Syy - k Sxx + sqrt((Syy - k Sxx)^2 + 4 k |Sxy|^2)) / (2 Syx)
+           = 2 k Sxy / (sqrt((Syy - k Sxx)^2 + 4 k |Sxy|^2) - (Syy - k Sxx))
+
+    (the second form is evaluated where ``Syy < k Sxx``, where the first cancels).
 
     ``Hv -> H1`` as ``k -> inf`` and ``Hv -> H2`` as ``k -> 0``; ``|H1| <= |Hv| <= |H2|``, all
     three share the phase of ``Sxy``. Hv is *not* scale invariant: with ``k = 1`` (pyFRF's
@@ -283,9 +286,12 @@ def _estimate(spectra: AveragedSpectra, estimator: str, hv_noise_ratio: float) -
             return Sxy / Sxx
         if estimator == "H2":
             return Syy / np.conj(Sxy)
+        # Two algebraically equal forms; each avoids the cancellation of the other
+        # (d + root cancels when d < 0, e.g. k = 1 with m against N, where Syy << Sxx).
         k = hv_noise_ratio
         d = Syy - k * Sxx
-        return (d + np.sqrt(d * d + 4.0 * k * np.abs(Sxy) ** 2)) / (2.0 * np.conj(Sxy))
+        root = np.sqrt(d * d + 4.0 * k * np.abs(Sxy) ** 2)
+        return np.where(d > 0, (d + root) / (2.0 * np.conj(Sxy)), 2.0 * k * Sxy / (root - d))
 
 
 def estimate_frf(
