@@ -473,7 +473,11 @@ class TopicSummary:
 
 @dataclass(frozen=True)
 class BagSummary:
-    """What :func:`bag_summary` found: topics, message count, log-time range [ns], damage."""
+    """What :func:`bag_summary` found: topics, message count, log-time range [ns], damage.
+
+    ``truncated`` is True when the data section ended early (messages may be lost); damage past
+    the DataEnd record (summary, footer) loses nothing and leaves it False.
+    """
 
     path: Path
     topics: dict[str, TopicSummary]
