@@ -387,3 +387,17 @@ def test_pyfrf_force_plus_exponential_window_amplitude_is_wrong():
     assert factor > 4.5
     assert_allclose(np.median(np.abs(theirs[band] / shifted)), factor, rtol=0.01)
     assert np.max(rel_err(theirs[band] / factor, shifted)) < 0.01
+
+
+def test_pyfrf_hv_loses_precision_where_ours_does_not():
+    """Reference: noise-free records, Hv = H1 exactly; pyFRF 1.5.0's (d + sqrt(...)) form cancels."""
+    pyFRF = pytest.importorskip("pyFRF")
+    system = sdof()
+    F, Q, _ = records(system, [5.0, 9.0, 14.0])
+    h1 = estimate_frf(F, Q[:, 0], FS_HZ).H[0, 0]
+    hv = estimate_frf(F, Q[:, 0], FS_HZ, estimator="Hv").H[0, 0]
+    theirs = pyFRF.FRF(int(FS_HZ), F, Q[:, 0], exc_type="f", resp_type="d").get_FRF(
+        frf_estimator="Hv")[0, 0]
+    band = slice(16, 640)  # 50 Hz .. 2 kHz
+    assert np.max(rel_err(hv[band], h1[band])) < 1e-12
+    assert np.max(rel_err(theirs[band], h1[band])) > 1e-5  # measured 4e-4 (SI units, k = 1)
