@@ -3,9 +3,11 @@
 References: the interface definitions themselves (msg_defs/msg/*.msg, msg_defs/srv/*.srv) and an
 independent CDR implementation, ``rosbags.typesys``, which parses the same .msg text. A message is
 correct here when rclpy (Fast DDS typesupport) round-trips it and rosbags decodes rclpy's bytes to
-the same values and re-encodes them to the same bytes. The last field of every message must be a
-scalar: Fast DDS pads a message that ends in an empty float64[] by 4 bytes and rosbags rejects that
-(/work/shared/design/ROS.md).
+the same values, with arrays filled, empty, or some of each. That needs care with float64[]: Fast
+CDR aligns to 8 bytes after the length word of an EMPTY float64[] and rosbags does not, so a message
+ending in an empty float64[] gets 4 bytes of padding that rosbags rejects (/work/shared/design/ROS.md),
+and one with an empty float64[] followed by a field aligned to less than 8 bytes decodes wrongly.
+The .msg files therefore place each float64[] after a small scalar (see their "Layout" comment).
 """
 
 from __future__ import annotations
@@ -94,16 +96,27 @@ def _value(ros_type: str, index: int):
     return None  # nested message: keep the default
 
 
-def _filled(cls, *, empty_arrays: bool):
-    """Return an instance of ``cls`` with every field set (sequences empty if ``empty_arrays``)."""
+FRAME_IDS = ["", "rig", "ldv_spot_frame"]  # header end offsets 13, 16, 27: different alignments
+ARRAY_FILLS = ["filled", "empty", "odd-empty", "even-empty"]
+
+
+def _filled(cls, *, arrays: str, frame_id: str):
+    """Return an instance of ``cls`` with every field set; sequences are filled, empty, or every
+    other one empty (``arrays`` in ARRAY_FILLS)."""
     msg = cls()
+    n_seq = 0
     for index, (name, ros_type) in enumerate(cls.get_fields_and_field_types().items()):
         if name == "header":
             msg.header.stamp.sec = 12
             msg.header.stamp.nanosec = 345_678_901
-            msg.header.frame_id = "rig"
+            msg.header.frame_id = frame_id
             continue
-        value = [] if empty_arrays and ros_type.startswith("sequence<") else _value(ros_type, index)
+        empty = False
+        if ros_type.startswith("sequence<"):
+            empty = {"filled": False, "empty": True, "odd-empty": n_seq % 2 == 1,
+                     "even-empty": n_seq % 2 == 0}[arrays]
+            n_seq += 1
+        value = [] if empty else _value(ros_type, index)
         if value is not None:
             setattr(msg, name, value)
     return msg
@@ -129,7 +142,8 @@ def test_definition_conventions(typename, cls, text):
     assert fields, f"{typename}: no fields"
     if "/msg/" in typename:
         assert fields[0] == ("std_msgs/Header", "header"), f"{typename}: Header must come first"
-    assert not fields[-1][0].endswith("]"), f"{typename}: last field {fields[-1]} is an array"
+    assert not fields[-1][0].startswith(("float64[", "int64[", "uint64[")), (
+        f"{typename}: last field {fields[-1]} is an array of 8-byte elements")
     for field_type, name in fields:
         if field_type.startswith("float64"):
             assert name.endswith(UNIT_SUFFIXES) or name in DIMENSIONLESS, (
@@ -137,14 +151,15 @@ def test_definition_conventions(typename, cls, text):
     assert "Float64MultiArray" not in text
 
 
-@pytest.mark.parametrize("empty_arrays", [False, True], ids=["filled", "empty-arrays"])
+@pytest.mark.parametrize("frame_id", FRAME_IDS, ids=[f"frame{len(f)}" for f in FRAME_IDS])
+@pytest.mark.parametrize("arrays", ARRAY_FILLS)
 @pytest.mark.parametrize("typename, cls, text", SECTIONS, ids=IDS)
-def test_cdr_round_trip_and_rosbags_decode(typestore, typename, cls, text, empty_arrays):
+def test_cdr_round_trip_and_rosbags_decode(typestore, typename, cls, text, arrays, frame_id):
     """rclpy round-trips the message; rosbags decodes rclpy's CDR to the same values, and its own
     encoding has the same length (no trailing padding) and decodes in rclpy to the same message.
     (The bytes themselves may differ: Fast CDR leaves alignment gaps uninitialised.)"""
     store, names = typestore
-    msg = _filled(cls, empty_arrays=empty_arrays)
+    msg = _filled(cls, arrays=arrays, frame_id=frame_id)
     raw = serialize_message(msg)
     assert deserialize_message(raw, cls) == msg
 
@@ -153,7 +168,7 @@ def test_cdr_round_trip_and_rosbags_decode(typestore, typename, cls, text, empty
         if name == "header":
             assert decoded.header.stamp.sec == 12
             assert decoded.header.stamp.nanosec == 345_678_901
-            assert decoded.header.frame_id == "rig"
+            assert decoded.header.frame_id == frame_id
             continue
         ours, theirs = _as_plain(getattr(msg, name)), _as_plain(getattr(decoded, name))
         if isinstance(ours, float):
