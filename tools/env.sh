@@ -37,7 +37,7 @@ else
   # shellcheck disable=SC1091
   VIRTUAL_ENV_DISABLE_PROMPT=${VIRTUAL_ENV_DISABLE_PROMPT:-1} source "$_hdd_root/.venv/bin/activate"
   # With the wheels, std_msgs & co. live in the venv; a system ROS 2 has its own prefix already.
-  if [[ -f "$_hdd_root/.venv/lib/python3.11/site-packages/ros_wheels_bootstrapper.pth" ]]; then
+  if [[ -n "$(ls "$_hdd_root"/.venv/lib/python3*/site-packages/ros_wheels_bootstrapper.pth 2>/dev/null)" ]]; then
     case ":${AMENT_PREFIX_PATH:-}:" in
       *":$_hdd_root/.venv:"*) ;;
       *) export AMENT_PREFIX_PATH="$_hdd_root/.venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}" ;;

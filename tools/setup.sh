@@ -84,7 +84,9 @@ say "mode: $MODE ROS 2${ROS_DISTRO:+ ($ROS_DISTRO)}"
 if [[ -x "$VENV/bin/python" ]]; then
   VPY_VER="$("$VENV/bin/python" -c 'import sys; print("%d.%d" % sys.version_info[:2])' 2>/dev/null)" ||
     die "$VENV/bin/python does not run; remove .venv and re-run"
-  [[ $VPY_VER == 3.11 ]] || die ".venv has Python $VPY_VER, need 3.11; remove .venv and re-run"
+  if [[ $MODE == wheels && $VPY_VER != 3.11 ]]; then
+    die ".venv has Python $VPY_VER, the ROS 2 wheels need 3.11; remove .venv and re-run"
+  fi
   say "reusing .venv"
 else
   say "creating .venv ($BASE_PY)"
@@ -96,6 +98,7 @@ else
 fi
 VPY="$VENV/bin/python"
 SITE="$("$VPY" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')"
+PYV="$("$VPY" -c 'import sys; print("%d.%d" % sys.version_info[:2])')"
 touch "$VENV/COLCON_IGNORE"   # colcon must never crawl the venv for packages
 
 # --- 2. pip -------------------------------------------------------------------------------------
@@ -142,7 +145,7 @@ mkdir -p "$ROOT/log"
 
 # --- 5. venv overlay: install tree on sys.path, its lib/ on LD_LIBRARY_PATH ---------------------
 PREFIX="$ROOT/install/hdd_spindle_sim"
-INSTALL_SITE="$PREFIX/lib/python3.11/site-packages"
+INSTALL_SITE="$PREFIX/lib/python$PYV/site-packages"
 [[ -d $INSTALL_SITE/hdd_spindle_sim/msg ]] || die "colcon build produced no $INSTALL_SITE/hdd_spindle_sim/msg"
 cat >"$SITE/_hdd_spindle_sim_overlay.py" <<PY
 """Written by hdd_spindle_sim/tools/setup.sh: make the colcon install tree visible to this venv.
