@@ -18,6 +18,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
@@ -26,6 +27,22 @@ import yaml
 
 from . import units
 from .errors import ConfigError
+
+class _Yaml12Loader(yaml.SafeLoader):
+    """SafeLoader that reads ``6.7e10`` and ``1e-6`` as floats (YAML 1.2), not strings as YAML 1.1 does."""
+
+
+_Yaml12Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*\.[0-9_]*(?:[eE][-+]?[0-9]+)?|\.[0-9_]+(?:[eE][-+]?[0-9]+)?"
+               r"|[0-9][0-9_]*[eE][-+]?[0-9]+|\.inf|\.Inf|\.INF|\.nan|\.NaN|\.NAN)$"),
+    list("-+0123456789."))
+
+
+def parse_yaml(text: str):
+    """Parse YAML text with YAML 1.2 float rules (the one parser of config files and ``--set`` values)."""
+    return yaml.load(text, Loader=_Yaml12Loader)
+
 
 _DEG = math.pi / 180.0
 _RPM = 1.0 / units.RPM_PER_RAD_S
@@ -372,7 +389,7 @@ def _parse_override(text: str) -> tuple[list[str], Any]:
     key, raw = text.split("=", 1)
     path = key.strip().split(".")
     try:
-        value = yaml.safe_load(raw)
+        value = parse_yaml(raw)
     except yaml.YAMLError:
         value = raw
     return path, value
@@ -406,7 +423,7 @@ def load_config(path: str | Path | None = None, overrides: list[str] | None = No
         except OSError as exc:
             raise ConfigError(f"config file {str(p)!r}: cannot be read ({exc.strerror})") from None
         try:
-            loaded = yaml.safe_load(text)
+            loaded = parse_yaml(text)
         except yaml.YAMLError as exc:
             mark = getattr(exc, "problem_mark", None)
             where = f" at line {mark.line + 1}" if mark is not None else ""

@@ -1,0 +1,133 @@
+"""Ball-bearing defect frequencies (eq. 22-28) and the waviness forcing F_b = m r_o'' (eq. 29-31).
+
+Kinematics for a rotating outer race (turning with the hub at ``f_r``) and a fixed inner race, with
+``gamma = (d_b / D) cos(alpha)``:
+
+- cage (eq. 24, ``f3``):                           ``f_c = f_r / 2 (1 + gamma)``
+- outer race relative to the cage (eq. 23, ``f2``): ``f_r - f_c = f_r / 2 (1 - gamma)``
+- ball spin (eq. 25, ``f4``):                      ``f_b = D / (2 d_b) f_r (1 - gamma^2)``
+- outer-race waviness (eq. 26):  ``Z f2 -/+ f_r``  backward / forward-going
+- ball waviness (eq. 28):        ``2 f4 -/+ f3``   backward / forward-going
+- inner-race waviness (eq. 27):  ``Z f3``
+
+At 6400 rpm with Table 1 this gives 340, 553, 521 and 645 Hz, the paper's Sec. 6.2 values.
+
+Waviness forcing (eq. 29-30): ``r_o = Q sin(2 pi f t)``, ``F_b = m r_o''``. The paper does not say on
+which DOFs ``F_b`` acts. Here it is the contact force of the wavy bearing, along its contact line:
+the radial part ``|F_b| cos(alpha)`` is a force *rotating* in the ground frame at ``f`` on the hub's
+lateral DOFs at the bearing's height -- counter-clockwise seen from +z (the spin direction) for a
+forward-going line, clockwise for a backward-going one -- and the axial part ``|F_b| sin(alpha)``
+pulses along ``z``. A lateral force at height ``z_b`` also applies the moment ``z_b x F`` to the
+tilts, so a single wavy bearing excites both translation and rocking.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from ..config import BearingConfig, WavinessConfig
+from ..units import TWO_PI
+from .spindle import TX, TY, X, Y, Z, SpindleModel
+
+FloatArray = npt.NDArray[np.float64]
+
+FORWARD, BACKWARD, NONE = 1, -1, 0
+
+
+@dataclass(frozen=True)
+class DefectLine:
+    """One bearing defect line: name, frequency [Hz] at the given speed, and whirl direction (+1/-1/0)."""
+
+    name: str
+    frequency_hz: float
+    direction: int
+    harmonic: int = 1
+
+
+@dataclass(frozen=True)
+class DefectFrequencies:
+    """Fundamental bearing frequencies [Hz] at one spindle speed (eq. 22-28)."""
+
+    speed_rad_s: float
+    rotation_hz: float
+    cage_hz: float
+    outer_race_vs_cage_hz: float
+    ball_spin_hz: float
+    outer_backward_hz: float
+    outer_forward_hz: float
+    ball_backward_hz: float
+    ball_forward_hz: float
+    inner_hz: float
+
+    def lines(self, names: tuple[str, ...] | None = None, n_harmonics: int = 1) -> list[DefectLine]:
+        """The defect lines ``names`` (default: the paper's four) and their harmonics ``k f``, k = 1..n."""
+        table = {
+            "outer_backward": (self.outer_backward_hz, BACKWARD),
+            "outer_forward": (self.outer_forward_hz, FORWARD),
+            "ball_backward": (self.ball_backward_hz, BACKWARD),
+            "ball_forward": (self.ball_forward_hz, FORWARD),
+            "inner": (self.inner_hz, NONE),
+        }
+        names = names or ("outer_backward", "outer_forward", "ball_backward", "ball_forward")
+        return [DefectLine(name if k == 1 else f"{name}_x{k}", k * table[name][0], table[name][1], k)
+                for k in range(1, n_harmonics + 1) for name in names]
+
+
+def contact_ratio(bearing: BearingConfig) -> float:
+    """``gamma = (d_b / D) cos(alpha)``, the ratio every defect frequency depends on."""
+    return bearing.ball_diameter_m / bearing.pitch_diameter_m * math.cos(bearing.contact_angle_rad)
+
+
+def defect_frequencies(bearing: BearingConfig, speed_rad_s: float) -> DefectFrequencies:
+    """Bearing defect frequencies at spindle speed ``speed_rad_s`` for a rotating outer race (eq. 22-28)."""
+    f_r = abs(speed_rad_s) / TWO_PI
+    gamma = contact_ratio(bearing)
+    f2 = f_r / 2.0 * (1.0 - gamma)                # outer race relative to the cage, eq. 23
+    f3 = f_r / 2.0 * (1.0 + gamma)                # cage (rotating outer race), eq. 24
+    f4 = bearing.pitch_diameter_m / (2.0 * bearing.ball_diameter_m) * f_r * (1.0 - gamma**2)  # ball spin, eq. 25
+    z = bearing.n_balls
+    return DefectFrequencies(
+        speed_rad_s=speed_rad_s, rotation_hz=f_r, cage_hz=f3, outer_race_vs_cage_hz=f2, ball_spin_hz=f4,
+        outer_backward_hz=z * f2 - f_r, outer_forward_hz=z * f2 + f_r,      # eq. 26
+        ball_backward_hz=2.0 * f4 - f3, ball_forward_hz=2.0 * f4 + f3,      # eq. 28
+        inner_hz=z * f3)                                                     # eq. 27
+
+
+def waviness_force_amplitude(line: DefectLine, waviness: WavinessConfig, rotor_mass_kg: float) -> float:
+    """``|F_b| = m Q (2 pi f)^2`` [N] (eq. 30), with ``m`` the configured or the rotor mass."""
+    mass = rotor_mass_kg if waviness.effective_mass_kg is None else waviness.effective_mass_kg
+    return mass * waviness.amplitude_m * (TWO_PI * line.frequency_hz) ** 2
+
+
+def waviness_force(model: SpindleModel, speed_rad_s: float, t_s: npt.ArrayLike) -> FloatArray:
+    """Generalised waviness force ``F_b(t)`` of eq. 31, shape ``(len(t_s), n_dof)``, at constant speed.
+
+    Sums the configured lines (``model.config.waviness``) at the wavy bearing(s); see the module
+    docstring for the directions. Returns zeros when waviness is disabled.
+    """
+    cfg = model.config
+    t = np.atleast_1d(np.asarray(t_s, dtype=float))
+    force = np.zeros((len(t), model.n_dof))
+    if not cfg.waviness.enabled:
+        return force
+    heights = {"upper": [model.bearing_z_m[1]], "lower": [model.bearing_z_m[0]],
+               "both": list(model.bearing_z_m)}[cfg.waviness.bearing]
+    alpha = cfg.bearings.contact_angle_rad
+    lines = defect_frequencies(cfg.bearings, speed_rad_s).lines(cfg.waviness.lines, cfg.waviness.n_harmonics)
+    for line in lines:
+        amp = waviness_force_amplitude(line, cfg.waviness, model.rotor_mass_kg)
+        phase = TWO_PI * line.frequency_hz * t
+        fx = amp * math.cos(alpha) * np.cos(phase)
+        fy = amp * math.cos(alpha) * np.sin(phase) * (line.direction if line.direction else 0.0)
+        fz = amp * math.sin(alpha) * np.sin(phase)
+        for zb in heights:
+            force[:, X] += fx
+            force[:, Y] += fy
+            force[:, TY] += zb * fx
+            force[:, TX] -= zb * fy
+            force[:, Z] += fz
+    return force

@@ -1,0 +1,63 @@
+"""Analytic receptance FRF of the spindle between ground-fixed axial force and response points.
+
+``H(omega) = c_out (K(Omega) - omega^2 M + i omega (Omega G1 + D))^-1 c_in^T`` [m/N], for a force
+``F e^{i omega t}`` at the input point and the displacement at the output point. At constant speed
+the ground-frame system is time-invariant, so this is the FRF an ideal impact test measures. With
+the spin reversed the gyroscopic matrix changes sign, whence ``H_ij(Omega) = H_ji(-Omega)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from ..model.spindle import SpindleModel
+from ..units import TWO_PI
+
+
+@dataclass(frozen=True)
+class PointSpec:
+    """An axial force or response point: disk index, radius [m] and ground-fixed angle [rad]."""
+
+    disk_index: int
+    radius_m: float
+    angle_rad: float
+
+
+@dataclass(frozen=True)
+class FrfResult:
+    """Receptance ``H[k]`` [m/N] at ``frequency_hz[k]``, shape ``(n_out, n_in, n_freq)``."""
+
+    speed_rad_s: float
+    frequency_hz: npt.NDArray[np.float64]
+    H: npt.NDArray[np.complex128]
+
+
+def hammer_point(model: SpindleModel) -> PointSpec:
+    """The configured hammer point: top disk, outer rim unless ``hammer.radius_m`` is set."""
+    cfg = model.config
+    return PointSpec(cfg.stack.n_disks - 1, cfg.hammer.radius_m or cfg.disk.outer_radius_m, cfg.hammer.angle_rad)
+
+
+def vibrometer_point(model: SpindleModel) -> PointSpec:
+    """The configured vibrometer spot: top disk, outer rim unless ``vibrometer.radius_m`` is set."""
+    cfg = model.config
+    return PointSpec(cfg.stack.n_disks - 1, cfg.vibrometer.radius_m or cfg.disk.outer_radius_m,
+                     cfg.vibrometer.angle_rad)
+
+
+def frf(model: SpindleModel, speed_rad_s: float, frequency_hz: npt.ArrayLike, *,
+        inputs: list[PointSpec] | None = None, outputs: list[PointSpec] | None = None) -> FrfResult:
+    """Receptance between axial point forces ``inputs`` and displacements ``outputs`` (default: hammer and LDV)."""
+    inputs = inputs or [hammer_point(model)]
+    outputs = outputs or [vibrometer_point(model)]
+    b = np.array([model.point_vector(p.disk_index, p.radius_m, p.angle_rad)[0] for p in inputs]).T
+    c = np.array([model.point_vector(p.disk_index, p.radius_m, p.angle_rad)[0] for p in outputs])
+    f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
+    k, damp = model.K(speed_rad_s), model.G(speed_rad_s) + model.D
+    h = np.empty((len(outputs), len(inputs), len(f)), dtype=complex)
+    for i, w in enumerate(TWO_PI * f):
+        h[:, :, i] = c @ np.linalg.solve(k - w**2 * model.M + 1j * w * damp, b)
+    return FrfResult(speed_rad_s=float(speed_rad_s), frequency_hz=f, H=h)

@@ -1,0 +1,190 @@
+"""Time response of the spindle: exact discretisation of the LTI system, and implicit BDF (paper Sec. 5).
+
+The state is ``x = [p; p']`` with ``x' = A(Omega) x + B u(t)``, ``B = [0; M^-1 B_f]``, where the
+columns of ``B_f`` are generalised force directions (a hammer point's ``c^T``, or the identity for a
+full generalised force history such as ``F_b`` of eq. 31) and ``u`` their sampled amplitudes.
+
+- :class:`ExactStepper` treats ``u`` as piecewise linear between samples (first-order hold) and
+  advances with the matrix exponential: ``x_{k+1} = Phi x_k + Gamma_a u_k + Gamma_b u_{k+1}``, which
+  is exact for that input at constant speed. The speed may change between blocks (the
+  discretisation is cached per speed); the spin acceleration term ``Omega' `` is neglected.
+- :func:`simulate_bdf` integrates the same ODE with scipy's variable-order BDF (the stiff family the
+  paper used, Gear's method), with the speed as any function of time. It is the cross-check.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+import numpy.typing as npt
+import scipy.integrate
+import scipy.linalg
+
+from ..model.spindle import SpindleModel
+
+FloatArray = npt.NDArray[np.float64]
+
+
+def half_sine_pulse(peak_force_n: float, duration_s: float, sample_rate_hz: float, n_samples: int,
+                    start_s: float = 0.0) -> FloatArray:
+    """Sampled half-sine hammer force ``F sin(pi (t - t0) / T)`` on ``[t0, t0 + T]``, zero elsewhere [N]."""
+    t = np.arange(n_samples) / sample_rate_hz - start_s
+    inside = (t >= 0.0) & (t <= duration_s)
+    return np.where(inside, peak_force_n * np.sin(np.pi * np.clip(t, 0.0, duration_s) / duration_s), 0.0)
+
+
+def foh_discretization(a: FloatArray, b: FloatArray, dt: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``(Phi, Gamma_a, Gamma_b)`` of ``x' = A x + B u`` with ``u`` linear between samples ``dt`` apart.
+
+    From the exponential of ``[[A dt, B dt, 0], [0, 0, I], [0, 0, 0]] = [[Phi, G1, G2], [0, I, I], [0, 0, I]]``,
+    ``x_{k+1} = Phi x_k + (G1 - G2) u_k + G2 u_{k+1}`` (Franklin, Powell & Workman, Digital Control of
+    Dynamic Systems, 3rd ed., Sec. 6.3.2).
+    """
+    n, m = b.shape
+    big = np.zeros((n + 2 * m, n + 2 * m))
+    big[:n, :n] = a * dt
+    big[:n, n:n + m] = b * dt
+    big[n:n + m, n + m:] = np.eye(m)
+    e = scipy.linalg.expm(big)
+    phi, g1, g2 = e[:n, :n], e[:n, n:n + m], e[:n, n + m:]
+    return phi, g1 - g2, g2
+
+
+def input_matrix(model: SpindleModel, force_directions: FloatArray) -> FloatArray:
+    """``B = [0; M^-1 B_f]`` for generalised force directions ``B_f`` of shape ``(n_dof, n_in)``."""
+    n = model.n_dof
+    return np.vstack([np.zeros((n, force_directions.shape[1])), np.linalg.solve(model.M, force_directions)])
+
+
+class ExactStepper:
+    """Advance the spindle state sample by sample, exactly for piecewise-linear inputs (first-order hold).
+
+    Parameters
+    ----------
+    model : SpindleModel
+    force_directions : (n_dof, n_in) ndarray
+        Generalised force directions ``B_f``; the input samples given to :meth:`step` are their amplitudes.
+    sample_rate_hz : float
+    x0 : (2 n_dof,) ndarray, optional
+        Initial state ``[p; p']``, zero by default.
+    cache_size : int
+        Number of speeds whose discretisation is kept.
+    """
+
+    def __init__(self, model: SpindleModel, force_directions: FloatArray, sample_rate_hz: float, *,
+                 x0: FloatArray | None = None, cache_size: int = 64) -> None:
+        self.model = model
+        self.dt = 1.0 / sample_rate_hz
+        self._b = input_matrix(model, np.asarray(force_directions, dtype=float))
+        self.x = np.zeros(2 * model.n_dof) if x0 is None else np.array(x0, dtype=float)
+        self._u_last = np.zeros(self._b.shape[1])
+        self._cache: OrderedDict[float, tuple[FloatArray, FloatArray, FloatArray]] = OrderedDict()
+        self._cache_size = cache_size
+        self.speed_rad_s = 0.0
+
+    def set_speed(self, speed_rad_s: float) -> None:
+        """Use spin speed ``speed_rad_s`` from the next sample on."""
+        self.speed_rad_s = float(speed_rad_s)
+
+    def _discretization(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        key = self.speed_rad_s
+        if key in self._cache:
+            self._cache.move_to_end(key)
+            return self._cache[key]
+        a, _ = self.model.state_space(key)
+        entry = foh_discretization(a, self._b, self.dt)
+        self._cache[key] = entry
+        if len(self._cache) > self._cache_size:
+            self._cache.popitem(last=False)
+        return entry
+
+    def step(self, u: FloatArray) -> FloatArray:
+        """Advance by ``len(u)`` samples; return the states at those samples, shape ``(len(u), 2 n_dof)``.
+
+        ``u[k]`` is the input at the k-th new sample; the input at the current state (the previous
+        sample) is remembered from the last call.
+        """
+        u = np.asarray(u, dtype=float).reshape(len(u), -1)
+        phi, g_a, g_b = self._discretization()
+        u_prev = np.vstack([self._u_last[None, :], u[:-1]])
+        drive = u_prev @ g_a.T + u @ g_b.T
+        out = np.empty((len(u), len(self.x)))
+        x = self.x
+        phi_t = np.ascontiguousarray(phi.T)
+        for k in range(len(u)):
+            x = x @ phi_t + drive[k]
+            out[k] = x
+        self.x = x
+        if len(u):
+            self._u_last = u[-1].copy()
+        return out
+
+
+@dataclass(frozen=True)
+class TimeResponse:
+    """States at the sample times: ``displacement`` and ``velocity`` are ``(n_samples, n_dof)``."""
+
+    time_s: FloatArray
+    displacement: FloatArray
+    velocity: FloatArray
+
+
+def _split(model: SpindleModel, t: FloatArray, states: FloatArray) -> TimeResponse:
+    n = model.n_dof
+    return TimeResponse(time_s=t, displacement=states[:, :n], velocity=states[:, n:])
+
+
+def simulate_exact(model: SpindleModel, speed_rad_s: float, force_directions: FloatArray, u: FloatArray,
+                   sample_rate_hz: float, *, x0: FloatArray | None = None) -> TimeResponse:
+    """Response to the input samples ``u`` (``(n_samples, n_in)``, ``u[0]`` at ``t = 0``) by exact discretisation."""
+    u = np.asarray(u, dtype=float).reshape(len(u), -1)
+    stepper = ExactStepper(model, force_directions, sample_rate_hz, x0=x0)
+    stepper.set_speed(speed_rad_s)
+    stepper._u_last = u[0].copy()
+    states = np.vstack([stepper.x[None, :], stepper.step(u[1:])])
+    return _split(model, np.arange(len(u)) / sample_rate_hz, states)
+
+
+def simulate_bdf(model: SpindleModel, speed_rad_s: float | Callable[[float], float], force_directions: FloatArray,
+                 u: FloatArray, sample_rate_hz: float, *, x0: FloatArray | None = None, rtol: float = 1e-10,
+                 atol: float | None = None) -> TimeResponse:
+    """Response to piecewise-linear input samples ``u`` by implicit variable-order BDF (paper Sec. 5).
+
+    ``speed_rad_s`` may be a function of time [s] (a spin-up); ``atol`` defaults to ``rtol`` times the
+    static deflection scale of the input, so it stays meaningful for nanometre responses.
+    """
+    u = np.asarray(u, dtype=float).reshape(len(u), -1)
+    t = np.arange(len(u)) / sample_rate_hz
+    b = input_matrix(model, np.asarray(force_directions, dtype=float))
+    n = model.n_dof
+    speed = speed_rad_s if callable(speed_rad_s) else (lambda _t, s=float(speed_rad_s): s)
+    m_inv = np.linalg.inv(model.M)
+    constant = not callable(speed_rad_s)
+    a_const = model.state_space(float(speed_rad_s))[0] if constant else None
+
+    def a_of(time: float) -> FloatArray:
+        if constant:
+            return a_const
+        w = speed(time)
+        a = np.zeros((2 * n, 2 * n))
+        a[:n, n:] = np.eye(n)
+        a[n:, :n] = -m_inv @ model.K(w)
+        a[n:, n:] = -m_inv @ (model.G(w) + model.D)
+        return a
+
+    def rhs(time: float, x: FloatArray) -> FloatArray:
+        u_t = np.array([np.interp(time, t, col) for col in u.T])
+        return a_of(time) @ x + b @ u_t
+
+    if atol is None:
+        static = np.abs(np.linalg.solve(model.K(speed(0.0)), np.asarray(force_directions) @ np.abs(u).max(axis=0)))
+        atol = rtol * max(float(static.max()), 1e-30)
+    x_init = np.zeros(2 * n) if x0 is None else np.asarray(x0, dtype=float)
+    sol = scipy.integrate.solve_ivp(rhs, (t[0], t[-1]), x_init, method="BDF", t_eval=t, rtol=rtol, atol=atol,
+                                    jac=lambda time, x: a_of(time), max_step=1.0 / sample_rate_hz)
+    if not sol.success:
+        raise RuntimeError(f"BDF integration failed: {sol.message}")
+    return _split(model, t, sol.y.T)
