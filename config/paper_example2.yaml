@@ -46,13 +46,13 @@ waviness:
   n_harmonics: 1
 hammer:
   peak_force_n: 0.1              # paper Sec. 6.1: F_z = 0.1 N
-  duration_s: 0.0002             # not in the paper ("within a short time"): half-sine contact of 0.2 ms
+  duration_s: 0.00025            # not in the paper ("within a short time"): half-sine contact of 0.25 ms
   angle_deg: 0.0
 vibrometer:
-  sample_rate_hz: 8192.0         # not in the paper: LDV sample rate (Nyquist 4096 Hz covers the (0,3) forward mode)
+  sample_rate_hz: 16384.0        # not in the paper: LDV sample rate (Nyquist 8192 Hz, above every mode of the model)
   angle_deg: 0.0                 # the spot sits at the hammer point (driving-point FRF)
   noise_floor_m: 1.0e-11         # not in the paper: rms LDV displacement noise per sample
-  block_size: 512
+  block_size: 1024
 sweep:
   start_speed_rpm: 6400.0        # Fig. 9/10: 6400 to 7800 rpm
   stop_speed_rpm: 7800.0

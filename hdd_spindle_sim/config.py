@@ -240,7 +240,7 @@ class HammerConfig(_Checked):
 
     SECTION = "hammer"
     peak_force_n: float = _param(0.1, gt=0.0, le=1e4)       # paper Sec. 6.1: F_z = 0.1 N
-    duration_s: float = _param(2.0e-4, gt=0.0, le=0.1)      # not in the paper: contact time (half sine)
+    duration_s: float = _param(2.5e-4, gt=0.0, le=0.1)      # not in the paper: contact time (half sine)
     radius_m: float | None = _param(None, gt=0.0)            # None: the disk's outer radius
     angle_rad: float = _param(0.0, ge=-2 * math.pi, le=2 * math.pi, yaml_key="angle_deg", scale=_DEG)
 
@@ -250,11 +250,11 @@ class VibrometerConfig(_Checked):
     """Virtual laser Doppler vibrometer: axial motion of the top disk at a ground-fixed spot."""
 
     SECTION = "vibrometer"
-    sample_rate_hz: float = _param(8192.0, gt=0.0, le=1e6)
+    sample_rate_hz: float = _param(16384.0, gt=0.0, le=1e6)
     radius_m: float | None = _param(None, gt=0.0)            # None: the disk's outer radius (rim)
     angle_rad: float = _param(0.0, ge=-2 * math.pi, le=2 * math.pi, yaml_key="angle_deg", scale=_DEG)
     noise_floor_m: float = _param(1.0e-11, ge=0.0)          # rms displacement noise per sample
-    block_size: int = _param(512, ge=16, le=1 << 20)        # samples per published block
+    block_size: int = _param(1024, ge=16, le=1 << 20)       # samples per published block
 
 
 @dataclass(frozen=True)

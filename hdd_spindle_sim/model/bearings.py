@@ -103,31 +103,56 @@ def waviness_force_amplitude(line: DefectLine, waviness: WavinessConfig, rotor_m
     return mass * waviness.amplitude_m * (TWO_PI * line.frequency_hz) ** 2
 
 
+def wavy_bearing_heights(model: SpindleModel) -> list[float]:
+    """Axial positions [m] of the bearing(s) configured as wavy."""
+    z = model.bearing_z_m
+    return {"upper": [z[1]], "lower": [z[0]], "both": list(z)}[model.config.waviness.bearing]
+
+
+def waviness_directions(model: SpindleModel) -> FloatArray:
+    """Generalised force directions ``(n_dof, 3)`` of unit forces ``F_x, F_y, F_z`` at the wavy bearing(s).
+
+    A lateral force at height ``z_b`` does the virtual work of ``u_x = x + z_b theta_y`` and
+    ``u_y = y - z_b theta_x``, hence the moments ``z_b F_x`` on ``theta_y`` and ``-z_b F_y`` on ``theta_x``.
+    """
+    b = np.zeros((model.n_dof, 3))
+    for zb in wavy_bearing_heights(model):
+        b[X, 0] += 1.0
+        b[TY, 0] += zb
+        b[Y, 1] += 1.0
+        b[TX, 1] -= zb
+        b[Z, 2] += 1.0
+    return b
+
+
+def waviness_lines(model: SpindleModel, speed_rad_s: float) -> tuple[list[DefectLine], FloatArray]:
+    """The configured lines at ``speed_rad_s`` and their force amplitudes ``|F_b|`` [N] (eq. 30)."""
+    cfg = model.config
+    lines = defect_frequencies(cfg.bearings, speed_rad_s).lines(cfg.waviness.lines, cfg.waviness.n_harmonics)
+    return lines, np.array([waviness_force_amplitude(line, cfg.waviness, model.rotor_mass_kg) for line in lines])
+
+
+def waviness_components(lines: list[DefectLine], amplitudes_n: FloatArray, phases_rad: FloatArray,
+                        contact_angle_rad: float) -> FloatArray:
+    """Bearing force components ``(F_x, F_y, F_z)`` [N], shape ``(n_samples, 3)``, for line phases
+    ``phases_rad`` of shape ``(n_samples, n_lines)`` (module docstring for the directions)."""
+    direction = np.array([line.direction for line in lines], dtype=float)
+    radial = amplitudes_n * math.cos(contact_angle_rad)
+    fx = np.cos(phases_rad) @ radial
+    fy = np.sin(phases_rad) @ (radial * direction)
+    fz = np.sin(phases_rad) @ (amplitudes_n * math.sin(contact_angle_rad))
+    return np.column_stack([fx, fy, fz])
+
+
 def waviness_force(model: SpindleModel, speed_rad_s: float, t_s: npt.ArrayLike) -> FloatArray:
     """Generalised waviness force ``F_b(t)`` of eq. 31, shape ``(len(t_s), n_dof)``, at constant speed.
 
-    Sums the configured lines (``model.config.waviness``) at the wavy bearing(s); see the module
-    docstring for the directions. Returns zeros when waviness is disabled.
+    Zero when waviness is disabled.
     """
-    cfg = model.config
     t = np.atleast_1d(np.asarray(t_s, dtype=float))
-    force = np.zeros((len(t), model.n_dof))
-    if not cfg.waviness.enabled:
-        return force
-    heights = {"upper": [model.bearing_z_m[1]], "lower": [model.bearing_z_m[0]],
-               "both": list(model.bearing_z_m)}[cfg.waviness.bearing]
-    alpha = cfg.bearings.contact_angle_rad
-    lines = defect_frequencies(cfg.bearings, speed_rad_s).lines(cfg.waviness.lines, cfg.waviness.n_harmonics)
-    for line in lines:
-        amp = waviness_force_amplitude(line, cfg.waviness, model.rotor_mass_kg)
-        phase = TWO_PI * line.frequency_hz * t
-        fx = amp * math.cos(alpha) * np.cos(phase)
-        fy = amp * math.cos(alpha) * np.sin(phase) * (line.direction if line.direction else 0.0)
-        fz = amp * math.sin(alpha) * np.sin(phase)
-        for zb in heights:
-            force[:, X] += fx
-            force[:, Y] += fy
-            force[:, TY] += zb * fx
-            force[:, TX] -= zb * fy
-            force[:, Z] += fz
-    return force
+    if not model.config.waviness.enabled:
+        return np.zeros((len(t), model.n_dof))
+    lines, amps = waviness_lines(model, speed_rad_s)
+    phases = TWO_PI * np.outer(t, [line.frequency_hz for line in lines])
+    comps = waviness_components(lines, amps, phases, model.config.bearings.contact_angle_rad)
+    return comps @ waviness_directions(model).T

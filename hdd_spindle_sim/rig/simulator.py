@@ -1,0 +1,194 @@
+"""The virtual spin-up rig without ROS: motor speed ramp, impact hammer, bearing waviness and a laser
+Doppler vibrometer on the spindle model, advanced block by block.
+
+The spindle state is advanced by :class:`~hdd_spindle_sim.solve.time_response.ExactStepper` with four
+inputs: the hammer's axial force at its ground-fixed point, and the wavy bearing's ``F_x, F_y, F_z``
+(eq. 29-31). The motor ramps the speed at a constant rate towards the commanded target; the speed is
+held constant over sub-blocks of ``speed_update_samples`` samples (quantised to ``speed_quantum_rad_s``
+so the discretisations are reused), and the waviness phases are integrated sample by sample so the
+lines sweep continuously with the speed.
+
+The vibrometer reports the axial displacement ``w = c p`` of the disk at its ground-fixed spot and the
+material velocity ``c p' + Omega c_theta p`` (what a Doppler shift measures on a moving surface),
+plus white noise of rms ``noise_floor_m`` (displacement) and ``noise_floor_m * 2 pi * 1 kHz``
+(velocity). The hammer force is reported without noise (a force gauge is far above its noise floor).
+All randomness comes from one ``numpy.random.Generator`` seeded by ``config.seed``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from ..config import SpindleConfig
+from ..errors import ConfigError
+from ..model.bearings import waviness_components, waviness_directions, waviness_lines
+from ..model.spindle import SpindleModel, assemble_spindle
+from ..solve.frf import hammer_point, vibrometer_point
+from ..solve.time_response import ExactStepper
+from ..units import TWO_PI, rad_s_to_rpm
+
+FloatArray = npt.NDArray[np.float64]
+VELOCITY_NOISE_REFERENCE_RAD_S = TWO_PI * 1000.0
+
+
+@dataclass(frozen=True)
+class SimBlock:
+    """One block of rig samples. ``first_sample_index`` counts samples since the start of the run."""
+
+    first_sample_index: int
+    t0_s: float
+    sample_rate_hz: float
+    displacement_m: FloatArray
+    velocity_m_s: FloatArray
+    force_n: FloatArray
+    speed_rad_s: FloatArray        # per sample
+    spin_angle_rad: float          # at the end of the block
+    n_impacts_started: int
+
+    @property
+    def n_samples(self) -> int:
+        return len(self.displacement_m)
+
+
+class SpindleSimulator:
+    """The rig's physics, stepped in blocks (see module docstring).
+
+    Parameters
+    ----------
+    config : SpindleConfig
+    model : SpindleModel, optional
+        A prebuilt model of ``config`` (built when omitted).
+    speed_update_samples : int
+        Samples over which the speed is held constant during a ramp.
+    speed_quantum_rad_s : float
+        Resolution of the speeds used for the discretisation (cache key).
+    """
+
+    def __init__(self, config: SpindleConfig, *, model: SpindleModel | None = None,
+                 speed_update_samples: int = 32, speed_quantum_rad_s: float = 0.05) -> None:
+        self.config = config
+        self.model = assemble_spindle(config) if model is None else model
+        m = self.model
+        hp, vp = hammer_point(m), vibrometer_point(m)
+        self._c_hammer, _ = m.point_vector(hp.disk_index, hp.radius_m, hp.angle_rad)
+        self._c_ldv, self._c_ldv_theta = m.point_vector(vp.disk_index, vp.radius_m, vp.angle_rad)
+        directions = np.column_stack([self._c_hammer, waviness_directions(m)])
+        self.sample_rate_hz = config.vibrometer.sample_rate_hz
+        self.dt = 1.0 / self.sample_rate_hz
+        self._stepper = ExactStepper(m, directions, self.sample_rate_hz, cache_size=256)
+        self._rng = np.random.default_rng(config.seed)
+        self._update = speed_update_samples
+        self._quantum = speed_quantum_rad_s
+        self.sample_index = 0
+        self.speed_rad_s = 0.0
+        self.target_speed_rad_s = 0.0
+        self.ramp_rate_rad_s2 = config.sweep.ramp_rate_rad_s2
+        self.spin_angle_rad = 0.0
+        self.waviness_on = config.waviness.enabled
+        # line frequencies (eq. 22-28) scale with speed, eq. 30 amplitudes with speed^2: keep them at 1 rad/s
+        self._unit_lines = waviness_lines(self.model, 1.0)
+        self._line_phases = np.zeros(len(self._unit_lines[0]))
+        self._impacts: list[tuple[int, float, float]] = []   # (start sample, peak N, duration s)
+        self.n_impacts_started = 0
+
+    @property
+    def time_s(self) -> float:
+        """Simulated time of the next sample."""
+        return self.sample_index * self.dt
+
+    @property
+    def settled(self) -> bool:
+        """Whether the motor has reached the commanded speed."""
+        return self.speed_rad_s == self.target_speed_rad_s
+
+    def command_speed(self, target_speed_rad_s: float, ramp_rate_rad_s2: float | None = None) -> None:
+        """Ramp towards ``target_speed_rad_s`` at ``ramp_rate_rad_s2`` (the configured rate by default)."""
+        limit = self.config.sweep.max_speed_rad_s
+        if not (math.isfinite(target_speed_rad_s) and 0.0 <= target_speed_rad_s <= limit):
+            raise ConfigError(f"target_speed_rpm={rad_s_to_rpm(target_speed_rad_s):g}: must be >= 0 and <= "
+                              f"sweep.max_speed_rpm={rad_s_to_rpm(limit):g}")
+        if ramp_rate_rad_s2 is not None:
+            if not (math.isfinite(ramp_rate_rad_s2) and ramp_rate_rad_s2 > 0.0):
+                raise ConfigError(f"ramp_rate_rpm_per_s={rad_s_to_rpm(ramp_rate_rad_s2):g}: must be > 0")
+            self.ramp_rate_rad_s2 = ramp_rate_rad_s2
+        self.target_speed_rad_s = float(target_speed_rad_s)
+
+    def trigger_impact(self, peak_force_n: float | None = None, duration_s: float | None = None) -> int:
+        """Start a half-sine hammer impact at the next sample; return its id (1, 2, ...)."""
+        peak = self.config.hammer.peak_force_n if peak_force_n is None else peak_force_n
+        duration = self.config.hammer.duration_s if duration_s is None else duration_s
+        if not (math.isfinite(peak) and 0.0 < peak <= 1e4):
+            raise ConfigError(f"peak_force_n={peak:g}: must be > 0 and <= 10000")
+        if not (math.isfinite(duration) and 2.0 * self.dt <= duration <= 0.1):
+            raise ConfigError(f"duration_s={duration:g}: must be >= 2 samples ({2 * self.dt:g} s) and <= 0.1")
+        self._impacts.append((self.sample_index, peak, duration))
+        self.n_impacts_started += 1
+        return self.n_impacts_started
+
+    def _hammer_force(self, index: npt.NDArray[np.int64]) -> FloatArray:
+        force = np.zeros(len(index))
+        for start, peak, duration in self._impacts:
+            t = (index - start) * self.dt
+            inside = (t >= 0.0) & (t <= duration)
+            force[inside] += peak * np.sin(np.pi * t[inside] / duration)
+        last = index[-1] if len(index) else self.sample_index
+        self._impacts = [imp for imp in self._impacts if (last - imp[0]) * self.dt <= imp[2]]
+        return force
+
+    def _speed_profile(self, n: int) -> FloatArray:
+        """Per-sample speed over the next ``n`` samples: a constant-rate ramp held over sub-blocks."""
+        speeds = np.empty(n)
+        w = self.speed_rad_s
+        for k0 in range(0, n, self._update):
+            k1 = min(n, k0 + self._update)
+            step = self.ramp_rate_rad_s2 * (k1 - k0) * self.dt
+            delta = self.target_speed_rad_s - w
+            w = self.target_speed_rad_s if abs(delta) <= step else w + math.copysign(step, delta)
+            speeds[k0:k1] = w
+        return speeds
+
+    def _waviness_inputs(self, speeds: FloatArray) -> FloatArray:
+        n = len(speeds)
+        if not self.waviness_on:
+            return np.zeros((n, 3))
+        lines, amp_unit = self._unit_lines
+        f_unit = np.array([line.frequency_hz for line in lines])
+        phase_steps = TWO_PI * np.outer(speeds, f_unit) * self.dt
+        phases = self._line_phases + np.cumsum(phase_steps, axis=0) - phase_steps
+        self._line_phases = np.mod(phases[-1] + phase_steps[-1], TWO_PI)
+        comps = np.empty((n, 3))
+        for k0 in range(0, n, self._update):
+            k1 = min(n, k0 + self._update)
+            comps[k0:k1] = waviness_components(lines, amp_unit * speeds[k0] ** 2, phases[k0:k1],
+                                               self.config.bearings.contact_angle_rad)
+        return comps
+
+    def advance(self, n_samples: int | None = None) -> SimBlock:
+        """Simulate the next ``n_samples`` samples (one LDV block by default) and return them."""
+        n = self.config.vibrometer.block_size if n_samples is None else int(n_samples)
+        first, t0 = self.sample_index, self.time_s
+        index = first + np.arange(n)
+        speeds = self._speed_profile(n)
+        u = np.column_stack([self._hammer_force(index), self._waviness_inputs(speeds)])
+        states = np.empty((n, 2 * self.model.n_dof))
+        for k0 in range(0, n, self._update):
+            k1 = min(n, k0 + self._update)
+            self._stepper.set_speed(round(speeds[k0] / self._quantum) * self._quantum)
+            states[k0:k1] = self._stepper.step(u[k0:k1])
+        nd = self.model.n_dof
+        disp = states[:, :nd] @ self._c_ldv
+        vel = states[:, nd:] @ self._c_ldv + speeds * (states[:, :nd] @ self._c_ldv_theta)
+        noise = self.config.vibrometer.noise_floor_m
+        if noise > 0.0:
+            disp = disp + self._rng.normal(0.0, noise, n)
+            vel = vel + self._rng.normal(0.0, noise * VELOCITY_NOISE_REFERENCE_RAD_S, n)
+        self.spin_angle_rad = float(np.mod(self.spin_angle_rad + np.sum(speeds) * self.dt, TWO_PI))
+        self.speed_rad_s = float(speeds[-1]) if n else self.speed_rad_s
+        self.sample_index += n
+        return SimBlock(first_sample_index=first, t0_s=t0, sample_rate_hz=self.sample_rate_hz,
+                        displacement_m=disp, velocity_m_s=vel, force_n=u[:, 0].copy(), speed_rad_s=speeds,
+                        spin_angle_rad=self.spin_angle_rad, n_impacts_started=self.n_impacts_started)
