@@ -56,11 +56,12 @@ class Modes:
         return np.array([i for i, lab in enumerate(self.labels) if lab == label], dtype=np.int64)
 
 
-def _energy(v: np.ndarray, m: np.ndarray, idx: list[int]) -> float:
+def _energies(v: np.ndarray, m: np.ndarray, idx: list[int]) -> np.ndarray:
+    """``Re(v_g^H M_gg v_g)`` of the coordinates ``idx`` for every column of ``v``."""
     if not idx:
-        return 0.0
+        return np.zeros(v.shape[1])
     sub = v[idx]
-    return float(np.real(np.conj(sub) @ m[np.ix_(idx, idx)] @ sub))
+    return np.real(np.sum(np.conj(sub) * (m[np.ix_(idx, idx)] @ sub), axis=0))
 
 
 def _direction_relative_to_disk(travel: float, omega: float, n: int, speed: float) -> str:
@@ -68,49 +69,58 @@ def _direction_relative_to_disk(travel: float, omega: float, n: int, speed: floa
     return "forward" if travel * omega / n - speed > 0 else "backward"
 
 
-def label_mode(model: SpindleModel, v: np.ndarray, omega: float, speed_rad_s: float) -> tuple[str, str, str, str, float]:
-    """Return ``(label, family, group, direction, hub_fraction)`` of the mode shape ``v`` at ``omega`` [rad/s]."""
+def _whirl(x: complex, y: complex) -> float:
+    """``Im(conj(x) y)``: negative for a forward (counter-clockwise seen from +z) whirl of ``(x, y)``."""
+    return float(np.imag(np.conj(x) * y))
+
+
+def label_modes(model: SpindleModel, shapes: np.ndarray, omegas: np.ndarray,
+                speed_rad_s: float) -> list[tuple[str, str, str, str, float]]:
+    """``(label, family, group, direction, hub_fraction)`` of each mode shape (columns of ``shapes``)."""
     m = model.M
-    total = max(float(np.real(np.conj(v) @ m @ v)), 1e-300)
-    hub = list(model.hub_dofs)
-    hub_frac = _energy(v, m, hub) / total
+    total = np.maximum(_energies(shapes, m, list(range(model.n_dof))), 1e-300)
+    hub_frac = _energies(shapes, m, list(model.hub_dofs)) / total
+    full_hub = len(model.hub_dofs) == 5
+    if full_hub:
+        rigid = {"lateral": _energies(shapes, m, [X, Y]), "rocking": _energies(shapes, m, [TX, TY]),
+                 "axial": _energies(shapes, m, [Z])}
     by_family: dict[tuple[int, int], list] = {}
     for fam in model.families:
         by_family.setdefault((fam.n_circles, fam.n_diameters), []).append(fam)
-    fam_energy = {key: _energy(v, m, [i for f in fams for i in (f.cos_index, f.sin_index) if i is not None])
-                  for key, fams in by_family.items()}
-    hub_pos = {dof: k for k, dof in enumerate(model.hub_dofs)} if len(model.hub_dofs) == 5 else {}
-    if hub_frac > 0.5 and hub_pos:
-        lateral = _energy(v, m, [X, Y])
-        tilt = _energy(v, m, [TX, TY])
-        axial = _energy(v, m, [Z])
-        family = max((lateral, "lateral"), (tilt, "rocking"), (axial, "axial"))[1]
-        if family == "axial":
-            return "axial", "axial", "", "", hub_frac
-        whirl = (np.imag(np.conj(v[X]) * v[Y]) * m[X, X] + np.imag(np.conj(v[TX]) * v[TY]) * m[TX, TX])
-        size = abs(v[X]) ** 2 * m[X, X] + abs(v[Y]) ** 2 * m[Y, Y] + abs(v[TX]) ** 2 * m[TX, TX] + abs(v[TY]) ** 2 * m[TY, TY]
-        direction = "" if abs(whirl) < STANDING_TOLERANCE * size else ("forward" if whirl < 0 else "backward")
-        return f"{family} {direction}".strip(), family, "", direction, hub_frac
-    (p, n), _ = max(fam_energy.items(), key=lambda kv: kv[1])
-    fams = by_family[(p, n)]
-    family = f"({p},{n})"
-    group = ""
-    if n <= 1 and len(fams) > 1:
+    keys = list(by_family)
+    fam_energy = np.array([_energies(shapes, m, [i for f in by_family[key] for i in (f.cos_index, f.sin_index)
+                                                 if i is not None]) for key in keys])
+    out = []
+    for k in range(shapes.shape[1]):
+        v, omega = shapes[:, k], float(omegas[k])
+        if hub_frac[k] > 0.5 and full_hub:
+            family = max(rigid, key=lambda name: rigid[name][k])
+            if family == "axial":
+                out.append(("axial", "axial", "", "", hub_frac[k]))
+                continue
+            whirl = _whirl(v[X], v[Y]) * m[X, X] + _whirl(v[TX], v[TY]) * m[TX, TX]
+            size = (abs(v[X]) ** 2 + abs(v[Y]) ** 2) * m[X, X] + (abs(v[TX]) ** 2 + abs(v[TY]) ** 2) * m[TX, TX]
+            direction = "" if abs(whirl) < STANDING_TOLERANCE * size else ("forward" if whirl < 0 else "backward")
+            out.append((f"{family} {direction}".strip(), family, "", direction, hub_frac[k]))
+            continue
+        p, n = keys[int(np.argmax(fam_energy[:, k]))]
+        fams = by_family[(p, n)]
+        group = ""
         cos = np.array([v[f.cos_index] for f in fams])
-        sin = np.array([v[f.sin_index] for f in fams]) if n == 1 else np.zeros_like(cos)
-        in_phase = (abs(cos.sum()) ** 2 + abs(sin.sum()) ** 2) / (len(fams) * (np.sum(abs(cos) ** 2 + abs(sin) ** 2)) + 1e-300)
-        group = "unbalanced" if in_phase > 0.5 else "balanced"
-    direction = ""
-    if n >= 1:
-        a = np.array([v[f.cos_index] for f in fams])
-        b = np.array([v[f.sin_index] for f in fams])
-        spin = float(np.sum(np.imag(np.conj(a) * b)))
-        size = float(np.sum(abs(a) ** 2 + abs(b) ** 2))
-        if abs(spin) >= STANDING_TOLERANCE * size and speed_rad_s != 0.0:
-            travel = -1.0 if spin > 0 else 1.0        # b = -i a is a wave travelling towards +theta
-            direction = _direction_relative_to_disk(travel, omega, n, speed_rad_s)
-    label = " ".join(part for part in (family, group, direction) if part)
-    return label, family, group, direction, hub_frac
+        sin = np.array([v[f.sin_index] for f in fams]) if n >= 1 else np.zeros_like(cos)
+        if n <= 1 and len(fams) > 1:
+            in_phase = (abs(cos.sum()) ** 2 + abs(sin.sum()) ** 2) / (
+                len(fams) * np.sum(abs(cos) ** 2 + abs(sin) ** 2) + 1e-300)
+            group = "unbalanced" if in_phase > 0.5 else "balanced"
+        direction = ""
+        if n >= 1 and speed_rad_s != 0.0:
+            spin = float(np.sum(np.imag(np.conj(cos) * sin)))
+            if abs(spin) >= STANDING_TOLERANCE * float(np.sum(abs(cos) ** 2 + abs(sin) ** 2)):
+                travel = -1.0 if spin > 0 else 1.0        # sin = -i cos is a wave travelling towards +theta
+                direction = _direction_relative_to_disk(travel, omega, n, speed_rad_s)
+        family = f"({p},{n})"
+        out.append((" ".join(x for x in (family, group, direction) if x), family, group, direction, hub_frac[k]))
+    return out
 
 
 def modes(model: SpindleModel, speed_rad_s: float, *, max_frequency_hz: float | None = None) -> Modes:
@@ -125,7 +135,7 @@ def modes(model: SpindleModel, speed_rad_s: float, *, max_frequency_hz: float | 
     lam, vec = lam[order], vec[:, order]
     norms = np.sqrt(np.real(np.einsum("ik,ij,jk->k", np.conj(vec), model.M, vec)))
     vec = vec / norms
-    info = [label_mode(model, vec[:, k], float(np.imag(lam[k])), speed_rad_s) for k in range(len(lam))]
+    info = label_modes(model, vec, np.imag(lam), speed_rad_s)
     return Modes(
         speed_rad_s=float(speed_rad_s), eigenvalues=lam, frequency_hz=np.imag(lam) / TWO_PI,
         damping_ratio=-np.real(lam) / np.abs(lam), shapes=vec,
