@@ -123,6 +123,30 @@ def label_modes(model: SpindleModel, shapes: np.ndarray, omegas: np.ndarray,
     return out
 
 
+def _undirect_degenerate(info: list[tuple], omegas: np.ndarray, rtol: float = 1e-9) -> list[tuple]:
+    """Drop the direction of modes in a degenerate cluster whose members disagree on it.
+
+    A forward and a backward whirl at one frequency (e.g. the lateral pair of a centred stack, which no
+    gyroscopic term splits) can mix into any combination, so no direction is meaningful for them.
+    """
+    info = list(info)
+    k = 0
+    while k < len(info):
+        j = k
+        while j + 1 < len(info) and abs(omegas[j + 1] - omegas[k]) <= rtol * abs(omegas[k]):
+            j += 1
+        cluster = range(k, j + 1)
+        by_family: dict[str, set] = {}
+        for i in cluster:
+            by_family.setdefault(info[i][1], set()).add(info[i][3])
+        for i in cluster:
+            label, family, group, direction, hub = info[i]
+            if len(by_family[family]) > 1:
+                info[i] = (" ".join(x for x in (family, group) if x), family, group, "", hub)
+        k = j + 1
+    return info
+
+
 def modes(model: SpindleModel, speed_rad_s: float, *, max_frequency_hz: float | None = None) -> Modes:
     """Complex modes of ``model`` at spin speed ``speed_rad_s`` [rad/s], labelled (module docstring)."""
     a, _ = model.state_space(speed_rad_s)
@@ -135,7 +159,7 @@ def modes(model: SpindleModel, speed_rad_s: float, *, max_frequency_hz: float | 
     lam, vec = lam[order], vec[:, order]
     norms = np.sqrt(np.real(np.einsum("ik,ij,jk->k", np.conj(vec), model.M, vec)))
     vec = vec / norms
-    info = label_modes(model, vec, np.imag(lam), speed_rad_s)
+    info = _undirect_degenerate(label_modes(model, vec, np.imag(lam), speed_rad_s), np.imag(lam))
     return Modes(
         speed_rad_s=float(speed_rad_s), eigenvalues=lam, frequency_hz=np.imag(lam) / TWO_PI,
         damping_ratio=-np.real(lam) / np.abs(lam), shapes=vec,

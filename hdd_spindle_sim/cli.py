@@ -1,0 +1,273 @@
+"""``hdd-spindle-rig``: the spindle model, the analyses and the virtual rig from the command line.
+
+Commands (each takes a config YAML and ``--set SECTION.KEY=VALUE`` overrides)::
+
+    hdd-spindle-rig modes    CONFIG --rpm R [--fixed-hub] [--json] [--max-frequency-hz F]
+    hdd-spindle-rig campbell CONFIG --rpm START:STOP:STEP [--json] [--png FILE]
+    hdd-spindle-rig frf      CONFIG --rpm R [--json] [--png FILE] [--max-frequency-hz F] [--n-freq N]
+    hdd-spindle-rig bearing  CONFIG --rpm R [--json] [--png FILE]
+    hdd-spindle-rig run      CONFIG --out DIR        (the whole ROS 2 rig: sweep, bag, .rrd, plots, report)
+    hdd-spindle-rig analyze  BAG --out DIR           (offline replay of a bag through the same analysis)
+
+``--json`` prints machine-readable results whose field names carry their units (``frequency_hz``,
+``speed_rpm``, ``damping_ratio``). A user's mistake prints one line, ``hdd-spindle-rig: error: ...``,
+and exits with status 2; no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from typing import Any, Sequence
+
+import numpy as np
+
+from . import units
+from .config import SpindleConfig, load_config
+from .errors import ConfigError, SpindleSimError
+
+PROG = "hdd-spindle-rig"
+
+
+def _rpm(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise ConfigError(f"--rpm={text!r}: must be a number of rev/min >= 0") from None
+    if not math.isfinite(value) or value < 0:
+        raise ConfigError(f"--rpm={text!r}: must be a number of rev/min >= 0")
+    return value
+
+
+def _rpm_range(text: str) -> np.ndarray:
+    parts = text.split(":")
+    if len(parts) != 3:
+        raise ConfigError(f"--rpm={text!r}: must be START:STOP:STEP in rev/min, e.g. 0:11700:100")
+    start, stop, step = (_rpm(p) for p in parts)
+    if step <= 0 or stop < start:
+        raise ConfigError(f"--rpm={text!r}: must have STEP > 0 and STOP >= START")
+    n = int(math.floor((stop - start) / step + 1e-9)) + 1
+    if n > 100000:
+        raise ConfigError(f"--rpm={text!r}: gives {n} speeds; at most 100000 are allowed")
+    return start + step * np.arange(n)
+
+
+def _positive(name: str, text: str, kind=float) -> Any:
+    try:
+        value = kind(text)
+    except ValueError:
+        raise ConfigError(f"{name}={text!r}: must be a {'whole ' if kind is int else ''}number > 0") from None
+    if not (value > 0 and math.isfinite(value)):
+        raise ConfigError(f"{name}={text!r}: must be > 0")
+    return value
+
+
+def _config(args: argparse.Namespace) -> SpindleConfig:
+    return load_config(args.config, list(args.set or []))
+
+
+def _model(cfg: SpindleConfig, fixed_hub: bool = False):
+    from .model.spindle import assemble_spindle
+
+    model = assemble_spindle(cfg)
+    return model.fixed_hub() if fixed_hub else model
+
+
+def _bearing_lines_fn(cfg: SpindleConfig):
+    from .model.bearings import defect_frequencies
+
+    names = cfg.waviness.lines
+    return lambda speed: [(line.name, line.frequency_hz)
+                          for line in defect_frequencies(cfg.bearings, speed).lines(names, cfg.waviness.n_harmonics)]
+
+
+def _emit(args: argparse.Namespace, payload: dict, text_lines: list[str]) -> None:
+    if args.json:
+        json.dump(payload, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    else:
+        sys.stdout.write("\n".join(text_lines) + "\n")
+
+
+def cmd_modes(args: argparse.Namespace) -> None:
+    from .solve.modal import modes
+
+    cfg = _config(args)
+    speed = units.rpm_to_rad_s(args.rpm)
+    md = modes(_model(cfg, args.fixed_hub), speed, max_frequency_hz=args.max_frequency_hz)
+    rows = [{"frequency_hz": float(f), "damping_ratio": float(z), "label": lab, "family": fam, "group": grp,
+             "direction": d, "hub_energy_fraction": float(h)}
+            for f, z, lab, fam, grp, d, h in zip(md.frequency_hz, md.damping_ratio, md.labels, md.family, md.group,
+                                                 md.direction, md.hub_energy_fraction)]
+    text = [f"{cfg.name}: modes at {args.rpm:g} rpm{' (fixed hub)' if args.fixed_hub else ''}",
+            f"{'frequency_hz':>13} {'damping_ratio':>13}  label"]
+    text += [f"{r['frequency_hz']:13.2f} {r['damping_ratio']:13.5f}  {r['label']}" for r in rows]
+    _emit(args, {"config": cfg.name, "speed_rpm": args.rpm, "fixed_hub": args.fixed_hub, "modes": rows}, text)
+
+
+def cmd_campbell(args: argparse.Namespace) -> None:
+    from .io.plots import plot_campbell
+    from .solve.campbell import campbell
+
+    cfg = _config(args)
+    speeds_rpm = _rpm_range(args.rpm)
+    result = campbell(_model(cfg), units.rpm_to_rad_s(speeds_rpm), max_frequency_hz=args.max_frequency_hz)
+    if args.png:
+        plot_campbell(args.png, result, bearing_lines_fn=_bearing_lines_fn(cfg), title=f"{cfg.name}: Campbell diagram",
+                      max_frequency_hz=args.max_frequency_hz)
+    rows = [{"speed_rpm": float(units.rad_s_to_rpm(s)), "frequency_hz": float(f), "damping_ratio": float(z),
+             "label": lab} for s, f, z, lab in zip(result.speed_rad_s, result.frequency_hz, result.damping_ratio,
+                                                   result.labels)]
+    text = [f"{cfg.name}: Campbell diagram, {len(speeds_rpm)} speeds, {len(rows)} points"
+            + (f", written to {args.png}" if args.png else ""),
+            f"{'speed_rpm':>10} {'frequency_hz':>13}  label"]
+    text += [f"{r['speed_rpm']:10.1f} {r['frequency_hz']:13.2f}  {r['label']}" for r in rows]
+    _emit(args, {"config": cfg.name, "speed_rpm": speeds_rpm.tolist(), "points": rows}, text)
+
+
+def cmd_frf(args: argparse.Namespace) -> None:
+    from .io.plots import plot_frf
+    from .solve.frf import frf, hammer_point, vibrometer_point
+    from .solve.modal import modes
+
+    cfg = _config(args)
+    model = _model(cfg)
+    speed = units.rpm_to_rad_s(args.rpm)
+    f = np.linspace(args.max_frequency_hz / args.n_freq, args.max_frequency_hz, args.n_freq)
+    h = frf(model, speed, f).H[0, 0]
+    md = modes(model, speed, max_frequency_hz=args.max_frequency_hz)
+    peaks = [{"frequency_hz": float(fr), "label": lab} for fr, lab in zip(md.frequency_hz, md.labels)]
+    hp, vp = hammer_point(model), vibrometer_point(model)
+    point = lambda p: {"disk_index": p.disk_index, "radius_m": p.radius_m,  # noqa: E731
+                       "angle_deg": math.degrees(p.angle_rad)}
+    if args.png:
+        plot_frf(args.png, f, {f"{args.rpm:g} rpm": h}, title=f"{cfg.name}: receptance, hammer -> LDV",
+                 markers_hz=[(p["label"], p["frequency_hz"]) for p in peaks])
+    payload = {"config": cfg.name, "speed_rpm": args.rpm, "input": point(hp), "output": point(vp),
+               "frequency_hz": f.tolist(), "magnitude_m_per_n": np.abs(h).tolist(),
+               "phase_deg": np.degrees(np.angle(h)).tolist(), "modes": peaks}
+    i_max = int(np.argmax(np.abs(h)))
+    text = [f"{cfg.name}: receptance FRF hammer -> vibrometer at {args.rpm:g} rpm, {args.n_freq} lines to "
+            f"{args.max_frequency_hz:g} Hz" + (f", written to {args.png}" if args.png else ""),
+            f"largest peak {np.abs(h[i_max]):.3e} m/N at {f[i_max]:.1f} Hz; modes in band:"]
+    text += [f"  {p['frequency_hz']:9.2f} Hz  {p['label']}" for p in peaks]
+    _emit(args, payload, text)
+
+
+def cmd_bearing(args: argparse.Namespace) -> None:
+    from .io.plots import plot_bearing_lines
+    from .model.bearings import defect_frequencies
+
+    cfg = _config(args)
+    speed = units.rpm_to_rad_s(args.rpm)
+    d = defect_frequencies(cfg.bearings, speed)
+    lines = d.lines(("outer_backward", "outer_forward", "ball_backward", "ball_forward", "inner"),
+                    cfg.waviness.n_harmonics)
+    if args.png:
+        plot_bearing_lines(args.png, np.linspace(0.0, max(speed, 1.0), 50), _bearing_lines_fn(cfg),
+                           title=f"{cfg.name}: bearing defect frequencies")
+    fields = {name: float(getattr(d, name)) for name in
+              ("rotation_hz", "cage_hz", "outer_race_vs_cage_hz", "ball_spin_hz")}
+    rows = [{"name": ln.name, "frequency_hz": ln.frequency_hz,
+             "direction": {1: "forward", -1: "backward", 0: ""}[ln.direction]} for ln in lines]
+    text = [f"{cfg.name}: bearing frequencies at {args.rpm:g} rpm (outer race rotating, inner fixed)"]
+    text += [f"  {k:<24} {v:10.2f} Hz" for k, v in fields.items()]
+    text += [f"  {r['name']:<24} {r['frequency_hz']:10.2f} Hz  {r['direction']}" for r in rows]
+    _emit(args, {"config": cfg.name, "speed_rpm": args.rpm, **fields, "lines": rows}, text)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from .rig.launcher import run_rig
+
+    report = run_rig(args.config, args.out, overrides=list(args.set or []), progress=not args.no_progress)
+    return 0 if getattr(report, "ok", True) else 1
+
+
+def cmd_analyze(args: argparse.Namespace) -> int:
+    from .analysis.replay import analyze_bag
+
+    analyze_bag(args.bag, args.out)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog=PROG, description="Virtual HDD spindle test rig (Yang & Chen 2002).")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def with_config(name: str, help_text: str) -> argparse.ArgumentParser:
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        p.add_argument("config", metavar="CONFIG", help="config YAML (e.g. config/paper_example1.yaml)")
+        p.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE", help="override a config value")
+        return p
+
+    p = with_config("modes", "complex modes at one speed, labelled")
+    p.add_argument("--rpm", type=str, required=True)
+    p.add_argument("--fixed-hub", action="store_true", help="disks clamped on a hub that does not move")
+    p.add_argument("--max-frequency-hz", type=str, default="10000")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_modes)
+
+    p = with_config("campbell", "Campbell diagram over a speed range")
+    p.add_argument("--rpm", type=str, required=True, metavar="START:STOP:STEP")
+    p.add_argument("--max-frequency-hz", type=str, default="2500")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--png", metavar="FILE")
+    p.set_defaults(func=cmd_campbell)
+
+    p = with_config("frf", "analytic FRF hammer -> vibrometer (top disk rim) at one speed")
+    p.add_argument("--rpm", type=str, required=True)
+    p.add_argument("--max-frequency-hz", type=str, default="2500")
+    p.add_argument("--n-freq", type=str, default="2500")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--png", metavar="FILE")
+    p.set_defaults(func=cmd_frf)
+
+    p = with_config("bearing", "bearing defect frequencies at one speed (eq. 22-28)")
+    p.add_argument("--rpm", type=str, required=True)
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--png", metavar="FILE")
+    p.set_defaults(func=cmd_bearing)
+
+    p = with_config("run", "run the whole ROS 2 rig on a config: sweep, bag, .rrd, plots, report")
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("analyze", help="replay a bag offline through the analysis",
+                       description="replay a bag offline through the analysis")
+    p.add_argument("bag", metavar="BAG")
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.set_defaults(func=cmd_analyze)
+    return parser
+
+
+def _normalise(args: argparse.Namespace) -> None:
+    """Turn the string options into checked numbers (one-line errors naming the option)."""
+    if getattr(args, "rpm", None) is not None and args.command != "campbell":
+        args.rpm = _rpm(args.rpm)
+    if getattr(args, "max_frequency_hz", None) is not None:
+        args.max_frequency_hz = _positive("--max-frequency-hz", args.max_frequency_hz)
+    if getattr(args, "n_freq", None) is not None:
+        args.n_freq = _positive("--n-freq", args.n_freq, int)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``hdd-spindle-rig``; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        _normalise(args)
+        status = args.func(args)
+    except SpindleSimError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+    return int(status or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

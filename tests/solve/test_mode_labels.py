@@ -1,0 +1,47 @@
+"""Mode labels of the paper's Example 1 at three speeds (issue 4: 'the mode labels of Example 1 at three speeds').
+
+Expected multiplicities follow from the model's structure (MODEL.md): four identical disks give
+three balanced and one unbalanced group for n = 0 (one each) and n = 1 (cos/sin pairs), four-fold
+n = 2, 3 modes in each direction, and the five rigid-body modes of the hub on its bearings.
+"""
+
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hdd_spindle_sim.config import load_config
+from hdd_spindle_sim.model.spindle import assemble_spindle
+from hdd_spindle_sim.solve.modal import modes
+from hdd_spindle_sim.units import rpm_to_rad_s
+
+EXAMPLE1 = Path(__file__).resolve().parents[2] / "config" / "paper_example1.yaml"
+SPINNING = {"(0,0) balanced": 3, "(0,0) unbalanced": 1, "(0,1) balanced backward": 3, "(0,1) balanced forward": 3,
+            "(0,1) unbalanced backward": 1, "(0,1) unbalanced forward": 1, "(0,2) backward": 4, "(0,2) forward": 4,
+            "(0,3) backward": 4, "(0,3) forward": 4, "axial": 1, "lateral": 2, "rocking backward": 1,
+            "rocking forward": 1}
+AT_REST = {"(0,0) balanced": 3, "(0,0) unbalanced": 1, "(0,1) balanced": 6, "(0,1) unbalanced": 2, "(0,2)": 8,
+           "(0,3)": 8, "axial": 1, "lateral": 2, "rocking": 2}
+
+
+@pytest.fixture(scope="module")
+def model():
+    return assemble_spindle(load_config(EXAMPLE1))
+
+
+@pytest.mark.parametrize("speed_rpm,expected", [(0.0, AT_REST), (6000.0, SPINNING), (11700.0, SPINNING)])
+def test_example1_label_multiplicities(model, speed_rpm, expected):
+    assert dict(Counter(modes(model, rpm_to_rad_s(speed_rpm)).labels)) == expected
+
+
+def test_example1_ordering_at_11700_rpm(model):
+    """Backward (0,2) falls below the unbalanced (0,1) backward mode at top speed, forward (0,3) is highest
+    of the disk modes, and the unbalanced (0,1) pair sits below its balanced pair (hub coupling softens it)."""
+    md = modes(model, rpm_to_rad_s(11700.0))
+    f = lambda label: md.frequency_hz[md.find(label)]  # noqa: E731
+    assert f("(0,2) backward").max() < f("(0,1) unbalanced backward").min()
+    assert f("(0,1) unbalanced backward")[0] < f("(0,1) balanced backward").min()
+    assert f("(0,1) unbalanced forward")[0] < f("(0,1) balanced forward").min()
+    disk = [fr for fr, lab in zip(md.frequency_hz, md.labels) if lab.startswith("(")]
+    assert np.isclose(max(disk), f("(0,3) forward").max())

@@ -1,0 +1,120 @@
+"""Time integration: exact discretisation vs BDF, exactness on a scalar ODE, energy conservation,
+and which modes bearing and impact forces excite (MODEL.md invariants)."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+import scipy.linalg
+from numpy.testing import assert_allclose
+
+from hdd_spindle_sim.config import SpindleConfig, StackConfig, WavinessConfig
+from hdd_spindle_sim.model.bearings import waviness_directions
+from hdd_spindle_sim.model.spindle import assemble_spindle
+from hdd_spindle_sim.solve.frf import hammer_point
+from hdd_spindle_sim.solve.modal import modes
+from hdd_spindle_sim.solve.time_response import (ExactStepper, foh_discretization, half_sine_pulse, simulate_bdf,
+                                                 simulate_exact)
+from hdd_spindle_sim.units import rpm_to_rad_s
+
+FS = 16384.0
+
+
+@pytest.fixture(scope="module")
+def model():
+    return assemble_spindle(SpindleConfig())
+
+
+def test_first_order_hold_is_exact_for_a_ramp_input():
+    """Reference: x' = -a x + u with u = t has x(t) = t/a - 1/a^2 + e^{-a t}/a^2 for x(0) = 0."""
+    a, dt = 3.0, 0.05
+    phi, g_a, g_b = foh_discretization(np.array([[-a]]), np.array([[1.0]]), dt)
+    t = np.arange(0, 41) * dt
+    x = [0.0]
+    for k in range(40):
+        x.append((phi @ [x[-1]] + g_a @ [t[k]] + g_b @ [t[k + 1]])[0])
+    assert_allclose(x, t / a - 1 / a**2 + np.exp(-a * t) / a**2, rtol=1e-12, atol=1e-15)
+
+
+def test_exact_discretisation_agrees_with_bdf_on_an_impact(model):
+    """Issue 2: exact discretisation and implicit BDF (the paper's method) agree to 1e-6 relative on the
+    LDV response to a hammer impact at 7200 rpm (20 ms record)."""
+    hp = hammer_point(model)
+    b, _ = model.point_vector(hp.disk_index, hp.radius_m, hp.angle_rad)
+    n = int(0.02 * FS)
+    u = half_sine_pulse(0.1, 2.5e-4, FS, n, start_s=1e-3)[:, None]
+    speed = rpm_to_rad_s(7200.0)
+    exact = simulate_exact(model, speed, b[:, None], u, FS).displacement @ b
+    bdf = simulate_bdf(model, speed, b[:, None], u, FS, rtol=1e-10).displacement @ b
+    assert np.linalg.norm(exact - bdf) / np.linalg.norm(exact) < 1e-6
+
+
+def test_stepper_blocks_equal_one_long_run(model):
+    """Stepping in blocks of any size gives the same samples as one call (state carried over)."""
+    hp = hammer_point(model)
+    b, _ = model.point_vector(hp.disk_index, hp.radius_m, hp.angle_rad)
+    u = half_sine_pulse(0.1, 2.5e-4, FS, 3000, start_s=1e-3)[:, None]
+    one = ExactStepper(model, b[:, None], FS)
+    one.set_speed(800.0)
+    full = one.step(u)
+    many = ExactStepper(model, b[:, None], FS)
+    many.set_speed(800.0)
+    parts = np.vstack([many.step(u[i:i + 777]) for i in range(0, 3000, 777)])
+    assert_allclose(parts, full, rtol=0, atol=1e-14 * np.abs(full).max())
+
+
+def test_undamped_stepping_conserves_energy():
+    """Invariant: with D = 0 the ground-frame energy 1/2 p'^T M p' + 1/2 p^T K(Omega) p is conserved
+    (G does no work); after an impact it stays constant to 1e-9 relative over 0.1 s."""
+    cfg = SpindleConfig()
+    cfg = cfg.replace(disk=dataclasses.replace(cfg.disk, modal_damping_ratio=0.0),
+                      bearings=dataclasses.replace(cfg.bearings, radial_damping_n_s_m=0.0, axial_damping_n_s_m=0.0))
+    m = assemble_spindle(cfg)
+    hp = hammer_point(m)
+    b, _ = m.point_vector(hp.disk_index, hp.radius_m, hp.angle_rad)
+    u = half_sine_pulse(0.1, 2.5e-4, FS, int(0.1 * FS), start_s=1e-3)[:, None]
+    speed = rpm_to_rad_s(10000.0)
+    r = simulate_exact(m, speed, b[:, None], u, FS)
+    k = m.K(speed)
+    energy = 0.5 * np.einsum("ti,ij,tj->t", r.velocity, m.M, r.velocity) + 0.5 * np.einsum(
+        "ti,ij,tj->t", r.displacement, k, r.displacement)
+    after = energy[int(2e-3 * FS):]
+    assert after.max() > 0
+    assert (after.max() - after.min()) / after.max() < 1e-9
+
+
+def _participation(model, speed, force_direction):
+    """|left eigenvector . force| per mode, normalised: the share of each mode in the forced response."""
+    a, m_inv = model.state_space(speed)
+    lam, left, right = scipy.linalg.eig(a, left=True)
+    keep = lam.imag > 0
+    b = np.concatenate([np.zeros(model.n_dof), m_inv @ force_direction])
+    scale = np.abs(np.einsum("ik,ik->k", left.conj(), right))
+    part = np.abs(left.conj().T @ b) / scale * np.linalg.norm(right[: model.n_dof], axis=0)
+    md = modes(model, speed)
+    order = np.argsort(lam.imag[keep])
+    return part[keep][order] / part[keep].max(), md.labels
+
+
+@pytest.mark.parametrize("speed_rpm", [0.0, 7000.0])
+def test_bearing_forces_excite_only_unbalanced_and_rigid_modes(speed_rpm):
+    """MODEL.md: forces at a bearing reach only the hub and, through it, the unbalanced (0,0)/(0,1) modes;
+    balanced modes and n >= 2 modes get exactly nothing (to round-off)."""
+    model = assemble_spindle(SpindleConfig(waviness=WavinessConfig(enabled=True)))
+    dirs = waviness_directions(model)
+    part, labels = _participation(model, rpm_to_rad_s(speed_rpm), dirs @ np.array([1.0, 0.7, 0.3]))
+    for p, label in zip(part, labels):
+        if "balanced" in label and "unbalanced" not in label or label.startswith(("(0,2)", "(0,3)")):
+            assert p < 1e-8, (label, p)
+        else:
+            assert p > 1e-6, (label, p)
+
+
+def test_an_impact_on_one_disk_excites_balanced_and_n_ge_2_modes_too():
+    """MODEL.md: an impact on one disk excites the balanced and n >= 2 modes as well."""
+    model = assemble_spindle(SpindleConfig(stack=StackConfig(n_disks=3)))
+    hp = hammer_point(model)
+    b, _ = model.point_vector(hp.disk_index, hp.radius_m, 0.3)
+    part, labels = _participation(model, rpm_to_rad_s(7000.0), b)
+    for family in ("(0,1) balanced", "(0,0) balanced", "(0,2)", "(0,3)"):
+        assert max(p for p, lab in zip(part, labels) if lab.startswith(family)) > 1e-3, family

@@ -1,0 +1,67 @@
+"""The hdd-spindle-rig CLI: model commands, JSON fields with units, PNGs, and one-line errors."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from hdd_spindle_sim.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+EX1 = str(ROOT / "config" / "paper_example1.yaml")
+EX2 = str(ROOT / "config" / "paper_example2.yaml")
+
+
+def run_json(capsys, *argv):
+    assert main([*argv, "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_bearing_json_has_paper_lines(capsys):
+    """Reference: Yang & Chen Sec. 6.2 (340, 553, 521, 645 Hz at 6400 rpm)."""
+    out = run_json(capsys, "bearing", EX2, "--rpm", "6400")
+    got = {row["name"]: row["frequency_hz"] for row in out["lines"]}
+    for name, ref in (("outer_backward", 340), ("outer_forward", 553), ("ball_backward", 521), ("ball_forward", 645)):
+        assert abs(got[name] - ref) < 1.0
+    assert out["speed_rpm"] == 6400.0
+
+
+def test_modes_json_and_fixed_hub(capsys):
+    out = run_json(capsys, "modes", EX1, "--rpm", "7200")
+    assert {"frequency_hz", "damping_ratio", "label"} <= set(out["modes"][0])
+    assert any(m["label"] == "(0,1) unbalanced backward" for m in out["modes"])
+    fixed = run_json(capsys, "modes", EX1, "--rpm", "7200", "--fixed-hub")
+    assert fixed["fixed_hub"] and not any("unbalanced" in m["label"] for m in fixed["modes"])
+
+
+def test_campbell_and_frf_write_pngs(capsys, tmp_path):
+    png = tmp_path / "c.png"
+    out = run_json(capsys, "campbell", EX1, "--rpm", "0:11700:2925", "--png", str(png))
+    assert len(out["speed_rpm"]) == 5 and png.stat().st_size > 10000
+    png2 = tmp_path / "f.png"
+    out = run_json(capsys, "frf", EX1, "--rpm", "5000", "--png", str(png2), "--n-freq", "200")
+    assert len(out["magnitude_m_per_n"]) == 200 and png2.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_set_overrides_a_field(capsys):
+    a = run_json(capsys, "modes", EX1, "--rpm", "0", "--set", "bearings.radial_stiffness_n_m=1e7")
+    b = run_json(capsys, "modes", EX1, "--rpm", "0")
+    assert a["modes"][-1]["frequency_hz"] != b["modes"][-1]["frequency_hz"]
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["modes", EX1, "--rpm", "-5"], "hdd-spindle-rig: error: --rpm='-5': must be a number of rev/min >= 0"),
+    (["campbell", EX1, "--rpm", "0:100"], "hdd-spindle-rig: error: --rpm='0:100': must be START:STOP:STEP"),
+    (["modes", EX1, "--rpm", "10", "--set", "bearings.contact_angle_deg=95"],
+     "hdd-spindle-rig: error: bearings.contact_angle_deg=95: must be > 0 and < 90"),
+    (["frf", EX1, "--rpm", "10", "--n-freq", "0"], "hdd-spindle-rig: error: --n-freq='0': must be > 0"),
+    (["modes", "/nonexistent.yaml", "--rpm", "10"], "hdd-spindle-rig: error: config file '/nonexistent.yaml': not found"),
+])
+def test_user_errors_are_one_line_without_traceback(argv, message):
+    proc = subprocess.run([sys.executable, "-m", "hdd_spindle_sim", *argv], capture_output=True, text=True,
+                          cwd=ROOT)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().startswith(message)
+    assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
