@@ -1,0 +1,303 @@
+"""Streaming spin-up analysis: impacts in a force stream -> one averaged FRF per sweep step.
+
+This is the one analysis that both the live analyzer node and the offline bag replay run, so the
+FRFs of a replay equal the live ones bit for bit. It therefore depends only on message *content*
+(sample indices and sim-time stamps), never on the order in which the topics arrive:
+
+* the force and displacement blocks are joined into two contiguous streams by
+  ``first_sample_index`` (blocks may arrive out of order; a gap stops the stream there);
+* a hysteresis trigger (:func:`~hdd_spindle_sim.analysis.impacts.detect_impacts` semantics) scans
+  the force stream; each trigger opens a record of ``n_record`` samples that starts
+  ``n_pretrigger`` samples earlier; a trigger inside the previous record is its second hit;
+* a record is **finalized** once both streams cover it and a spindle state stamped at or after its
+  last sample has arrived (states arrive in order per topic, so the state needed for its tag is
+  there). It is tagged with the speed of the first state stamped at or after the trigger and with
+  the step index of the last sweep status stamped at or before the trigger, and checked by
+  :func:`~hdd_spindle_sim.analysis.impacts.cut_impact_records` (double hit, clipping);
+* a step's FRF (:func:`~hdd_spindle_sim.analysis.frf_estimate.estimate_frf` over its accepted
+  records) is emitted when ``impacts_per_step`` records of the step are finalized, when a record of
+  a later step is finalized, or when the analysis has passed a ``done``/``failed`` sweep status
+  (and on :meth:`SpinupAnalyzer.finish`).
+
+Messages are read by attribute (``msg.header.stamp.sec``, ``msg.force_n`` ...), which rclpy
+messages and the decoded objects of :func:`hdd_spindle_sim.io.bag.read_bag` both provide.
+"""
+
+from __future__ import annotations
+
+import bisect
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from hdd_spindle_sim.analysis.frf_estimate import ESTIMATORS, FrfEstimate, estimate_frf
+from hdd_spindle_sim.analysis.impacts import ImpactRecord, cut_impact_records
+from hdd_spindle_sim.analysis.windows import ImpactWindow
+from hdd_spindle_sim.errors import ConfigError
+
+__all__ = ["StepFrf", "SpinupAnalyzer", "default_trigger_level_n", "stamp_ns", "TOPICS"]
+
+TOPICS = {"force": "/hammer/force", "ldv": "/ldv", "state": "/spindle/state", "status": "/sweep/status"}
+END_STATES = ("done", "failed")
+
+
+def default_trigger_level_n(config: Any) -> float:
+    """Default force trigger level [N]: 5 % of the configured hammer peak force."""
+    return 0.05 * config.hammer.peak_force_n
+
+
+def stamp_ns(msg: Any) -> int:
+    """Return ``msg.header.stamp`` in integer nanoseconds."""
+    stamp = msg.header.stamp
+    return int(stamp.sec) * 1_000_000_000 + int(getattr(stamp, "nanosec", getattr(stamp, "nsec", 0)))
+
+
+@dataclass(frozen=True)
+class StepFrf:
+    """The FRF of one sweep step.
+
+    ``trigger_time_s`` is the sim time of the step's first trigger [s]; ``n_records`` counts every
+    record cut in the step, ``n_rejected`` those left out of the average (with ``reasons``).
+    """
+
+    step_index: int
+    speed_rad_s: float
+    trigger_time_s: float
+    estimate: FrfEstimate
+    n_records: int
+    n_rejected: int
+    reasons: tuple[str, ...] = ()
+
+
+class _Stream:
+    """A contiguous sample stream rebuilt from blocks; ``base`` is the index of ``data[0]``."""
+
+    def __init__(self) -> None:
+        self.base = 0
+        self.data = np.zeros(0)
+        self.started = False
+        self.pending: dict[int, np.ndarray] = {}
+
+    @property
+    def end(self) -> int:
+        return self.base + self.data.size
+
+    def add(self, first: int, values: npt.ArrayLike) -> None:
+        values = np.asarray(values, dtype=np.float64)
+        if not self.started:
+            self.base, self.data, self.started = first, values.copy(), True
+        else:
+            self.pending[first] = values
+        while self.end in self.pending:
+            self.data = np.concatenate([self.data, self.pending.pop(self.end)])
+
+    def slice(self, start: int, stop: int) -> np.ndarray:
+        return self.data[start - self.base:stop - self.base]
+
+    def drop_before(self, index: int) -> None:
+        k = min(max(0, index - self.base), self.data.size)
+        if k:
+            self.data, self.base = self.data[k:], self.base + k
+
+
+class SpinupAnalyzer:
+    """Detect impacts, cut records, average them per sweep step and return one FRF per step.
+
+    Parameters
+    ----------
+    sample_rate_hz : float
+        Sample rate of force and displacement [Hz].
+    record_length_s : float
+        Record length [s] (``sweep.record_length_s``).
+    pre_trigger_s : float
+        Samples kept before the trigger [s].
+    impacts_per_step : int
+        Records that complete a step.
+    trigger_level_n : float
+        Force trigger level [N]; re-arms below half of it.
+    estimator : {"H1", "H2", "Hv"}
+    window : ImpactWindow, optional
+        Windows for :func:`estimate_frf`; ``None``: rectangular.
+    """
+
+    def __init__(self, sample_rate_hz: float, record_length_s: float, pre_trigger_s: float, *,
+                 impacts_per_step: int, trigger_level_n: float, estimator: str = "H1",
+                 window: ImpactWindow | None = None) -> None:
+        if not (np.isfinite(sample_rate_hz) and sample_rate_hz > 0):
+            raise ConfigError(f"sample_rate_hz={sample_rate_hz!r}: must be > 0")
+        if estimator not in ESTIMATORS:
+            raise ConfigError(f"estimator={estimator!r}: must be one of {', '.join(ESTIMATORS)}")
+        if not (np.isfinite(trigger_level_n) and trigger_level_n > 0):
+            raise ConfigError(f"trigger_level_n={trigger_level_n!r}: must be > 0")
+        if int(impacts_per_step) != impacts_per_step or impacts_per_step < 1:
+            raise ConfigError(f"impacts_per_step={impacts_per_step!r}: must be an integer >= 1")
+        self.sample_rate_hz = float(sample_rate_hz)
+        self.n_record = int(round(record_length_s * sample_rate_hz))
+        self.n_pretrigger = int(round(pre_trigger_s * sample_rate_hz))
+        if self.n_record < 2 or not 0 <= self.n_pretrigger < self.n_record:
+            raise ConfigError(f"record_length_s={record_length_s!r}, pre_trigger_s={pre_trigger_s!r}: need "
+                              f">= 2 samples per record and 0 <= pre_trigger_s < record_length_s")
+        self.impacts_per_step = int(impacts_per_step)
+        self.trigger_level_n = float(trigger_level_n)
+        self.rearm_level_n = 0.5 * self.trigger_level_n
+        self.estimator = estimator
+        self.window = window
+        self._force, self._disp = _Stream(), _Stream()
+        self._scan = 0                 # next force sample index to scan
+        self._armed = True
+        self._record_end = -1          # one past the last opened record
+        self._pending: list[int] = []  # trigger indices waiting for data
+        self._state_idx: list[int] = []
+        self._state_speed: list[float] = []
+        self._status_idx: list[int] = []
+        self._status_step: list[int] = []
+        self._end_idx: int | None = None
+        self._steps: dict[int, list[tuple[ImpactRecord, float]]] = {}
+        self._emitted: set[int] = set()
+        self.n_triggers = 0
+
+    # -- inputs ----------------------------------------------------------------------------------
+    @classmethod
+    def from_config(cls, config: Any, *, estimator: str = "H1", trigger_level_n: float | None = None,
+                    window: ImpactWindow | None = None) -> "SpinupAnalyzer":
+        """Build the analyzer of a :class:`~hdd_spindle_sim.config.SpindleConfig` (its sweep and LDV)."""
+        sweep = config.sweep
+        level = default_trigger_level_n(config) if trigger_level_n is None else trigger_level_n
+        return cls(config.vibrometer.sample_rate_hz, sweep.record_length_s, sweep.pre_trigger_s,
+                   impacts_per_step=sweep.impacts_per_step, trigger_level_n=level, estimator=estimator,
+                   window=window)
+
+    def _index(self, t_ns: int) -> int:
+        return int(round(t_ns * self.sample_rate_hz / 1e9))
+
+    def add_force(self, first_sample_index: int, force_n: npt.ArrayLike) -> list[StepFrf]:
+        """Add a block of hammer force [N] starting at sample ``first_sample_index``."""
+        self._force.add(int(first_sample_index), force_n)
+        self._scan_triggers()
+        return self._update()
+
+    def add_displacement(self, first_sample_index: int, displacement_m: npt.ArrayLike) -> list[StepFrf]:
+        """Add a block of LDV displacement [m] starting at sample ``first_sample_index``."""
+        self._disp.add(int(first_sample_index), displacement_m)
+        return self._update()
+
+    def add_state(self, t_ns: int, speed_rad_s: float) -> list[StepFrf]:
+        """Add a spindle state: speed [rad/s] at sim time ``t_ns``."""
+        idx = self._index(t_ns)
+        if not self._state_idx or idx >= self._state_idx[-1]:
+            self._state_idx.append(idx)
+            self._state_speed.append(float(speed_rad_s))
+        return self._update()
+
+    def add_status(self, t_ns: int, step_index: int, state: str) -> list[StepFrf]:
+        """Add a sweep status: step ``step_index`` in ``state`` from sim time ``t_ns``."""
+        idx = self._index(t_ns)
+        pos = bisect.bisect_right(self._status_idx, idx)
+        self._status_idx.insert(pos, idx)
+        self._status_step.insert(pos, int(step_index))
+        if state in END_STATES:
+            self._end_idx = idx if self._end_idx is None else min(self._end_idx, idx)
+        elif self._end_idx is not None and idx > self._end_idx and not self._steps:
+            self._end_idx, self._emitted = None, set()   # a new sweep after the last one ended
+        return self._update()
+
+    def feed(self, kind: str, msg: Any) -> list[StepFrf]:
+        """Add one message of ``kind`` (a key of :data:`TOPICS`): ForceBlock, LdvBlock, SpindleState or SweepStatus."""
+        if kind == "force":
+            return self.add_force(msg.first_sample_index, msg.force_n)
+        if kind == "ldv":
+            return self.add_displacement(msg.first_sample_index, msg.displacement_m)
+        if kind == "state":
+            return self.add_state(stamp_ns(msg), msg.speed_rad_s)
+        if kind == "status":
+            return self.add_status(stamp_ns(msg), msg.step_index, msg.state)
+        raise ConfigError(f"kind={kind!r}: must be one of {', '.join(TOPICS)}")
+
+    def finish(self) -> list[StepFrf]:
+        """Emit every step that still holds records (end of a run or of a bag)."""
+        out = self._update()
+        return out + [frf for step in sorted(self._steps) if (frf := self._emit(step)) is not None]
+
+    # -- processing ------------------------------------------------------------------------------
+    def _scan_triggers(self) -> None:
+        x = self._force.slice(self._scan, self._force.end)
+        i = 0
+        while i < x.size:
+            if self._armed:
+                above = np.flatnonzero(x[i:] >= self.trigger_level_n)
+                if not above.size:
+                    break
+                i += int(above[0])
+                t = self._scan + i
+                self._armed = False
+                self.n_triggers += 1
+                if t >= self._record_end and t - self.n_pretrigger >= self._force.base:
+                    self._pending.append(t)
+                    self._record_end = t - self.n_pretrigger + self.n_record
+            else:
+                below = np.flatnonzero(x[i:] < self.rearm_level_n)
+                if not below.size:
+                    break
+                i += int(below[0])
+                self._armed = True
+        self._scan = self._force.end if i >= x.size else self._scan + i
+
+    def _frontier(self) -> int:
+        """Sample index up to which every stream is complete."""
+        state = self._state_idx[-1] if self._state_idx else -1
+        return min(self._force.end, self._disp.end if self._disp.started else -1, state)
+
+    def _update(self) -> list[StepFrf]:
+        out: list[StepFrf] = []
+        frontier = self._frontier()
+        while self._pending and self._pending[0] - self.n_pretrigger + self.n_record <= frontier:
+            out.extend(self._finalize(self._pending.pop(0)))
+        if self._end_idx is not None and frontier >= self._end_idx and not self._pending:
+            out.extend(frf for step in sorted(self._steps) if (frf := self._emit(step)) is not None)
+        keep = min([self._scan] + [t - self.n_pretrigger for t in self._pending]) - self.n_pretrigger
+        self._force.drop_before(keep)
+        self._disp.drop_before(keep)
+        return out
+
+    def _finalize(self, t: int) -> list[StepFrf]:
+        start, stop = t - self.n_pretrigger, t - self.n_pretrigger + self.n_record
+        if start < self._disp.base:
+            return []  # displacement not recorded that far back
+        records = cut_impact_records(self._force.slice(start, stop), self._disp.slice(start, stop),
+                                     trigger_level_n=self.trigger_level_n, rearm_level_n=self.rearm_level_n,
+                                     n_record=self.n_record, n_pretrigger=self.n_pretrigger)
+        record = next(r for r in records if r.trigger_index == self.n_pretrigger)
+        k = bisect.bisect_left(self._state_idx, t)
+        speed = self._state_speed[min(k, len(self._state_speed) - 1)]
+        j = bisect.bisect_right(self._status_idx, t) - 1
+        step = self._status_step[j] if j >= 0 else 0
+        out = [frf for s in sorted(self._steps) if s < step and (frf := self._emit(s)) is not None]
+        if step in self._emitted:
+            return out  # a late record of a step already emitted: dropped
+        group = self._steps.setdefault(step, [])
+        group.append((_shift(record, start), speed))
+        if len(group) >= self.impacts_per_step and (frf := self._emit(step)) is not None:
+            out.append(frf)
+        return out
+
+    def _emit(self, step: int) -> StepFrf | None:
+        group = self._steps.pop(step, [])
+        self._emitted.add(step)
+        good = [(r, s) for r, s in group if r.accepted]
+        if not good:
+            return None
+        est = estimate_frf(np.stack([r.force for r, _ in good]), np.stack([r.response for r, _ in good]),
+                           self.sample_rate_hz, estimator=self.estimator, window=self.window)
+        return StepFrf(step_index=step, speed_rad_s=float(np.mean([s for _, s in good])),
+                       trigger_time_s=group[0][0].trigger_index / self.sample_rate_hz, estimate=est,
+                       n_records=len(group), n_rejected=len(group) - len(good),
+                       reasons=tuple(r.reason for r, _ in group if not r.accepted))
+
+
+def _shift(record: ImpactRecord, offset: int) -> ImpactRecord:
+    """Return ``record`` with its indices counted in the whole stream."""
+    return ImpactRecord(start_index=record.start_index + offset, trigger_index=record.trigger_index + offset,
+                        force=record.force, response=record.response, peak_force_n=record.peak_force_n,
+                        flags=record.flags, reason=record.reason)

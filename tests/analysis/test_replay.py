@@ -1,0 +1,81 @@
+"""Tests of the offline bag replay (hdd_spindle_sim.analysis.replay.analyze_bag), without ROS.
+
+Reference: a bag written with BagWriter.write_message from SpindleSimulator blocks (the topics and
+fields the nodes publish) must give exactly the FRFs that SpinupAnalyzer computes on the same
+messages in memory; the live-graph comparison is in tests/nodes/test_graph.py.
+"""
+
+from __future__ import annotations
+
+import yaml
+import numpy as np
+import pytest
+
+from hdd_spindle_sim.analysis.replay import analyze_bag
+from hdd_spindle_sim.analysis.spinup import TOPICS, SpinupAnalyzer
+from hdd_spindle_sim.config import config_to_dict
+from hdd_spindle_sim.errors import BagError
+from hdd_spindle_sim.io.bag import QOS_LATCHED, BagWriter
+
+from ._offline_rig import offline_messages, short_config
+
+TYPES = {"/ldv": "LdvBlock", "/hammer/force": "ForceBlock", "/spindle/state": "SpindleState",
+         "/sweep/status": "SweepStatus"}
+
+
+class _Obj:
+    def __init__(self, d):
+        for k, v in d.items():
+            setattr(self, k, _Obj(v) if isinstance(v, dict) else v)
+
+
+@pytest.fixture(scope="module")
+def offline_bag(tmp_path_factory):
+    config = short_config()
+    path = tmp_path_factory.mktemp("replay") / "bag"
+    kinds = {t: k for k, t in TOPICS.items()}
+    analyzer = SpinupAnalyzer.from_config(config)
+    expected = []
+    with BagWriter(path, custom_data={"config_name": config.name, "seed": config.seed,
+                                      "config_text": yaml.safe_dump(config_to_dict(config))}) as bag:
+        for topic, type_name in TYPES.items():
+            latched = topic in ("/spindle/state", "/sweep/status")
+            bag.add_topic(topic, f"hdd_spindle_sim/msg/{type_name}", **({"qos": QOS_LATCHED} if latched else {}))
+        for topic, t_s, msg in offline_messages(config):
+            bag.write_message(topic, msg, log_time_ns=int(round(t_s * 1e9)))
+            expected += analyzer.feed(kinds[topic], _Obj(msg))
+    return path, expected + analyzer.finish()
+
+
+def test_replay_equals_in_memory_analysis(offline_bag, tmp_path):
+    """analyze_bag's FRFs equal the in-memory SpinupAnalyzer's bit for bit; outputs are written."""
+    path, expected = offline_bag
+    frfs = analyze_bag(path, tmp_path)
+    assert [f.step_index for f in frfs] == [f.step_index for f in expected] == [0, 1, 2]
+    for a, b in zip(frfs, expected):
+        assert np.array_equal(a.estimate.H, b.estimate.H)
+        assert np.array_equal(a.estimate.frequency_hz, b.estimate.frequency_hz)
+    for name in ("report.json", "report.md", "waterfall.png", "campbell.png"):
+        assert (tmp_path / name).stat().st_size > 0, name
+
+
+def test_missing_bag_is_a_one_line_bag_error(tmp_path):
+    with pytest.raises(BagError, match=r"^bag path=.*: does not exist$"):
+        analyze_bag(tmp_path / "nope")
+
+
+def test_corrupt_bag_is_a_one_line_bag_error(tmp_path):
+    (tmp_path / "bag").mkdir()
+    (tmp_path / "bag" / "bag_0.mcap").write_bytes(b"this is not an mcap file")
+    with pytest.raises(BagError) as err:
+        analyze_bag(tmp_path / "bag")
+    assert "\n" not in str(err.value)
+
+
+def test_foreign_bag_is_a_one_line_bag_error(tmp_path):
+    """A valid bag without the rig's config text / topics is refused."""
+    with BagWriter(tmp_path / "foreign") as bag:
+        bag.add_topic("/clock", "rosgraph_msgs/msg/Clock")
+        bag.write_message("/clock", {"clock": {"sec": 1, "nanosec": 0}}, log_time_ns=10**9)
+    with pytest.raises(BagError, match=r"^bag path=.*: no custom_data config_text .*$"):
+        analyze_bag(tmp_path / "foreign")

@@ -1,0 +1,76 @@
+"""Tests of the streaming spin-up analysis (hdd_spindle_sim.analysis.spinup).
+
+References: the model's eigenfrequencies (solve.modal.modes) for the FRF peaks, and the analysis'
+own contract that its output depends on message content only (any arrival order gives the same
+FRFs, bit for bit).
+"""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from hdd_spindle_sim.analysis.spinup import TOPICS, SpinupAnalyzer
+from hdd_spindle_sim.errors import ConfigError
+from hdd_spindle_sim.model.spindle import assemble_spindle
+from hdd_spindle_sim.rig.report import step_rows
+
+from ._offline_rig import offline_messages, short_config
+
+KIND = {topic: kind for kind, topic in TOPICS.items()}
+
+
+def _ns(value):
+    if isinstance(value, dict):
+        return SimpleNamespace(**{k: _ns(v) for k, v in value.items()})
+    return value
+
+
+@pytest.fixture(scope="module")
+def sweep():
+    config = short_config(sweep__impacts_per_step=2)
+    return config, [(KIND[t], _ns(m)) for t, _, m in offline_messages(config)]
+
+
+def _run(config, messages):
+    analyzer = SpinupAnalyzer.from_config(config)
+    out = []
+    for kind, msg in messages:
+        out += analyzer.feed(kind, msg)
+    return out + analyzer.finish()
+
+
+def test_one_frf_per_step_with_peaks_at_model_modes(sweep):
+    """Every resonance peak below the disk families' top lies within 2 bins of a model eigenfrequency."""
+    config, messages = sweep
+    frfs = _run(config, messages)
+    assert [f.step_index for f in frfs] == [0, 1, 2]
+    assert all(f.estimate.n_averages == 2 and f.n_rejected == 0 for f in frfs)
+    np.testing.assert_allclose([f.speed_rad_s for f in frfs], config.sweep.speeds_rad_s())
+    for row in step_rows(assemble_spindle(config), frfs):
+        assert len(row["peaks"]) >= 3, row
+        assert max(p["error_bins"] for p in row["peaks"]) <= 2.0, row
+
+
+def test_arrival_order_does_not_change_the_frfs(sweep):
+    """Topics delivered one after another (status, state, ldv, force) give bit-identical FRFs."""
+    config, messages = sweep
+    reference = _run(config, messages)
+    order = {"status": 0, "state": 1, "ldv": 2, "force": 3}
+    regrouped = _run(config, sorted(messages, key=lambda km: order[km[0]]))
+    assert [f.step_index for f in regrouped] == [f.step_index for f in reference]
+    for a, b in zip(reference, regrouped):
+        assert np.array_equal(a.estimate.H, b.estimate.H)
+        assert a.speed_rad_s == b.speed_rad_s
+
+
+def test_bad_settings_are_refused_with_one_line():
+    """Errors name the field, the value and the allowed range."""
+    with pytest.raises(ConfigError, match=r"^sample_rate_hz=0: must be > 0$"):
+        SpinupAnalyzer(0, 0.1, 0.0, impacts_per_step=1, trigger_level_n=0.01)
+    with pytest.raises(ConfigError, match=r"^estimator='H3': must be one of H1, H2, Hv$"):
+        SpinupAnalyzer(1000.0, 0.1, 0.0, impacts_per_step=1, trigger_level_n=0.01, estimator="H3")
+    with pytest.raises(ConfigError, match=r"^trigger_level_n=-1: must be > 0$"):
+        SpinupAnalyzer(1000.0, 0.1, 0.0, impacts_per_step=1, trigger_level_n=-1)
