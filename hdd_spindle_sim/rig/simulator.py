@@ -3,7 +3,10 @@ Doppler vibrometer on the spindle model, advanced block by block.
 
 The spindle state is advanced by :class:`~hdd_spindle_sim.solve.time_response.ExactStepper` with four
 inputs: the hammer's axial force at its ground-fixed point, and the wavy bearing's ``F_x, F_y, F_z``
-(eq. 29-31). The motor ramps the speed at a constant rate towards the commanded target; the speed is
+(eq. 29-31). While a hammer pulse is in contact the state is stepped on a grid ``HAMMER_SUBSTEPS``
+times finer than the sample rate with the exact half-sine, so the spindle feels the continuous pulse;
+the force channel reports it as an anti-aliased gauge would (:mod:`.hammer`). An impact commanded now
+makes contact ``LEAD_SAMPLES`` samples later (the analyzer's pre-trigger sees the filter's ringing). The motor ramps the speed at a constant rate towards the commanded target; the speed is
 held constant over sub-blocks of ``speed_update_samples`` samples (quantised to ``speed_quantum_rad_s``
 so the discretisations are reused), and the waviness phases are integrated sample by sample so the
 lines sweep continuously with the speed.
@@ -28,11 +31,13 @@ from ..errors import ConfigError
 from ..model.bearings import waviness_components, waviness_directions, waviness_lines
 from ..model.spindle import SpindleModel, assemble_spindle
 from ..solve.frf import hammer_point, vibrometer_point
-from ..solve.time_response import ExactStepper
+from ..solve.time_response import ExactStepper, half_sine
+from .hammer import LEAD_SAMPLES, band_limited_kernel
 from ..units import TWO_PI, rad_s_to_rpm
 
 FloatArray = npt.NDArray[np.float64]
 VELOCITY_NOISE_REFERENCE_RAD_S = TWO_PI * 1000.0
+HAMMER_SUBSTEPS = 16
 
 
 @dataclass(frozen=True)
@@ -118,26 +123,46 @@ class SpindleSimulator:
         self.target_speed_rad_s = float(target_speed_rad_s)
 
     def trigger_impact(self, peak_force_n: float | None = None, duration_s: float | None = None) -> int:
-        """Start a half-sine hammer impact at the next sample; return its id (1, 2, ...)."""
+        """Schedule a half-sine hammer impact (contact ``LEAD_SAMPLES`` samples from now); return its id."""
         peak = self.config.hammer.peak_force_n if peak_force_n is None else peak_force_n
         duration = self.config.hammer.duration_s if duration_s is None else duration_s
         if not (math.isfinite(peak) and 0.0 < peak <= 1e4):
             raise ConfigError(f"peak_force_n={peak:g}: must be > 0 and <= 10000")
         if not (math.isfinite(duration) and 2.0 * self.dt <= duration <= 0.1):
             raise ConfigError(f"duration_s={duration:g}: must be >= 2 samples ({2 * self.dt:g} s) and <= 0.1")
-        self._impacts.append((self.sample_index, peak, duration))
+        self._impacts.append((self.sample_index + LEAD_SAMPLES, peak, duration))
         self.n_impacts_started += 1
         return self.n_impacts_started
 
-    def _hammer_force(self, index: npt.NDArray[np.int64]) -> FloatArray:
+    def _gauge_force(self, index: npt.NDArray[np.int64]) -> FloatArray:
+        """The force channel: each impact as its anti-aliased samples (module docstring of .hammer)."""
         force = np.zeros(len(index))
         for start, peak, duration in self._impacts:
-            t = (index - start) * self.dt
-            inside = (t >= 0.0) & (t <= duration)
-            force[inside] += peak * np.sin(np.pi * t[inside] / duration)
-        last = index[-1] if len(index) else self.sample_index
-        self._impacts = [imp for imp in self._impacts if (last - imp[0]) * self.dt <= imp[2]]
+            kernel = band_limited_kernel(duration, self.sample_rate_hz)
+            offset = index - (start - LEAD_SAMPLES)
+            inside = (offset >= 0) & (offset < len(kernel))
+            force[inside] += peak * kernel[offset[inside]]
         return force
+
+    def _contact_samples(self, index: npt.NDArray[np.int64]) -> npt.NDArray[np.bool_]:
+        """Samples whose step from the previous sample overlaps a hammer contact."""
+        fine = np.zeros(len(index), dtype=bool)
+        for start, _, duration in self._impacts:
+            end = start + duration * self.sample_rate_hz
+            fine |= (index > start) & (index - 1 < end)
+        return fine
+
+    def _contact_force(self, t_s: FloatArray) -> FloatArray:
+        """The continuous hammer force [N] the disk feels at times ``t_s``."""
+        force = np.zeros(len(t_s))
+        for start, peak, duration in self._impacts:
+            force += peak * half_sine(t_s - start * self.dt, duration)
+        return force
+
+    def _forget_finished_impacts(self) -> None:
+        horizon = self.sample_index - LEAD_SAMPLES - 1
+        self._impacts = [imp for imp in self._impacts
+                         if imp[0] + len(band_limited_kernel(imp[2], self.sample_rate_hz)) > horizon]
 
     def _speed_profile(self, n: int) -> FloatArray:
         """Per-sample speed over the next ``n`` samples: a constant-rate ramp held over sub-blocks."""
@@ -167,18 +192,41 @@ class SpindleSimulator:
                                                self.config.bearings.contact_angle_rad)
         return comps
 
+    def _step(self, k0: int, k1: int, index: npt.NDArray[np.int64], wav: FloatArray, fine: np.ndarray,
+              states: FloatArray) -> None:
+        """Step samples ``k0..k1`` (one held speed): sample-rate FOH, or sub-sample steps during contact."""
+        k = k0
+        while k < k1:
+            j = k
+            while j < k1 and fine[j] == fine[k]:
+                j += 1
+            if not fine[k]:
+                u = np.column_stack([np.zeros(j - k), wav[k:j]])
+                states[k:j] = self._stepper.step(u)
+            else:
+                m = HAMMER_SUBSTEPS
+                t_fine = (index[k] - 1 + np.arange(1, (j - k) * m + 1) / m) * self.dt
+                w_prev = self._stepper._u_last[1:]
+                w_grid = np.vstack([w_prev, wav[k:j]])
+                frac = np.arange(1, (j - k) * m + 1) / m
+                w_fine = np.column_stack([np.interp(frac, np.arange(j - k + 1), w_grid[:, c]) for c in range(3)])
+                u = np.column_stack([self._contact_force(t_fine), w_fine])
+                states[k:j] = self._stepper.step(u, substeps=m)
+            k = j
+
     def advance(self, n_samples: int | None = None) -> SimBlock:
         """Simulate the next ``n_samples`` samples (one LDV block by default) and return them."""
         n = self.config.vibrometer.block_size if n_samples is None else int(n_samples)
         first, t0 = self.sample_index, self.time_s
         index = first + np.arange(n)
         speeds = self._speed_profile(n)
-        u = np.column_stack([self._hammer_force(index), self._waviness_inputs(speeds)])
+        wav = self._waviness_inputs(speeds)
+        fine = self._contact_samples(index)
         states = np.empty((n, 2 * self.model.n_dof))
         for k0 in range(0, n, self._update):
             k1 = min(n, k0 + self._update)
             self._stepper.set_speed(round(speeds[k0] / self._quantum) * self._quantum)
-            states[k0:k1] = self._stepper.step(u[k0:k1])
+            self._step(k0, k1, index, wav, fine, states)
         nd = self.model.n_dof
         disp = states[:, :nd] @ self._c_ldv
         vel = states[:, nd:] @ self._c_ldv + speeds * (states[:, :nd] @ self._c_ldv_theta)
@@ -186,9 +234,11 @@ class SpindleSimulator:
         if noise > 0.0:
             disp = disp + self._rng.normal(0.0, noise, n)
             vel = vel + self._rng.normal(0.0, noise * VELOCITY_NOISE_REFERENCE_RAD_S, n)
+        force = self._gauge_force(index)
         self.spin_angle_rad = float(np.mod(self.spin_angle_rad + np.sum(speeds) * self.dt, TWO_PI))
         self.speed_rad_s = float(speeds[-1]) if n else self.speed_rad_s
         self.sample_index += n
+        self._forget_finished_impacts()
         return SimBlock(first_sample_index=first, t0_s=t0, sample_rate_hz=self.sample_rate_hz,
-                        displacement_m=disp, velocity_m_s=vel, force_n=u[:, 0].copy(), speed_rad_s=speeds,
+                        displacement_m=disp, velocity_m_s=vel, force_n=force, speed_rad_s=speeds,
                         spin_angle_rad=self.spin_angle_rad, n_impacts_started=self.n_impacts_started)

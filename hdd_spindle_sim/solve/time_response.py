@@ -28,12 +28,17 @@ from ..model.spindle import SpindleModel
 FloatArray = npt.NDArray[np.float64]
 
 
+def half_sine(t_s: npt.ArrayLike, duration_s: float) -> FloatArray:
+    """Unit half-sine ``sin(pi t / T)`` on ``[0, T]``, zero elsewhere (the hammer pulse shape)."""
+    t = np.asarray(t_s, dtype=float)
+    inside = (t >= 0.0) & (t <= duration_s)
+    return np.where(inside, np.sin(np.pi * np.clip(t, 0.0, duration_s) / duration_s), 0.0)
+
+
 def half_sine_pulse(peak_force_n: float, duration_s: float, sample_rate_hz: float, n_samples: int,
                     start_s: float = 0.0) -> FloatArray:
     """Sampled half-sine hammer force ``F sin(pi (t - t0) / T)`` on ``[t0, t0 + T]``, zero elsewhere [N]."""
-    t = np.arange(n_samples) / sample_rate_hz - start_s
-    inside = (t >= 0.0) & (t <= duration_s)
-    return np.where(inside, peak_force_n * np.sin(np.pi * np.clip(t, 0.0, duration_s) / duration_s), 0.0)
+    return peak_force_n * half_sine(np.arange(n_samples) / sample_rate_hz - start_s, duration_s)
 
 
 def foh_discretization(a: FloatArray, b: FloatArray, dt: float) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -89,34 +94,39 @@ class ExactStepper:
         """Use spin speed ``speed_rad_s`` from the next sample on."""
         self.speed_rad_s = float(speed_rad_s)
 
-    def _discretization(self) -> tuple[FloatArray, FloatArray, FloatArray]:
-        key = self.speed_rad_s
+    def _discretization(self, substeps: int = 1) -> tuple[FloatArray, FloatArray, FloatArray]:
+        key = (self.speed_rad_s, substeps)
         if key in self._cache:
             self._cache.move_to_end(key)
             return self._cache[key]
-        a, _ = self.model.state_space(key)
-        entry = foh_discretization(a, self._b, self.dt)
+        a, _ = self.model.state_space(self.speed_rad_s)
+        entry = foh_discretization(a, self._b, self.dt / substeps)
         self._cache[key] = entry
         if len(self._cache) > self._cache_size:
             self._cache.popitem(last=False)
         return entry
 
-    def step(self, u: FloatArray) -> FloatArray:
-        """Advance by ``len(u)`` samples; return the states at those samples, shape ``(len(u), 2 n_dof)``.
+    def step(self, u: FloatArray, substeps: int = 1) -> FloatArray:
+        """Advance by ``len(u) // substeps`` samples; return the states at those samples.
 
-        ``u[k]`` is the input at the k-th new sample; the input at the current state (the previous
-        sample) is remembered from the last call.
+        ``u[k]`` is the input at the k-th new (sub-)sample; the input at the current state (the previous
+        sample) is remembered from the last call. With ``substeps = M`` the inputs are given on a grid
+        ``M`` times finer than the sample rate (for a short, sharp force such as a hammer pulse, whose
+        shape a first-order hold at the sample rate would blur) and only every M-th state is returned.
         """
         u = np.asarray(u, dtype=float).reshape(len(u), -1)
-        phi, g_a, g_b = self._discretization()
+        if len(u) % substeps:
+            raise ValueError(f"len(u)={len(u)}: must be a multiple of substeps={substeps}")
+        phi, g_a, g_b = self._discretization(substeps)
         u_prev = np.vstack([self._u_last[None, :], u[:-1]])
         drive = u_prev @ g_a.T + u @ g_b.T
-        out = np.empty((len(u), len(self.x)))
+        out = np.empty((len(u) // substeps, len(self.x)))
         x = self.x
         phi_t = np.ascontiguousarray(phi.T)
         for k in range(len(u)):
             x = x @ phi_t + drive[k]
-            out[k] = x
+            if (k + 1) % substeps == 0:
+                out[(k + 1) // substeps - 1] = x
         self.x = x
         if len(u):
             self._u_last = u[-1].copy()

@@ -1,0 +1,224 @@
+"""The main job: run the four rig nodes as processes, follow the sweep, stop cleanly, write the results.
+
+:func:`run_rig` starts ``recorder``, ``analyzer``, ``sweep`` and ``spindle_sim`` as
+``python -m hdd_spindle_sim.nodes.<x> --ros-args --params-file <out>/params.yaml`` in an isolated ROS
+domain (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, a random ``ROS_DOMAIN_ID``), follows the sweep
+through the status file the sweep node mirrors /sweep/status into (no rclpy here: only
+:mod:`hdd_spindle_sim.nodes` imports it), and when the sweep is done or failed, a node dies, or
+SIGINT/SIGTERM arrives, stops the nodes (SIGINT, then SIGTERM, then SIGKILL after timeouts). It
+leaves in ``out_dir``: ``bag/``, ``rig.rrd``, ``waterfall.png``, ``campbell.png``, ``report.json``,
+``report.md``, ``params.yaml`` and ``logs/``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+import yaml
+
+from ..analysis.frf_estimate import FrfEstimate
+from ..analysis.replay import live_frfs
+from ..analysis.spinup import StepFrf, stamp_ns
+from ..config import load_config
+from ..errors import BagError, RigError
+from ..model.spindle import assemble_spindle
+from .report import build_report, write_plots, write_report
+
+NODES = ("recorder", "analyzer", "sweep", "simulation")   # start order; the simulator last
+STOP_ORDER = ("sweep", "simulation", "analyzer", "recorder")
+
+
+@dataclass
+class RunReport:
+    """What a rig run left: its exit status, the report dictionary and the output paths."""
+
+    out_dir: Path
+    exit_status: str
+    message: str
+    report: dict[str, Any]
+    frfs: list[StepFrf] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return self.exit_status == "ok"
+
+
+def _params(config_path: str, overrides: Sequence[str], out: Path, stall_timeout_s: float, rrd: bool) -> Path:
+    common = {"config_file": str(Path(config_path).resolve()), "overrides": list(overrides) or [""],
+              "use_sim_time": True}
+    stats = {name: str(out / "logs" / f"{name}.stats.json") for name in NODES}
+    params = {
+        "/**": {"ros__parameters": common},
+        "spindle_sim": {"ros__parameters": {"use_sim_time": False, "stats_file": stats["simulation"],
+                                            "ack_topics": ["/analyzer/ldv_ack", "/recorder/ldv_ack"]}},
+        "sweep": {"ros__parameters": {"stats_file": stats["sweep"], "status_file": str(out / "logs" / "status.json"),
+                                      "stall_timeout_s": float(stall_timeout_s)}},
+        "analyzer": {"ros__parameters": {"stats_file": stats["analyzer"]}},
+        "recorder": {"ros__parameters": {"stats_file": stats["recorder"], "bag_path": str(out / "bag"),
+                                         "rrd_path": str(out / "rig.rrd") if rrd else ""}},
+    }
+    path = out / "params.yaml"
+    path.write_text(yaml.safe_dump(params, sort_keys=False), encoding="utf-8")
+    return path
+
+
+def _stop(procs: dict[str, subprocess.Popen], timeout_s: float) -> dict[str, int]:
+    """SIGINT every node (in STOP_ORDER), then SIGTERM, then SIGKILL; return the exit codes."""
+    for name in STOP_ORDER:
+        p = procs.get(name)
+        if p is not None and p.poll() is None:
+            p.send_signal(signal.SIGINT)
+            if name != "recorder":
+                time.sleep(0.05)
+    for sig, wait_s in ((signal.SIGTERM, timeout_s), (signal.SIGKILL, timeout_s / 2)):
+        deadline = time.monotonic() + wait_s
+        for p in procs.values():
+            try:
+                p.wait(max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                pass
+        for p in procs.values():
+            if p.poll() is None:
+                p.send_signal(sig)
+    for p in procs.values():
+        p.wait()
+    return {name: p.returncode for name, p in procs.items()}
+
+
+def _read_json(path: Path) -> dict[str, Any]:
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+
+
+def frf_from_message(msg: Any) -> StepFrf:
+    """Rebuild a :class:`StepFrf` from a decoded ``Frf`` message."""
+    h = np.asarray(msg.response_real_m_per_n) + 1j * np.asarray(msg.response_imag_m_per_n)
+    est = FrfEstimate(frequency_hz=np.asarray(msg.frequency_hz, dtype=float), H=h[None, None, :],
+                      coherence=np.asarray(msg.coherence, dtype=float)[None, None, :],
+                      n_averages=int(msg.n_averages), estimator=str(msg.estimator),
+                      frf_quantity=str(msg.response_quantity) or "displacement")
+    return StepFrf(step_index=int(msg.step_index), speed_rad_s=float(msg.speed_rad_s),
+                   trigger_time_s=stamp_ns(msg) / 1e9, estimate=est, n_records=int(msg.n_averages), n_rejected=0)
+
+
+def _stats(out: Path, wall_s: float) -> dict[str, Any]:
+    stats = {name: _read_json(out / "logs" / f"{name}.stats.json") for name in NODES}
+    sim_time_s = float(stats["simulation"].get("sim_time_s", 0.0))
+    busy = {"simulation": stats["simulation"].get("busy_s", {}).get("simulation", 0.0),
+            "transport": stats["simulation"].get("busy_s", {}).get("transport", 0.0),
+            "analysis": stats["analyzer"].get("busy_s", {}).get("analysis", 0.0),
+            "recording": stats["recorder"].get("busy_s", {}).get("recording", 0.0),
+            "rerun": stats["recorder"].get("busy_s", {}).get("rerun", 0.0),
+            "sweep": stats["sweep"].get("busy_s", {}).get("sweep", 0.0)}
+    return {"wall_s": wall_s, "sim_time_s": sim_time_s, "real_time_factor": sim_time_s / wall_s if wall_s else 0.0,
+            "busy_s": busy, "busy_share_of_wall": {k: v / wall_s for k, v in busy.items()} if wall_s else {},
+            "n_blocks": stats["simulation"].get("n_blocks", 0)}
+
+
+def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str], *,
+            overrides: Sequence[str] = (), progress: bool = True, timeout_s: float | None = None,
+            stall_timeout_s: float = 10.0, stop_timeout_s: float = 10.0, rrd: bool = True,
+            interrupt_after_s: float | None = None) -> RunReport:
+    """Run the rig graph on ``config_path`` (+ ``overrides``) and leave the results in ``out_dir``.
+
+    Raises
+    ------
+    ConfigError
+        Bad config (before anything is started).
+    RigError
+        A node died, the sweep failed, ``timeout_s`` passed or the run was interrupted; the partial
+        report is written first.
+    """
+    config = load_config(config_path, list(overrides))
+    out = Path(out_dir)
+    (out / "logs").mkdir(parents=True, exist_ok=True)
+    for stale in (out / "logs").glob("*.json"):
+        stale.unlink()
+    params = _params(str(config_path), overrides, out, stall_timeout_s, rrd)
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1",
+               ROS_DOMAIN_ID=str(random.SystemRandom().randint(1, 100)))
+    stop = threading.Event()
+    reason = {"signal": ""}
+
+    def on_signal(signum, frame):
+        reason["signal"] = signal.Signals(signum).name
+        stop.set()
+
+    previous = {}
+    if threading.current_thread() is threading.main_thread():
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            previous[sig] = signal.signal(sig, on_signal)
+    procs: dict[str, subprocess.Popen] = {}
+    bar = None
+    t0 = time.monotonic()
+    status, message = "ok", ""
+    try:
+        for name in NODES:
+            log = open(out / "logs" / f"{name}.log", "w", encoding="utf-8")
+            procs[name] = subprocess.Popen([sys.executable, "-m", f"hdd_spindle_sim.nodes.{name}", "--ros-args",
+                                            "--params-file", str(params)], env=env, stdout=log,
+                                           stderr=subprocess.STDOUT, start_new_session=True)
+            log.close()
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=len(config.sweep.speeds_rad_s()), unit="step", desc=config.name)
+        while True:
+            st = _read_json(out / "logs" / "status.json")
+            if bar is not None and st:
+                bar.n = int(st["step_index"]) + (1 if st["state"] == "done" else 0)
+                bar.set_postfix_str(f"{st['state']} t_sim={st.get('sim_time_s', 0):.2f}s", refresh=True)
+            dead = [n for n, p in procs.items() if p.poll() is not None]
+            if st.get("state") == "done":
+                break
+            if st.get("state") == "failed":
+                status, message = "failed", f"sweep failed: {st.get('message', '')}"
+                break
+            if dead:
+                status, message = "failed", f"node {dead[0]} exited with code {procs[dead[0]].returncode} " \
+                                            f"(see {out / 'logs' / (dead[0] + '.log')})"
+                break
+            if stop.is_set() or (interrupt_after_s is not None and time.monotonic() - t0 > interrupt_after_s):
+                status, message = "interrupted", f"run interrupted ({reason['signal'] or 'interrupt_after_s'})"
+                break
+            if timeout_s is not None and time.monotonic() - t0 > timeout_s:
+                status, message = "failed", f"timeout_s={timeout_s:g}: sweep not done in time"
+                break
+            time.sleep(0.1)
+        time.sleep(0.3 if status == "ok" else 0.0)   # let the last /frf reach the recorder
+    finally:
+        codes = _stop(procs, stop_timeout_s) if procs else {}
+        if bar is not None:
+            bar.close()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    wall_s = time.monotonic() - t0
+    stats = _stats(out, wall_s)
+    stats["exit_codes"] = codes
+    frfs: list[StepFrf] = []
+    try:
+        frfs = sorted((frf_from_message(m) for m in live_frfs(out / "bag")), key=lambda s: s.step_index)
+    except BagError as err:
+        status, message = "failed", message or str(err)
+    model = assemble_spindle(config)
+    if frfs:
+        write_plots(out, config, model, frfs)
+    report = build_report(config, model, frfs, stats=stats, exit_status=status, message=message)
+    write_report(out, report)
+    result = RunReport(out_dir=out, exit_status=status, message=message, report=report, frfs=frfs)
+    if status != "ok":
+        raise RigError(f"{message}; partial report in {out / 'report.md'}")
+    return result

@@ -1,0 +1,108 @@
+"""The rig physics without ROS (rig/simulator.py) against independent results."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from hdd_spindle_sim.config import SpindleConfig, VibrometerConfig, WavinessConfig, load_config
+from hdd_spindle_sim.errors import ConfigError
+from hdd_spindle_sim.model.bearings import defect_frequencies
+from hdd_spindle_sim.rig.simulator import SpindleSimulator
+from hdd_spindle_sim.solve.frf import frf
+from hdd_spindle_sim.units import rpm_to_rad_s
+
+QUIET = VibrometerConfig(noise_floor_m=0.0)
+
+
+def _spin_up(sim: SpindleSimulator, rpm: float) -> None:
+    sim.command_speed(rpm_to_rad_s(rpm), ramp_rate_rad_s2=rpm_to_rad_s(1e6))
+    while not sim.settled:
+        sim.advance(256)
+
+
+def test_impact_response_matches_the_analytic_frf():
+    """The sampled impact response, transformed, equals H(f) F(f) with H from the frequency-domain solve
+    of solve/frf.py (an independent path: time stepping vs linear solve): median error < 0.2 % over the
+    disk modes (the contact is integrated on a sub-sample grid and the gauge is anti-aliased)."""
+    cfg = SpindleConfig(vibrometer=QUIET)
+    sim = SpindleSimulator(cfg)
+    _spin_up(sim, 6000.0)
+    sim.advance(int(0.5 * sim.sample_rate_hz))  # let the start-up transient die out (it is tiny anyway)
+    sim.trigger_impact()
+    n = int(2.0 * sim.sample_rate_hz)            # 2 s: the 0.5 % damped modes ring down inside the record
+    block = sim.advance(n)
+    f = np.fft.rfftfreq(n, 1 / sim.sample_rate_hz)
+    y, x = np.fft.rfft(block.displacement_m), np.fft.rfft(block.force_n)
+    band = (f > 450) & (f < 1600)
+    h = frf(sim.model, sim.speed_rad_s, f[band]).H[0, 0]
+    assert np.median(np.abs(y[band] / x[band] / h - 1)) < 0.002
+
+
+def test_waviness_lines_appear_in_the_ldv_spectrum():
+    """Eq. 22-31: with waviness on at constant speed the LDV spectrum has lines at the four defect
+    frequencies of defect_frequencies() (within one bin), and none without waviness."""
+    cfg = load_config(None, ["waviness.enabled=true", "vibrometer.noise_floor_m=0"])
+    sim = SpindleSimulator(cfg)
+    _spin_up(sim, 7000.0)
+    sim.advance(int(0.5 * sim.sample_rate_hz))
+    n = 16384
+    y = sim.advance(n).displacement_m
+    spec = np.abs(np.fft.rfft(y * np.hanning(n)))
+    f = np.fft.rfftfreq(n, 1 / sim.sample_rate_hz)
+    lines = defect_frequencies(cfg.bearings, sim.speed_rad_s).lines()
+    floor = np.median(spec)
+    for line in lines:
+        k = int(round(line.frequency_hz / (f[1] - f[0])))
+        assert spec[k - 2:k + 3].max() > 100 * floor, line.name
+
+
+def test_motor_ramps_at_the_commanded_rate():
+    """The speed rises linearly at ramp_rate_rad_s2 and then holds the target exactly."""
+    sim = SpindleSimulator(SpindleConfig(vibrometer=QUIET))
+    sim.command_speed(500.0, ramp_rate_rad_s2=1000.0)
+    block = sim.advance(int(0.6 * sim.sample_rate_hz))
+    t_end = (np.arange(block.n_samples) // 32 + 1) * 32 / sim.sample_rate_hz  # end of each held sub-block
+    expected = np.minimum(1000.0 * t_end, 500.0)
+    assert_allclose(block.speed_rad_s, expected, atol=1e-9)
+    assert sim.settled
+
+
+def test_same_seed_gives_bit_identical_samples():
+    """Issue 5, determinism: same config and seed -> identical samples; another seed -> other noise."""
+    cfg = load_config(None, ["seed=7", "waviness.enabled=true"])
+
+    def run(c):
+        sim = SpindleSimulator(c)
+        sim.command_speed(rpm_to_rad_s(3000.0))
+        out = [sim.advance() for _ in range(4)]
+        sim.trigger_impact()
+        out += [sim.advance() for _ in range(4)]
+        return np.concatenate([b.displacement_m for b in out]), np.concatenate([b.velocity_m_s for b in out])
+
+    a, b = run(cfg), run(cfg)
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+    c = run(dataclasses.replace(cfg, seed=8))
+    assert not np.array_equal(a[0], c[0])
+
+
+def test_sample_index_and_time_are_contiguous():
+    sim = SpindleSimulator(SpindleConfig())
+    blocks = [sim.advance() for _ in range(3)]
+    assert [b.first_sample_index for b in blocks] == [0, 1024, 2048]
+    assert blocks[2].t0_s == pytest.approx(2048 / sim.sample_rate_hz)
+
+
+@pytest.mark.parametrize("call,message", [
+    (lambda s: s.command_speed(-1.0), r"^target_speed_rpm=-9.5493: must be >= 0 and <= sweep.max_speed_rpm=15000$"),
+    (lambda s: s.command_speed(rpm_to_rad_s(20000.0)), r"^target_speed_rpm=20000: must be >= 0"),
+    (lambda s: s.command_speed(100.0, ramp_rate_rad_s2=0.0), r"^ramp_rate_rpm_per_s=0: must be > 0$"),
+    (lambda s: s.trigger_impact(peak_force_n=-1.0), r"^peak_force_n=-1: must be > 0"),
+    (lambda s: s.trigger_impact(duration_s=1e-6), r"^duration_s=1e-06: must be >= 2 samples"),
+])
+def test_bad_commands_are_refused_and_the_simulator_keeps_going(call, message):
+    sim = SpindleSimulator(SpindleConfig(waviness=WavinessConfig(enabled=False)))
+    with pytest.raises(ConfigError, match=message):
+        call(sim)
+    assert sim.advance(64).n_samples == 64
