@@ -68,3 +68,30 @@ def test_spin_stress_satisfies_equilibrium_and_boundary_conditions():
     u_r_inner = disk.inner_radius_m * (s_t[0] - disk.poisson_ratio * s_r[0]) / disk.youngs_modulus_pa
     assert abs(u_r_inner) < 1e-20
     assert s_r[0] > 0 and s_t[0] > 0, "a spinning disk is in tension at the hub"
+
+
+def test_spin_stiffening_of_reduced_disk_matches_full_fe():
+    """Reference: the full ring-element eigenproblem (K + Omega^2 K_sigma) with every radial DOF, against
+    the Craig-Bampton disk with the paper's one mode per family: within 0.5 % at 11.7 krpm (the CMS
+    truncation error), and within 0.01 % with two modes per family. Frequencies rise with speed and
+    follow Southwell's form f^2 = f0^2 + lambda f_spin^2 to within 1 % (MODEL.md)."""
+    import scipy.linalg
+
+    from hdd_spindle_sim.model.plate_fe import assemble_ring
+
+    disk = DiskConfig()
+    speed = 11700 * 2 * np.pi / 60
+    one, two = assemble_disk(disk), assemble_disk(disk, n_nodal_circles=2)
+    for n in range(4):
+        ring = assemble_ring(n, one.nodes_m, plate_section(disk))
+        keep = slice(2, None)  # clamped inner rim
+        k = ring.bending[keep, keep] + speed**2 * ring.spin[keep, keep]
+        full = np.sqrt(scipy.linalg.eigh(k, ring.mass[keep, keep], eigvals_only=True)[0])
+        assert_allclose(clamped_frequencies_rad_s(one, n, speed)[0], full, rtol=5e-3)
+        assert_allclose(clamped_frequencies_rad_s(two, n, speed)[0], full, rtol=1e-4)
+        f0 = clamped_frequencies_rad_s(two, n, 0.0)[0]
+        half = clamped_frequencies_rad_s(two, n, speed / 2)[0]
+        lam_half = (half**2 - f0**2) / (speed / 2) ** 2
+        lam_full = (clamped_frequencies_rad_s(two, n, speed)[0] ** 2 - f0**2) / speed**2
+        assert lam_full > 0
+        assert abs(lam_full / lam_half - 1) < 0.01
