@@ -9,7 +9,9 @@ the force channel reports it as an anti-aliased gauge would (:mod:`.hammer`). An
 makes contact ``LEAD_SAMPLES`` samples later (the analyzer's pre-trigger sees the filter's ringing). The motor ramps the speed at a constant rate towards the commanded target; the speed is
 held constant over sub-blocks of ``speed_update_samples`` samples (quantised to ``speed_quantum_rad_s``
 so the discretisations are reused), and the waviness phases are integrated sample by sample so the
-lines sweep continuously with the speed.
+lines sweep continuously with the speed. The waviness force is held linearly between samples, which
+scales a line at frequency f by about 1 - (pi f / fs)^2 / 3 (0.4 % at 650 Hz and 16 kHz): immaterial
+for an excitation whose amplitude Q the paper leaves open.
 
 The vibrometer reports the axial displacement ``w = c p`` of the disk at its ground-fixed spot and the
 material velocity ``c p' + Omega c_theta p`` (what a Doppler shift measures on a moving surface),

@@ -118,3 +118,56 @@ def test_an_impact_on_one_disk_excites_balanced_and_n_ge_2_modes_too():
     part, labels = _participation(model, rpm_to_rad_s(7000.0), b)
     for family in ("(0,1) balanced", "(0,0) balanced", "(0,2)", "(0,3)"):
         assert max(p for p, lab in zip(part, labels) if lab.startswith(family)) > 1e-3, family
+
+
+def test_speed_change_exact_blocks_match_bdf_with_the_same_schedule(model):
+    """Speed changes: the exact stepper with the speed switched between blocks equals BDF integrating the
+    same piecewise-constant speed (1e-6 relative over a 30 ms impact record with two speed steps)."""
+    hp = hammer_point(model)
+    b, _ = model.point_vector(hp.disk_index, hp.radius_m, hp.angle_rad)
+    n = int(0.03 * FS)
+    u = half_sine_pulse(0.1, 2.5e-4, FS, n, start_s=1e-3)[:, None]
+    edges, speeds = [0, n // 3, 2 * n // 3, n], [600.0, 900.0, 1200.0]
+    stepper = ExactStepper(model, b[:, None], FS)
+    stepper._u_last = u[0].copy()
+    states = [stepper.x.copy()]
+    for (k0, k1), w in zip(zip(edges[:-1], edges[1:]), speeds):
+        stepper.set_speed(w)
+        states.extend(stepper.step(u[max(k0, 1):k1]))
+    exact = np.array(states)[:, : model.n_dof] @ b
+
+    def schedule(t):
+        k = t * FS
+        return speeds[0] if k <= edges[1] - 1 else (speeds[1] if k <= edges[2] - 1 else speeds[2])
+
+    bdf = simulate_bdf(model, schedule, b[:, None], u, FS, rtol=1e-10).displacement @ b
+    assert np.linalg.norm(exact - bdf) / np.linalg.norm(exact) < 1e-6
+
+
+def test_waviness_steady_state_matches_the_harmonic_solution():
+    """A single forward outer-race line at constant speed: after the transient, the LDV displacement equals
+    the harmonic solution Re[c (K - w^2 M + i w (G + D))^-1 F_hat e^{i w t}] (a linear solve, independent of
+    time stepping). A first-order hold at 16 kHz distorts a 590 Hz sine by ~(pi f dt)^2/3 = 0.4 %; with the
+    force given on a 16x finer grid the error falls below 1e-4."""
+    cfg = SpindleConfig(waviness=WavinessConfig(enabled=True, lines=("outer_forward",)))
+    m = assemble_spindle(cfg)
+    speed = rpm_to_rad_s(7000.0)
+    from hdd_spindle_sim.model.bearings import waviness_force, waviness_lines
+
+    line = waviness_lines(m, speed)[0][0]
+    w = 2 * np.pi * line.frequency_hz
+    sub = 16
+    t = np.arange(1, int(1.5 * FS) + 1) / FS
+    t_fine = np.arange(1, len(t) * sub + 1) / (FS * sub)
+    stepper = ExactStepper(m, np.eye(m.n_dof), FS)
+    stepper.set_speed(speed)
+    stepper._u_last = waviness_force(m, speed, [0.0])[0]
+    coarse = stepper.step(waviness_force(m, speed, t_fine), substeps=sub)
+    c, _ = m.point_vector(3, 0.047, 0.0)
+    y = coarse[:, : m.n_dof] @ c
+    # complex amplitude of the force: F(t) = Re[F_hat e^{i w t}] from two samples a quarter period apart
+    f_hat = waviness_force(m, speed, [0.0])[0] - 1j * waviness_force(m, speed, [0.25 / line.frequency_hz])[0]
+    z = np.linalg.solve(m.K(speed) - w**2 * m.M + 1j * w * (m.G(speed) + m.D), f_hat)
+    harmonic = np.real((c @ z) * np.exp(1j * w * t))
+    tail = t > 1.0
+    assert np.max(np.abs(y[tail] - harmonic[tail])) < 1e-4 * np.max(np.abs(harmonic))
