@@ -22,8 +22,8 @@ setup(
     python_requires=">=3.10",
     install_requires=["numpy>=1.24", "scipy>=1.10", "PyYAML>=6", "matplotlib>=3.6"],
     extras_require={
-        "io": ["mcap>=1.2", "mcap-ros2-support>=0.5", "rerun-sdk>=0.41"],
-        "test": ["pytest>=7", "hypothesis>=6", "rosbags>=0.10"],
+        "io": ["mcap>=1.2", "mcap-ros2-support>=0.5", "rerun-sdk>=0.41", "tqdm>=4", "pyuff>=2.4"],
+        "test": ["pytest>=7", "hypothesis>=6", "rosbags>=0.10", "pyuff>=2.4", "pyFRF>=1.5"],
     },
     entry_points={
         "console_scripts": ["hdd-spindle-rig = hdd_spindle_sim.cli:main"]
