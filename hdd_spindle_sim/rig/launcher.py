@@ -61,6 +61,7 @@ def _params(config_path: str, overrides: Sequence[str], out: Path, stall_timeout
     params = {
         "/**": {"ros__parameters": common},
         "spindle_sim": {"ros__parameters": {"use_sim_time": False, "stats_file": stats["simulation"],
+                                            "wait_for_command": True,
                                             "ack_topics": ["/analyzer/ldv_ack", "/recorder/ldv_ack"]}},
         "sweep": {"ros__parameters": {"stats_file": stats["sweep"], "status_file": str(out / "logs" / "status.json"),
                                       "stall_timeout_s": float(stall_timeout_s)}},

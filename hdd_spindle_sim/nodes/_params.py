@@ -1,0 +1,103 @@
+"""Parameter declarations -> configs, validation callbacks and busy-time statistics of the nodes.
+
+Every node reads the rig config from ``config_file`` (read-only) plus ``overrides`` (read-only,
+``section.key=value`` strings as the CLI's ``--set``), so all nodes of a run share one
+:class:`~hdd_spindle_sim.config.SpindleConfig`. Validation errors are the one-line ConfigError text,
+reused as ``SetParametersResult.reason``.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from contextlib import contextmanager
+from typing import Any, Callable, Iterator
+
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType,
+                                SetParametersResult)
+
+from rclpy.clock import Clock, ClockType
+
+from ..config import SpindleConfig, load_config
+from ..errors import ConfigError
+
+WALL = Clock(clock_type=ClockType.STEADY_TIME)   # timers that must run while sim time stands still
+Check = Callable[[Any], None]   # raises ConfigError for a bad value
+
+
+def declare(node, name: str, default: Any, description: str, *, low: float | None = None,
+            high: float | None = None, read_only: bool = False) -> Any:
+    """Declare ``name`` with a descriptor (and range) and return its value."""
+    kwargs: dict[str, Any] = {"description": description, "read_only": read_only}
+    if isinstance(default, bool):
+        pass
+    elif isinstance(default, int) and low is not None:
+        kwargs["integer_range"] = [IntegerRange(from_value=int(low), to_value=int(high), step=1)]
+    elif isinstance(default, float) and low is not None:
+        kwargs["floating_point_range"] = [FloatingPointRange(from_value=float(low), to_value=float(high))]
+    elif isinstance(default, list):   # string arrays; [""] so rclpy infers the type (no empty arrays)
+        kwargs["type"] = ParameterType.PARAMETER_STRING_ARRAY
+        default = list(default) or [""]
+    value = node.declare_parameter(name, default, ParameterDescriptor(**kwargs)).value
+    return [v for v in value if v] if isinstance(default, list) else value
+
+
+def declare_config(node) -> SpindleConfig:
+    """Declare ``config_file`` and ``overrides`` (both read-only) and load the config they name."""
+    path = declare(node, "config_file", "", "rig config YAML (config/paper_example1.yaml)", read_only=True)
+    overrides = declare(node, "overrides", [], "section.key=value overrides of the config", read_only=True)
+    if not path:
+        raise ConfigError("config_file='': must name a rig config YAML file")
+    return load_config(path, overrides)
+
+
+def on_set_checks(node, checks: dict[str, Check], apply: Callable[[str, Any], None] | None = None) -> None:
+    """Validate live parameter changes with ``checks`` (ConfigError text -> reason), then ``apply``."""
+
+    def callback(params) -> SetParametersResult:
+        for p in params:
+            check = checks.get(p.name)
+            if check is None:
+                continue
+            try:
+                check(p.value)
+            except ConfigError as err:
+                node.get_logger().error(f"refused: {err}")
+                return SetParametersResult(successful=False, reason=str(err))
+        if apply is not None:
+            for p in params:
+                apply(p.name, p.value)
+        return SetParametersResult(successful=True)
+
+    node.add_on_set_parameters_callback(callback)
+
+
+class BusyClock:
+    """Wall seconds a node spends in its own work, by category (``with busy("analysis"): ...``)."""
+
+    def __init__(self) -> None:
+        self.start = time.perf_counter()
+        self.busy_s: dict[str, float] = {}
+        self.counts: dict[str, int] = {}
+
+    @contextmanager
+    def __call__(self, category: str) -> Iterator[None]:
+        t = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.busy_s[category] = self.busy_s.get(category, 0.0) + time.perf_counter() - t
+            self.counts[category] = self.counts.get(category, 0) + 1
+
+    def write(self, path: str, **extra: Any) -> None:
+        """Write ``{"wall_s", "busy_s", "counts", **extra}`` as JSON to ``path`` (nothing if empty)."""
+        if path:
+            data = {"wall_s": time.perf_counter() - self.start, "busy_s": self.busy_s, "counts": self.counts,
+                    **extra}
+            with open(path, "w", encoding="utf-8") as f:
+                json.dump(data, f, indent=1)
+
+
+def declare_stats_file(node) -> str:
+    """Declare ``stats_file`` (read-only): where the node writes its busy times at exit ('' = nowhere)."""
+    return declare(node, "stats_file", "", "JSON file for this node's busy-time statistics", read_only=True)

@@ -1,0 +1,56 @@
+"""QoS profiles and the topic table of the rig graph (/work/shared/design/ROS.md, node conventions).
+
+Sample blocks: reliable, volatile, keep-last ``SAMPLE_DEPTH`` (the simulator is paced by the
+subscribers' acknowledgements, so the depth is never reached). Commands and latched state:
+reliable + transient_local, depth 1, on both sides -- except /spindle/state and /sweep/status,
+which the analysis needs complete: transient_local with depth ``SAMPLE_DEPTH`` (``STATE``).
+"""
+
+from __future__ import annotations
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from ..io.bag import Qos
+
+SAMPLE_DEPTH = 64
+SAMPLES = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=SAMPLE_DEPTH,
+                     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# /spindle/state and /sweep/status: latched, but deep enough that the analysis and the recorder see
+# every message (a depth-1 writer drops unacknowledged samples). Compatible with depth-1 readers.
+STATE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=SAMPLE_DEPTH,
+                   reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+EVENTS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=SAMPLE_DEPTH,
+                    reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+ACKS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+# topic -> (type name, QoS); what the recorder records
+TOPICS: dict[str, tuple[str, QoSProfile]] = {
+    "/ldv": ("hdd_spindle_sim/msg/LdvBlock", SAMPLES),
+    "/hammer/force": ("hdd_spindle_sim/msg/ForceBlock", SAMPLES),
+    "/spindle/state": ("hdd_spindle_sim/msg/SpindleState", STATE),
+    "/bearing/lines": ("hdd_spindle_sim/msg/BearingLines", LATCHED),
+    "/spindle/speed_command": ("hdd_spindle_sim/msg/SpeedCommand", LATCHED),
+    "/hammer/impact_command": ("hdd_spindle_sim/msg/ImpactCommand", LATCHED),
+    "/sweep/status": ("hdd_spindle_sim/msg/SweepStatus", STATE),
+    "/frf": ("hdd_spindle_sim/msg/Frf", EVENTS),
+    "/clock": ("rosgraph_msgs/msg/Clock", EVENTS),
+}
+# the simulator waits for these acknowledgements (last LDV sample index + 1 consumed)
+ACK_TOPICS = {"analyzer": "/analyzer/ldv_ack", "recorder": "/recorder/ldv_ack"}
+
+
+def bag_qos(profile: QoSProfile) -> Qos:
+    """The rosbag2 ``offered_qos_profiles`` entry of ``profile``."""
+    return Qos(reliability="reliable" if profile.reliability == ReliabilityPolicy.RELIABLE else "best_effort",
+               durability="transient_local" if profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+               else "volatile", depth=profile.depth)
+
+
+def message_class(type_name: str):
+    """Import the message class of ``pkg/msg/Type``."""
+    import importlib
+
+    pkg, _, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{pkg}.msg"), name)

@@ -1,0 +1,109 @@
+"""analyzer: the streaming spin-up analysis (SpinupAnalyzer) on the live topics -> one /frf per step.
+
+Feeds /ldv, /hammer/force, /spindle/state and /sweep/status into the very
+:class:`~hdd_spindle_sim.analysis.spinup.SpinupAnalyzer` that :func:`~hdd_spindle_sim.analysis.replay.analyze_bag`
+runs offline, and acknowledges consumed LDV samples on /analyzer/ldv_ack (the simulator's pacing).
+"""
+
+from __future__ import annotations
+
+import array
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from std_msgs.msg import UInt64
+
+from hdd_spindle_sim.msg import Frf, ForceBlock, LdvBlock, SpindleState, SweepStatus
+
+from ..analysis.frf_estimate import ESTIMATORS
+from ..analysis.spinup import SpinupAnalyzer, StepFrf, default_trigger_level_n
+from ..errors import ConfigError
+from ._params import WALL, BusyClock, declare, declare_config, declare_stats_file, on_set_checks
+from ._qos import ACK_TOPICS, ACKS, EVENTS, SAMPLES, STATE
+from .simulation import _stamp
+
+
+def _check_estimator(value: str) -> None:
+    if value not in ESTIMATORS:
+        raise ConfigError(f"estimator={value!r}: must be one of {', '.join(ESTIMATORS)}")
+
+
+class AnalyzerNode(Node):
+    def __init__(self) -> None:
+        super().__init__("analyzer")
+        self.config = declare_config(self)
+        estimator = declare(self, "estimator", "H1", "FRF estimator: H1, H2 or Hv", read_only=True)
+        level = declare(self, "trigger_level_n", default_trigger_level_n(self.config),
+                        "force trigger level [N]", low=1e-9, high=1e4, read_only=True)
+        self.stats_file = declare_stats_file(self)
+        on_set_checks(self, {"estimator": _check_estimator})
+        _check_estimator(estimator)
+        self.analysis = SpinupAnalyzer.from_config(self.config, estimator=estimator, trigger_level_n=level)
+        self.busy = BusyClock()
+        self.n_frfs = 0
+        self._ends = {"ldv": 0, "force": 0}
+        self.pub_frf = self.create_publisher(Frf, "/frf", EVENTS)
+        self.pub_ack = self.create_publisher(UInt64, ACK_TOPICS["analyzer"], ACKS)
+        self.sub_ldv = self.create_subscription(LdvBlock, "/ldv", lambda m: self.on_block("ldv", m), SAMPLES)
+        self.create_subscription(ForceBlock, "/hammer/force", lambda m: self.on_block("force", m), SAMPLES)
+        self.create_subscription(SpindleState, "/spindle/state", lambda m: self.feed("state", m), STATE)
+        self.create_subscription(SweepStatus, "/sweep/status", lambda m: self.feed("status", m), STATE)
+        self.create_timer(0.1, self.ack, clock=WALL)
+
+    def ack(self) -> None:
+        if self.sub_ldv.get_publisher_count() > 0:
+            self.pub_ack.publish(UInt64(data=min(self._ends.values())))
+
+    def on_block(self, kind: str, msg) -> None:
+        self.feed(kind, msg)
+        end = msg.first_sample_index + len(msg.force_n if kind == "force" else msg.displacement_m)
+        self._ends[kind] = max(self._ends[kind], end)
+        self.ack()
+
+    def feed(self, kind: str, msg) -> None:
+        with self.busy("analysis"):
+            frfs = self.analysis.feed(kind, msg)
+        for frf in frfs:
+            self.publish_frf(frf)
+
+    def publish_frf(self, step: StepFrf) -> None:
+        est = step.estimate
+        h = est.H[0, 0]
+        f = est.frequency_hz
+        msg = _stamp(Frf(), step.trigger_time_s)
+        msg.speed_rad_s, msg.step_index, msg.n_averages = step.speed_rad_s, step.step_index, est.n_averages
+        msg.frequency_hz = array.array("d", f.tobytes())
+        msg.response_real_m_per_n = array.array("d", h.real.copy().tobytes())
+        msg.response_imag_m_per_n = array.array("d", h.imag.copy().tobytes())
+        msg.coherence = array.array("d", est.coherence[0, 0].tobytes())
+        top = self.config.stack.n_disks - 1
+        msg.input_disk_index = msg.output_disk_index = top
+        msg.estimator, msg.response_quantity = est.estimator, est.frf_quantity
+        msg.frequency_resolution_hz = float(f[1] - f[0]) if f.size > 1 else 0.0
+        self.pub_frf.publish(msg)
+        self.n_frfs += 1
+        self.get_logger().info(f"FRF step {step.step_index}: {step.speed_rad_s:.1f} rad/s, "
+                               f"{est.n_averages} averages, {step.n_rejected} rejected")
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = AnalyzerNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ConfigError as err:
+        print(f"analyzer: error: {err}", flush=True)
+        raise SystemExit(2)
+    finally:
+        if node is not None:
+            node.busy.write(node.stats_file, n_frfs=node.n_frfs, n_triggers=node.analysis.n_triggers)
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

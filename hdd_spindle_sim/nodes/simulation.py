@@ -1,0 +1,199 @@
+"""spindle_sim: the virtual rig (SpindleSimulator) publishing LDV, force, state, bearing lines and /clock.
+
+Each loop iteration advances one LDV block and publishes it; the loop is paced so the simulator is at
+most ``max_blocks_ahead`` blocks ahead of every acknowledging subscriber (``ack_topics``: the last
+LDV sample index + 1 each has consumed; nothing is published before each has acknowledged once), and
+with ``real_time`` also by the wall clock. Bad commands are refused with the ConfigError text.
+"""
+
+from __future__ import annotations
+
+import array
+import dataclasses
+import time
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import UInt64
+
+from hdd_spindle_sim.msg import BearingLines, ForceBlock, LdvBlock, SpindleState
+from hdd_spindle_sim.srv import TriggerImpact
+
+from ..errors import ConfigError
+from ..model.bearings import defect_frequencies
+from ..rig.simulator import SpindleSimulator
+from ._params import BusyClock, declare, declare_config, declare_stats_file, on_set_checks
+from ._qos import ACKS, EVENTS, LATCHED, SAMPLES, STATE
+
+NS = 1_000_000_000
+
+
+def _floats(x) -> array.array:
+    out = array.array("d")
+    out.frombytes(x.astype("float64").tobytes())
+    return out
+
+
+def _stamp(msg, t_s: float):
+    ns = int(round(t_s * NS))
+    msg.header.stamp.sec, msg.header.stamp.nanosec = ns // NS, ns % NS
+    msg.header.frame_id = "rig"
+    return msg
+
+
+class SimulationNode(Node):
+    def __init__(self) -> None:
+        super().__init__("spindle_sim")
+        config = declare_config(self)
+        vib = config.vibrometer
+        self.real_time = declare(self, "real_time", False, "pace the simulation by the wall clock")
+        noise = declare(self, "noise_floor_m", vib.noise_floor_m, "rms LDV noise [m]", low=0.0, high=1e-3)
+        waviness = declare(self, "waviness_on", config.waviness.enabled, "bearing waviness excitation on")
+        self.publish_clock = declare(self, "publish_clock", True, "publish /clock (sim time)", read_only=True)
+        rate = declare(self, "sample_rate_hz", vib.sample_rate_hz, "LDV sample rate [Hz] (start-up only; "
+                       "0 reaches the check)", low=0.0, high=1e6)
+        self.max_ahead = declare(self, "max_blocks_ahead", 8, "blocks the simulator may run ahead of "
+                                 "the acknowledging subscribers", low=1, high=10000, read_only=True)
+        self.waiting = declare(self, "wait_for_command", False, "hold sim time at 0 until the first speed "
+                               "command arrives", read_only=True)
+        ack_topics = declare(self, "ack_topics", [], "acknowledgement topics to wait for", read_only=True)
+        self.stats_file = declare_stats_file(self)
+        config = config.replace(vibrometer=dataclasses.replace(vib, sample_rate_hz=rate, noise_floor_m=noise),
+                                waviness=dataclasses.replace(config.waviness, enabled=waviness))
+        self.sim = SpindleSimulator(config)
+        self.busy = BusyClock()
+        self.last_error = ""
+        self._seen_impacts: set[int] = set()
+        self._lines_speed: float | None = None
+        self._acks: dict[str, int | None] = {t: None for t in ack_topics if t}
+        self._t_start = time.monotonic()
+        self.pub_ldv = self.create_publisher(LdvBlock, "/ldv", SAMPLES)
+        self.pub_force = self.create_publisher(ForceBlock, "/hammer/force", SAMPLES)
+        self.pub_state = self.create_publisher(SpindleState, "/spindle/state", STATE)
+        self.pub_lines = self.create_publisher(BearingLines, "/bearing/lines", LATCHED)
+        self.pub_clock = self.create_publisher(Clock, "/clock", EVENTS)
+        from hdd_spindle_sim.msg import ImpactCommand, SpeedCommand
+        self.create_subscription(SpeedCommand, "/spindle/speed_command", self.on_speed, LATCHED)
+        self.create_subscription(ImpactCommand, "/hammer/impact_command", self.on_impact, LATCHED)
+        for topic in self._acks:
+            self.create_subscription(UInt64, topic, lambda m, t=topic: self._acks.__setitem__(t, m.data), ACKS)
+        self.create_service(TriggerImpact, "/hammer/trigger_impact", self.on_trigger)
+        on_set_checks(self, {"sample_rate_hz": self._check_rate, "noise_floor_m": self._check_noise}, self._apply)
+
+    # -- parameters and commands -----------------------------------------------------------------
+    def _check_rate(self, value: float) -> None:
+        dataclasses.replace(self.sim.config.vibrometer, sample_rate_hz=value)
+        if value != self.sim.sample_rate_hz:
+            raise ConfigError(f"sample_rate_hz={value:g}: read at start-up only (now {self.sim.sample_rate_hz:g})")
+
+    def _check_noise(self, value: float) -> None:
+        dataclasses.replace(self.sim.config.vibrometer, noise_floor_m=value)
+
+    def _apply(self, name: str, value) -> None:
+        cfg = self.sim.config
+        if name == "noise_floor_m":
+            self.sim.config = cfg.replace(vibrometer=dataclasses.replace(cfg.vibrometer, noise_floor_m=value))
+        elif name == "waviness_on":
+            self.sim.waviness_on = bool(value)
+        elif name == "real_time":
+            self.real_time, self._t_start = bool(value), time.monotonic() - self.sim.time_s
+
+    def _refuse(self, err: Exception) -> str:
+        self.last_error = str(err)
+        self.get_logger().error(f"refused: {err}")
+        return self.last_error
+
+    def on_speed(self, msg) -> None:
+        self.waiting = False
+        try:
+            self.sim.command_speed(msg.target_speed_rad_s, msg.ramp_rate_rad_s2 or None)
+        except ConfigError as err:
+            self._refuse(err)
+
+    def on_impact(self, msg) -> None:
+        if msg.impact_id in self._seen_impacts:
+            return
+        self._seen_impacts.add(msg.impact_id)
+        try:
+            self.sim.trigger_impact(msg.peak_force_n or None, msg.duration_s or None)
+        except ConfigError as err:
+            self._refuse(err)
+
+    def on_trigger(self, request, response):
+        try:
+            response.impact_id = self.sim.trigger_impact(request.peak_force_n or None, request.duration_s or None)
+            response.accepted = True
+        except ConfigError as err:
+            response.accepted, response.message = False, self._refuse(err)
+        return response
+
+    # -- the loop --------------------------------------------------------------------------------
+    def ready(self) -> bool:
+        if self.waiting:
+            return False
+        if self.real_time and self.sim.time_s > time.monotonic() - self._t_start:
+            return False
+        limit = self.sim.sample_index - self.max_ahead * self.sim.config.vibrometer.block_size
+        return all(ack is not None and ack >= limit for ack in self._acks.values())
+
+    def step(self) -> None:
+        sim, vib = self.sim, self.sim.config.vibrometer
+        with self.busy("simulation"):
+            block = sim.advance()
+        with self.busy("transport"):
+            ldv = _stamp(LdvBlock(), block.t0_s)
+            ldv.first_sample_index, ldv.sample_rate_hz = block.first_sample_index, block.sample_rate_hz
+            ldv.spot_radius_m = vib.radius_m or sim.config.disk.outer_radius_m
+            ldv.spot_angle_rad, ldv.disk_index = vib.angle_rad, sim.config.stack.n_disks - 1
+            ldv.displacement_m, ldv.velocity_m_s = _floats(block.displacement_m), _floats(block.velocity_m_s)
+            ldv.n_samples, ldv.noise_floor_m = block.n_samples, vib.noise_floor_m
+            self.pub_ldv.publish(ldv)
+            force = _stamp(ForceBlock(), block.t0_s)
+            force.first_sample_index, force.sample_rate_hz = block.first_sample_index, block.sample_rate_hz
+            force.point_radius_m = sim.config.hammer.radius_m or sim.config.disk.outer_radius_m
+            force.point_angle_rad, force.disk_index = sim.config.hammer.angle_rad, ldv.disk_index
+            force.force_n, force.n_impacts_started = _floats(block.force_n), block.n_impacts_started
+            self.pub_force.publish(force)
+            self.pub_state.publish(_stamp(SpindleState(speed_rad_s=sim.speed_rad_s, target_speed_rad_s=sim.target_speed_rad_s,
+                                                       spin_angle_rad=sim.spin_angle_rad, settled=sim.settled,
+                                                       waviness_on=sim.waviness_on), sim.time_s))
+            if sim.speed_rad_s != self._lines_speed:
+                self._lines_speed = sim.speed_rad_s
+                lines = defect_frequencies(sim.config.bearings, sim.speed_rad_s).lines()
+                self.pub_lines.publish(_stamp(BearingLines(
+                    speed_rad_s=sim.speed_rad_s, n_lines=len(lines), frequency_hz=[ln.frequency_hz for ln in lines],
+                    direction=[int(ln.direction) for ln in lines], names=[ln.name for ln in lines]), sim.time_s))
+            if self.publish_clock:
+                clock = Clock()
+                ns = int(round(sim.time_s * NS))
+                clock.clock.sec, clock.clock.nanosec = ns // NS, ns % NS
+                self.pub_clock.publish(clock)
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = SimulationNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.0 if node.ready() else 0.002)
+            if node.ready():
+                node.step()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ConfigError as err:
+        print(f"spindle_sim: error: {err}", flush=True)
+        raise SystemExit(2)
+    finally:
+        if node is not None:
+            node.busy.write(node.stats_file, sim_time_s=node.sim.time_s, n_blocks=node.busy.counts.get("simulation", 0))
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,159 @@
+"""sweep: step the spindle speed through the sweep, fire the hammer at each step, report progress.
+
+Time is sim time: the stamps of /spindle/state (the simulator's clock). Per step: command the speed,
+wait for a settled state plus ``settle_time_s``, fire ``impacts_per_step`` impacts, each one a full
+``record_length_s`` after the previous impact actually started (seen as ``n_impacts_started`` rising
+on /hammer/force), then the next step; at the end publish "done". No state for ``stall_timeout_s``
+wall seconds: "failed".
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from hdd_spindle_sim.msg import ForceBlock, ImpactCommand, SpeedCommand, SpindleState, SweepStatus
+from hdd_spindle_sim.srv import RunSweep
+
+from ..analysis.spinup import stamp_ns
+from ..config import SweepConfig
+from ..errors import ConfigError
+from ._params import WALL, BusyClock, declare, declare_config, declare_stats_file, on_set_checks
+from ._qos import LATCHED, SAMPLES, STATE
+from .simulation import _stamp
+
+
+class SweepNode(Node):
+    def __init__(self) -> None:
+        super().__init__("sweep")
+        self.config = declare_config(self)
+        sw = self.config.sweep
+        self.autostart = declare(self, "autostart", True, "start the configured sweep at once", read_only=True)
+        self.stall_timeout_s = declare(self, "stall_timeout_s", 10.0, "wall seconds without a spindle "
+                                       "state before the sweep fails", low=0.1, high=3600.0)
+        self.stats_file = declare_stats_file(self)
+        self.status_file = declare(self, "status_file", "", "JSON file mirroring /sweep/status (for a "
+                                   "launcher without ROS; '' = none)", read_only=True)
+        on_set_checks(self, {}, lambda name, v: setattr(self, name, v) if name == "stall_timeout_s" else None)
+        self.busy = BusyClock()
+        self.pub_speed = self.create_publisher(SpeedCommand, "/spindle/speed_command", LATCHED)
+        self.pub_impact = self.create_publisher(ImpactCommand, "/hammer/impact_command", LATCHED)
+        self.pub_status = self.create_publisher(SweepStatus, "/sweep/status", STATE)
+        self.create_subscription(SpindleState, "/spindle/state", self.on_state, STATE)
+        self.create_subscription(ForceBlock, "/hammer/force", self.on_force, SAMPLES)
+        self.create_service(RunSweep, "/sweep/run", self.on_run)
+        self.create_timer(0.5, self.check_stall, clock=WALL)
+        self.speeds: list[float] = sw.speeds_rad_s() if self.autostart else []
+        self.impacts_per_step = sw.impacts_per_step
+        self.phase, self.step, self.impacts, self.t_mark = ("pending" if self.autostart else "idle"), 0, 0, 0.0
+        self.n_started, self.impact_id, self.t_impact = 0, 0, None
+        self.t_now, self.last_state_wall = 0.0, time.monotonic()
+
+    def on_run(self, request, response):
+        if self.phase not in ("idle", "done", "failed"):
+            response.accepted, response.message = False, f"sweep state={self.phase!r}: a sweep is running"
+            return response
+        try:
+            sw = SweepConfig(start_speed_rad_s=request.start_speed_rad_s, stop_speed_rad_s=request.stop_speed_rad_s,
+                             step_speed_rad_s=request.step_speed_rad_s, max_speed_rad_s=self.config.sweep.max_speed_rad_s,
+                             impacts_per_step=max(1, request.impacts_per_step))
+            self.speeds = sw.speeds_rad_s()
+        except ConfigError as err:
+            response.accepted, response.message = False, str(err)
+            return response
+        self.impacts_per_step, self.phase = sw.impacts_per_step, "pending"
+        response.accepted, response.n_steps = True, len(self.speeds)
+        return response
+
+    def publish_status(self, state: str, message: str = "") -> None:
+        n = len(self.speeds)
+        done = 1.0 if state == "done" else (self.step + self.impacts / self.impacts_per_step) / max(n, 1)
+        msg = SweepStatus(step_index=self.step, n_steps=n, target_speed_rad_s=self.speeds[self.step] if n else 0.0,
+                          impacts_done=self.impacts, impacts_per_step=self.impacts_per_step, state=state,
+                          message=message, progress=min(done, 1.0))
+        self.pub_status.publish(_stamp(msg, self.t_now))
+        if self.status_file:
+            tmp = f"{self.status_file}.tmp"
+            with open(tmp, "w", encoding="utf-8") as f:
+                json.dump({"state": state, "step_index": self.step, "n_steps": n, "progress": msg.progress,
+                           "message": message, "sim_time_s": self.t_now}, f)
+            os.replace(tmp, self.status_file)
+
+    def on_force(self, msg) -> None:
+        if msg.n_impacts_started > self.n_started:
+            self.n_started = msg.n_impacts_started
+            self.t_impact = stamp_ns(msg) / 1e9
+
+    def start_step(self) -> None:
+        self.phase, self.impacts, self.t_impact = "ramping", 0, None
+        cmd = SpeedCommand(target_speed_rad_s=self.speeds[self.step],
+                           ramp_rate_rad_s2=self.config.sweep.ramp_rate_rad_s2)
+        self.pub_speed.publish(_stamp(cmd, self.t_now))
+        self.publish_status("ramping")
+
+    def fire(self) -> None:
+        self.phase, self.t_impact, self.impact_id = "impacting", None, self.impact_id + 1
+        self.publish_status("impacting")
+        hammer = self.config.hammer
+        self.pub_impact.publish(_stamp(ImpactCommand(peak_force_n=hammer.peak_force_n, duration_s=hammer.duration_s,
+                                                     impact_id=self.impact_id), self.t_now))
+
+    def on_state(self, msg) -> None:
+        with self.busy("sweep"):
+            self.t_now, self.last_state_wall = stamp_ns(msg) / 1e9, time.monotonic()
+            sw = self.config.sweep
+            if self.phase == "pending":
+                self.step = 0
+                self.start_step()
+            elif self.phase == "ramping" and msg.settled and msg.target_speed_rad_s == self.speeds[self.step]:
+                self.phase, self.t_mark = "settling", self.t_now
+                self.publish_status("settling")
+            elif self.phase == "settling" and self.t_now >= self.t_mark + sw.settle_time_s:
+                self.fire()
+            elif self.phase == "impacting" and self.t_impact is not None \
+                    and self.t_now >= self.t_impact + sw.record_length_s:
+                self.impacts += 1
+                if self.impacts < self.impacts_per_step:
+                    self.fire()
+                elif self.step + 1 < len(self.speeds):
+                    self.step += 1
+                    self.start_step()
+                else:
+                    self.phase = "done"
+                    self.publish_status("done", f"{len(self.speeds)} steps")
+
+    def check_stall(self) -> None:
+        if self.phase in ("idle", "done", "failed"):
+            return
+        if time.monotonic() - self.last_state_wall > self.stall_timeout_s:
+            self.phase = "failed"
+            self.publish_status("failed", f"step_index={self.step}: no /spindle/state for "
+                                f"stall_timeout_s={self.stall_timeout_s:g} s (simulation stalled or dead)")
+            self.get_logger().error("sweep failed: simulation stalled")
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = SweepNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ConfigError as err:
+        print(f"sweep: error: {err}", flush=True)
+        raise SystemExit(2)
+    finally:
+        if node is not None:
+            node.busy.write(node.stats_file, phase=node.phase)
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()
