@@ -1,0 +1,262 @@
+"""Safe operating window: spindle speeds at which no bearing defect line meets a mode it can excite.
+
+Yang & Chen (2002, Sec. 6.2) define the window as the speed range in which "the spindle system
+vibration modes will not interact with the ball-bearing defect frequencies" and read 6800-7600 rpm
+off their Fig. 9/10 (Example 2). Here the window is computed, not read:
+
+* **Lines**: the defect frequencies of eq. 22-28 (:func:`~hdd_spindle_sim.model.bearings.defect_frequencies`),
+  with harmonics ``k f``, ``k = 1..n_harmonics``; each is proportional to the speed.
+* **Excitable modes**: a bearing defect loads the spindle through the wavy bearing's contact force,
+  the generalised forces ``B = waviness_directions(model)`` (``F_x, F_y, F_z`` at the bearing; eq.
+  29-31). Mode ``k`` responds to a force ``f`` through its modal force ``w_k^H [0; M^-1 f]``
+  (``w_k`` the left eigenvector of the state matrix, ``w_k^H v_k = 1``). Its **excitability** is
+  the largest modal force a unit bearing force can produce, relative to the largest any unit force
+  can produce, with force size measured by ``f^T M^-1 f``::
+
+      e_k = || a_k B (B^T M^-1 B)^(-1/2) || / sqrt(a_k M a_k^H),    a_k = w_k[n:]^H M^-1      (1)
+
+  so ``0 <= e_k <= 1``, independent of the eigenvector scaling and of the damping. A mode is
+  excitable when ``e_k >= excitability_threshold``. For the paper's examples the balanced modes
+  and every ``n >= 2`` mode have ``e_k ~ 1e-15`` (they exert no force or moment on the hub), the
+  unbalanced (0,0)/(0,1) modes ``e_k ~ 1e-2`` and the rigid-body modes ``e_k ~ 0.7-1``: which
+  modes count is decided by the physics (MODEL.md), never by the label text.
+* **Interaction**: line ``i`` and excitable mode ``k`` interact at speed ``Omega`` when
+  ``|f_i(Omega) - f_k(Omega)| <= margin``, with ``margin = margin_hz`` or
+  ``margin_fraction * f_k``. The window is the set of grid speeds with no interaction (boundaries
+  refined by linear interpolation of the closest distance between grid points); a **crossing** is a
+  sign change of ``f_i - f_k`` along one mode's branch, located by linear interpolation.
+
+Reference: J.P. Yang, S.X. Chen, Computers & Structures 80 (2002) 1409-1418, Sec. 6.2, eq. 22-31.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+import scipy.linalg
+
+from hdd_spindle_sim.analysis.mode_tracking import eigenvalue_clusters, modal_projection
+from hdd_spindle_sim.errors import ConfigError
+from hdd_spindle_sim.model.bearings import defect_frequencies, waviness_directions
+from hdd_spindle_sim.model.spindle import SpindleModel
+from hdd_spindle_sim.units import rad_s_to_rpm
+
+__all__ = ["Excitability", "bearing_excitability", "Crossing", "SafeWindow", "safe_operating_window"]
+
+PAPER_LINES = ("outer_backward", "outer_forward", "ball_backward", "ball_forward")
+
+
+@dataclass(frozen=True, eq=False)
+class Excitability:
+    """Excitability (eq. 1 of the module notes) of each mode cluster at one speed.
+
+    ``frequency_hz``, ``damping_ratio``, ``labels`` describe the cluster's first mode; ``excitability``
+    is the root-sum-square over the cluster (clipped to 1), so it does not depend on the basis the
+    eigensolver picks inside a degenerate cluster.
+    """
+
+    speed_rad_s: float
+    frequency_hz: np.ndarray
+    damping_ratio: np.ndarray
+    labels: tuple[str, ...]
+    excitability: np.ndarray
+
+
+def bearing_excitability(model: SpindleModel, speed_rad_s: float, *, forces: npt.ArrayLike | None = None,
+                         max_frequency_hz: float | None = None) -> Excitability:
+    """Return how strongly the bearing forces (or ``forces``) can excite each mode (module notes, eq. 1).
+
+    Parameters
+    ----------
+    model : SpindleModel
+    speed_rad_s : float [rad/s]
+    forces : (n_dof, n_in) array_like, optional
+        Generalised force directions; default ``waviness_directions(model)``.
+    max_frequency_hz : float, optional
+
+    Returns
+    -------
+    Excitability
+    """
+    b = waviness_directions(model) if forces is None else np.asarray(forces, dtype=float).reshape(model.n_dof, -1)
+    proj = modal_projection(model, speed_rad_s, max_frequency_hz=max_frequency_hz)
+    md = proj.modes
+    m_inv = proj.m_inv
+    n = model.n_dof
+    a = proj.left[:, n:] @ m_inv                                    # (n_modes, n_dof): modal force per unit f
+    gram = b.T @ m_inv @ b
+    g_inv_half = np.real(scipy.linalg.sqrtm(np.linalg.pinv(gram)))
+    along_b = np.linalg.norm(a @ b @ g_inv_half, axis=1)
+    total = np.sqrt(np.maximum(np.real(np.einsum("ki,ij,kj->k", a, model.M, np.conj(a))), 1e-300))
+    e = along_b / total
+    clusters = eigenvalue_clusters(md.eigenvalues)
+    first = np.array([c[0] for c in clusters], dtype=np.int64)
+    e_c = np.array([min(1.0, float(np.sqrt(np.sum(e[c] ** 2)))) for c in clusters])
+    return Excitability(speed_rad_s=float(speed_rad_s), frequency_hz=md.frequency_hz[first],
+                        damping_ratio=md.damping_ratio[first], labels=tuple(md.labels[i] for i in first),
+                        excitability=e_c)
+
+
+@dataclass(frozen=True)
+class Crossing:
+    """A defect line meeting an excitable mode: speed [rpm], line, mode label, frequency [Hz] there."""
+
+    speed_rpm: float
+    line_name: str
+    mode_label: str
+    frequency_hz: float
+
+
+@dataclass(frozen=True, eq=False)
+class SafeWindow:
+    """Result of :func:`safe_operating_window`.
+
+    Attributes
+    ----------
+    safe_ranges_rpm : list of (float, float)
+        Maximal speed ranges ``(start, stop)`` [rpm] without interaction, ascending.
+    crossings : list of Crossing
+        Every crossing of a line with an excitable mode inside the speed grid, by speed.
+    speed_rad_s : (n_speeds,) ndarray [rad/s]
+        The speed grid.
+    clearance_hz : (n_speeds,) ndarray [Hz]
+        ``min_{i,k} (|f_i - f_k| - margin_k)`` at each grid speed; ``>= 0`` is safe.
+    excitable_labels : tuple of str
+        Labels of every mode found excitable somewhere on the grid (for reports).
+    margin_description : str
+        The margin used, e.g. ``"margin_hz=10"``.
+    """
+
+    safe_ranges_rpm: list[tuple[float, float]]
+    crossings: list[Crossing]
+    speed_rad_s: np.ndarray
+    clearance_hz: np.ndarray
+    excitable_labels: tuple[str, ...] = field(default=())
+    margin_description: str = ""
+
+    def widest_range_rpm(self) -> tuple[float, float] | None:
+        """The widest safe range, or None when there is none."""
+        if not self.safe_ranges_rpm:
+            return None
+        return max(self.safe_ranges_rpm, key=lambda r: r[1] - r[0])
+
+
+def _zero_crossing(x0: float, x1: float, g0: float, g1: float) -> float:
+    return x0 if g1 == g0 else x0 + (x1 - x0) * g0 / (g0 - g1)
+
+
+def _branches(exc: list[Excitability], threshold: float) -> dict[tuple[str, int], np.ndarray]:
+    """Frequencies ``(n_speeds,)`` of each excitable branch, keyed ``(label, rank within label)``; NaN gaps."""
+    n = len(exc)
+    out: dict[tuple[str, int], np.ndarray] = {}
+    for s, e in enumerate(exc):
+        rank: dict[str, int] = {}
+        for f, lab, ek in zip(e.frequency_hz, e.labels, e.excitability):
+            if ek < threshold:
+                continue
+            r = rank.get(lab, 0)
+            rank[lab] = r + 1
+            out.setdefault((lab, r), np.full(n, np.nan))[s] = f
+    return out
+
+
+def safe_operating_window(model: SpindleModel, speeds_rad_s: npt.ArrayLike, *,
+                          lines: tuple[str, ...] | None = PAPER_LINES, n_harmonics: int = 1,
+                          margin_hz: float | None = None, margin_fraction: float | None = None,
+                          excitability_threshold: float = 1e-6, forces: npt.ArrayLike | None = None,
+                          max_frequency_hz: float | None = None) -> SafeWindow:
+    """Find the speeds at which no bearing defect line interacts with a bearing-excitable mode.
+
+    Parameters
+    ----------
+    model : SpindleModel
+    speeds_rad_s : (n_speeds,) array_like [rad/s]
+        Ascending speed grid; the window is resolved to this grid (boundaries interpolated).
+    lines : tuple of str, optional
+        Defect line names of :meth:`~hdd_spindle_sim.model.bearings.DefectFrequencies.lines`;
+        default the paper's four.
+    n_harmonics : int, optional
+        Harmonics ``k f``, ``k = 1..n_harmonics``, of each line.
+    margin_hz : float, optional
+        Interaction band half width [Hz]. Exactly one of ``margin_hz`` and ``margin_fraction``.
+    margin_fraction : float, optional
+        Half width as a fraction of the mode frequency.
+    excitability_threshold : float, optional
+        Modes with excitability (module notes, eq. 1) below this are ignored.
+    forces : (n_dof, n_in) array_like, optional
+        Excitation directions; default the wavy bearing's ``waviness_directions(model)``.
+    max_frequency_hz : float, optional
+        Highest mode considered; default 1.5 times the highest line frequency on the grid.
+
+    Returns
+    -------
+    SafeWindow
+
+    Raises
+    ------
+    ConfigError
+        Both or neither margin, a negative margin, fewer than 2 or non-ascending speeds.
+    """
+    if (margin_hz is None) == (margin_fraction is None):
+        raise ConfigError(f"margin_hz={margin_hz!r}, margin_fraction={margin_fraction!r}: give exactly one")
+    margin_value = margin_hz if margin_hz is not None else margin_fraction
+    if not (np.isfinite(margin_value) and margin_value >= 0):
+        name = "margin_hz" if margin_hz is not None else "margin_fraction"
+        raise ConfigError(f"{name}={margin_value!r}: must be a finite number >= 0")
+    if int(n_harmonics) != n_harmonics or not 1 <= n_harmonics <= 10:
+        raise ConfigError(f"n_harmonics={n_harmonics!r}: must be an integer in [1, 10]")
+    if not (np.isfinite(excitability_threshold) and 0 < excitability_threshold <= 1):
+        raise ConfigError(f"excitability_threshold={excitability_threshold!r}: must be in (0, 1]")
+    speeds = np.atleast_1d(np.asarray(speeds_rad_s, dtype=float))
+    if len(speeds) < 2 or np.any(np.diff(speeds) <= 0):
+        raise ConfigError(f"speeds_rad_s: {len(speeds)} speeds; need >= 2, strictly ascending")
+    bearing = model.config.bearings
+    line_table = [defect_frequencies(bearing, float(s)).lines(lines, int(n_harmonics)) for s in speeds]
+    line_names = [ln.name for ln in line_table[0]]
+    f_lines = np.array([[ln.frequency_hz for ln in row] for row in line_table])      # (n_speeds, n_lines)
+    if max_frequency_hz is None:
+        max_frequency_hz = 1.5 * float(np.max(f_lines)) + (margin_hz or 0.0)
+    exc = [bearing_excitability(model, float(s), forces=forces, max_frequency_hz=max_frequency_hz) for s in speeds]
+    branches = _branches(exc, excitability_threshold)
+    rpm = np.asarray(rad_s_to_rpm(speeds))
+    clearance = np.full(len(speeds), np.inf)
+    crossings: list[Crossing] = []
+    for (label, _), f_mode in branches.items():
+        margin = np.full(len(speeds), margin_hz) if margin_hz is not None else margin_fraction * f_mode
+        for i, name in enumerate(line_names):
+            diff = f_lines[:, i] - f_mode
+            clearance = np.fmin(clearance, np.abs(diff) - margin)
+            for s in range(len(speeds) - 1):
+                d0, d1 = diff[s], diff[s + 1]
+                if np.isfinite(d0) and np.isfinite(d1) and (d0 == 0 or d0 * d1 < 0):
+                    x = _zero_crossing(rpm[s], rpm[s + 1], d0, d1)
+                    fx = f_mode[s] + (f_mode[s + 1] - f_mode[s]) * (x - rpm[s]) / (rpm[s + 1] - rpm[s])
+                    crossings.append(Crossing(speed_rpm=float(x), line_name=name, mode_label=label,
+                                              frequency_hz=float(fx)))
+    crossings.sort(key=lambda c: c.speed_rpm)
+    safe = clearance >= 0
+    ranges: list[tuple[float, float]] = []
+    s = 0
+    while s < len(speeds):
+        if not safe[s]:
+            s += 1
+            continue
+        e = s
+        while e + 1 < len(speeds) and safe[e + 1]:
+            e += 1
+        start = rpm[s] if s == 0 else _zero_crossing(rpm[s - 1], rpm[s], clearance[s - 1], clearance[s])
+        stop = rpm[e] if e == len(speeds) - 1 else _zero_crossing(rpm[e], rpm[e + 1], clearance[e], clearance[e + 1])
+        ranges.append((float(start), float(stop)))
+        s = e + 1
+    # a crossing between two safe grid points (grid coarser than the margin band) still breaks a range
+    for c in crossings:
+        for k, (a, b) in enumerate(ranges):
+            if a < c.speed_rpm < b:
+                ranges[k:k + 1] = [(a, c.speed_rpm), (c.speed_rpm, b)]
+                break
+    labels = tuple(sorted({lab for lab, _ in branches}))
+    desc = f"margin_hz={margin_hz:g}" if margin_hz is not None else f"margin_fraction={margin_fraction:g}"
+    return SafeWindow(safe_ranges_rpm=ranges, crossings=crossings, speed_rad_s=speeds, clearance_hz=clearance,
+                      excitable_labels=labels, margin_description=desc)

@@ -1,0 +1,250 @@
+"""FRF export: Universal File Format dataset 58 (via pyuff) and CSV.
+
+UFF 58 ("function at nodal DOF") is what modal-analysis packages read. Each FRF is written as:
+
+* record 6: function type 4 (frequency response function), or 6 (coherence) for the coherence;
+  response node/direction (the vibrometer spot, ``+Z`` = 3: axial) and reference node/direction
+  (the hammer point, ``+Z`` = 3); response entity ``"LDV"``, reference entity ``"HAMMER"``;
+* record 7: complex single precision ordinate (type 5), even abscissa spacing;
+* record 8: abscissa specific data type 18 (frequency), units label ``Hz``;
+* record 9/10: ordinate numerator 8 (displacement, ``m``; 11 velocity ``m/s``, 12 acceleration
+  ``m/s^2``) over the denominator 13 (excitation force, ``N``), length/force unit exponents 1 and 1:
+  the ordinate is in m/N (SI, no scaling);
+* R7 F6 / record 11: the z-axis value is the spindle speed [rpm] (units label ``rpm``), so a
+  spin-up waterfall is one file with one dataset per speed.
+
+CSV has one row per frequency line and the header
+``frequency_hz,real,imag,magnitude,phase_deg,coherence`` (``real``/``imag``/``magnitude`` in the
+FRF's unit, m/N for a receptance).
+
+pyuff is imported only when a UFF function is called (``pip install pyuff``).
+Reference for the format: the I-DEAS Universal File Format, dataset 58 (Structural Dynamics Research
+Corporation; as documented by pyuff, ``pyuff.datasets.dataset_58``).
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable
+
+import numpy as np
+import numpy.typing as npt
+
+from hdd_spindle_sim.errors import ConfigError
+
+__all__ = ["UffFunction", "write_frf_uff", "write_waterfall_uff", "read_uff_functions", "write_frf_csv",
+           "CSV_COLUMNS", "FUNCTION_TYPE_FRF", "FUNCTION_TYPE_COHERENCE", "DIRECTION_Z"]
+
+FUNCTION_TYPE_FRF = 4
+FUNCTION_TYPE_COHERENCE = 6
+DIRECTION_Z = 3
+CSV_COLUMNS = ("frequency_hz", "real", "imag", "magnitude", "phase_deg", "coherence")
+_SPEC_FREQUENCY, _SPEC_FORCE, _SPEC_UNKNOWN = 18, 13, 0
+_NUMERATOR = {"displacement": (8, "m"), "velocity": (11, "m/s"), "acceleration": (12, "m/s^2")}
+
+
+@dataclass(frozen=True, eq=False)
+class UffFunction:
+    """One UFF 58 function read back: what :func:`read_uff_functions` returns."""
+
+    function_type: int
+    frequency_hz: np.ndarray
+    values: np.ndarray
+    response_node: int
+    response_direction: int
+    reference_node: int
+    reference_direction: int
+    speed_rpm: float
+    ordinate_unit: str
+    abscissa_unit: str
+    description: str
+
+
+def _pyuff():
+    try:
+        import pyuff
+    except ImportError as exc:  # pragma: no cover - exercised only without pyuff
+        raise ImportError("UFF export needs pyuff: pip install pyuff") from exc
+    return pyuff
+
+
+def _check_frf(frequency_hz: npt.ArrayLike, H: npt.ArrayLike, coherence: npt.ArrayLike | None):
+    f = np.asarray(frequency_hz, dtype=float)
+    h = np.asarray(H, dtype=complex).reshape(-1)
+    if f.ndim != 1 or f.size < 2:
+        raise ConfigError(f"frequency_hz.shape={f.shape}: must be (n_freq,) with n_freq >= 2")
+    if h.shape != f.shape:
+        raise ConfigError(f"H.shape={np.shape(H)}: must hold n_freq={f.size} values")
+    c = None
+    if coherence is not None:
+        c = np.asarray(coherence, dtype=float).reshape(-1)
+        if c.shape != f.shape:
+            raise ConfigError(f"coherence.shape={np.shape(coherence)}: must hold n_freq={f.size} values")
+    return f, h, c
+
+
+def _atomic_target(path: str | Path) -> tuple[Path, str]:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    os.unlink(tmp)  # pyuff refuses to "overwrite" nothing; it creates the file itself
+    return path, tmp
+
+
+def _datasets(f, h, c, *, speed_rpm, response_node, response_direction, reference_node, reference_direction,
+              frf_quantity, description, binary):
+    pyuff = _pyuff()
+    if frf_quantity not in _NUMERATOR:
+        raise ConfigError(f"frf_quantity={frf_quantity!r}: must be one of {', '.join(map(repr, _NUMERATOR))}")
+    num_type, num_unit = _NUMERATOR[frf_quantity]
+    common = dict(binary=int(bool(binary)), id1=description[:80] or "hdd_spindle_sim FRF",
+                  id2=f"speed_rpm={speed_rpm:g}" if speed_rpm is not None else "speed_rpm=nan",
+                  id3="hdd_spindle_sim", id4="NONE", id5="NONE",
+                  rsp_ent_name="LDV", rsp_node=int(response_node), rsp_dir=int(response_direction),
+                  ref_ent_name="HAMMER", ref_node=int(reference_node), ref_dir=int(reference_direction),
+                  abscissa_spacing=1, abscissa_spec_data_type=_SPEC_FREQUENCY, abscissa_len_unit_exp=0,
+                  abscissa_force_unit_exp=0, abscissa_temp_unit_exp=0, abscissa_axis_units_lab="Hz",
+                  z_axis_value=float(speed_rpm) if speed_rpm is not None else 0.0,
+                  z_axis_spec_data_type=_SPEC_UNKNOWN, z_axis_axis_units_lab="rpm", x=f)
+    out = [pyuff.prepare_58(func_type=FUNCTION_TYPE_FRF, data=h,
+                            ordinate_spec_data_type=num_type, ordinate_len_unit_exp=1, ordinate_force_unit_exp=0,
+                            ordinate_temp_unit_exp=0, ordinate_axis_units_lab=num_unit,
+                            orddenom_spec_data_type=_SPEC_FORCE, orddenom_len_unit_exp=0,
+                            orddenom_force_unit_exp=1, orddenom_temp_unit_exp=0, orddenom_axis_units_lab="N",
+                            **common)]
+    if c is not None:
+        out.append(pyuff.prepare_58(func_type=FUNCTION_TYPE_COHERENCE, data=c.astype(float),
+                                    ordinate_spec_data_type=_SPEC_UNKNOWN, ordinate_axis_units_lab="-",
+                                    orddenom_spec_data_type=_SPEC_UNKNOWN, **common))
+    return out
+
+
+def _write_sets(path: str | Path, sets: list[dict]) -> Path:
+    pyuff = _pyuff()
+    target, tmp = _atomic_target(path)
+    try:
+        pyuff.UFF(tmp).write_sets(sets, mode="add")
+        os.replace(tmp, target)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return target
+
+
+def write_frf_uff(path: str | Path, frequency_hz: npt.ArrayLike, H: npt.ArrayLike, *,
+                  coherence: npt.ArrayLike | None = None, speed_rpm: float | None = None,
+                  response_node: int = 1, response_direction: int = DIRECTION_Z, reference_node: int = 1,
+                  reference_direction: int = DIRECTION_Z, frf_quantity: str = "displacement",
+                  description: str = "", binary: bool = False) -> Path:
+    """Write one FRF (and its coherence) as UFF 58 datasets (module notes for the fields).
+
+    Parameters
+    ----------
+    path : str or Path
+        Written atomically (a temporary file renamed into place).
+    frequency_hz : (n_freq,) array_like [Hz]
+        Evenly spaced.
+    H : (n_freq,) complex array_like [m/N]
+        FRF; for ``frf_quantity="velocity"`` / ``"acceleration"`` in m/(N s) / m/(N s^2).
+    coherence : (n_freq,) array_like, optional
+        Written as a second dataset of function type 6.
+    speed_rpm : float, optional
+        Spindle speed, stored as the z-axis value and in ID line 2.
+    response_node, response_direction, reference_node, reference_direction : int, optional
+        UFF DOF identification; directions are +-1..+-6 (``3`` = +Z, the axial direction of the
+        hammer and the vibrometer). Defaults: node 1 for both (a driving-point FRF).
+    frf_quantity : {"displacement", "velocity", "acceleration"}
+    description : str, optional
+        ID line 1 (80 characters at most are kept).
+    binary : bool, optional
+        Binary instead of ASCII UFF 58 (``58b``).
+
+    Returns
+    -------
+    Path
+    """
+    f, h, c = _check_frf(frequency_hz, H, coherence)
+    if not np.allclose(np.diff(f), f[1] - f[0], rtol=1e-9, atol=0.0):
+        raise ConfigError("frequency_hz: must be evenly spaced for UFF 58 (abscissa spacing 1)")
+    return _write_sets(path, _datasets(f, h, c, speed_rpm=speed_rpm, response_node=response_node,
+                                       response_direction=response_direction, reference_node=reference_node,
+                                       reference_direction=reference_direction, frf_quantity=frf_quantity,
+                                       description=description, binary=binary))
+
+
+def write_waterfall_uff(path: str | Path, waterfall, *, with_coherence: bool = True, **kwargs) -> Path:
+    """Write every row of a :class:`~hdd_spindle_sim.analysis.waterfall.Waterfall` as UFF 58 datasets.
+
+    One FRF dataset (plus one coherence dataset with ``with_coherence``) per speed, with the speed
+    [rpm] as z-axis value; ``kwargs`` as in :func:`write_frf_uff` (except ``speed_rpm``/``coherence``).
+    """
+    from hdd_spindle_sim.units import rad_s_to_rpm
+
+    f = np.asarray(waterfall.frequency_hz, dtype=float)
+    sets: list[dict] = []
+    for speed, h, c in zip(waterfall.speed_rad_s, waterfall.H, waterfall.coherence):
+        f, h, c = _check_frf(f, h, c if with_coherence else None)
+        sets += _datasets(f, h, c, speed_rpm=float(rad_s_to_rpm(speed)),
+                          response_node=kwargs.get("response_node", 1),
+                          response_direction=kwargs.get("response_direction", DIRECTION_Z),
+                          reference_node=kwargs.get("reference_node", 1),
+                          reference_direction=kwargs.get("reference_direction", DIRECTION_Z),
+                          frf_quantity=kwargs.get("frf_quantity", "displacement"),
+                          description=kwargs.get("description", ""), binary=kwargs.get("binary", False))
+    return _write_sets(path, sets)
+
+
+def read_uff_functions(path: str | Path) -> list[UffFunction]:
+    """Read every UFF 58 dataset of ``path`` back (via pyuff)."""
+    pyuff = _pyuff()
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"path={str(path)!r}: no such file")
+    sets = pyuff.UFF(str(path)).read_sets()
+    if isinstance(sets, dict):
+        sets = [sets]
+    out = []
+    for s in sets:
+        if int(s.get("type", 0)) != 58:
+            continue
+        out.append(UffFunction(
+            function_type=int(s["func_type"]), frequency_hz=np.asarray(s["x"], dtype=float),
+            values=np.asarray(s["data"]), response_node=int(s["rsp_node"]), response_direction=int(s["rsp_dir"]),
+            reference_node=int(s["ref_node"]), reference_direction=int(s["ref_dir"]),
+            speed_rpm=float(s.get("z_axis_value", np.nan)),
+            ordinate_unit=str(s.get("ordinate_axis_units_lab", "")).strip(),
+            abscissa_unit=str(s.get("abscissa_axis_units_lab", "")).strip(),
+            description=str(s.get("id1", "")).strip()))
+    return out
+
+
+def write_frf_csv(path: str | Path, frequency_hz: npt.ArrayLike, H: npt.ArrayLike, *,
+                  coherence: npt.ArrayLike | None = None) -> Path:
+    """Write one FRF as CSV with the columns :data:`CSV_COLUMNS` (coherence NaN when not given).
+
+    Values are written with 17 significant digits (``repr`` of a float64), so a reader gets the
+    same numbers back.
+    """
+    f, h, c = _check_frf(frequency_hz, H, coherence)
+    if c is None:
+        c = np.full(f.shape, np.nan)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(suffix=".csv", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(CSV_COLUMNS)
+            rows: Iterable = zip(f, h.real, h.imag, np.abs(h), np.degrees(np.angle(h)), c)
+            for row in rows:
+                w.writerow([repr(float(v)) for v in row])
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path

@@ -1,0 +1,115 @@
+"""Tests of analysis.modal_fit.
+
+References: (1) an exact pole-residue FRF with known poles (the fit must return them to round-off);
+(2) records simulated by ``rig.simulator.SpindleSimulator`` (exact discretisation, LDV noise floor
+1e-11 m on) at 5400 rpm, whose true poles are the model's damped eigenvalues from
+``solve.modal.modes``; (3) the exact exponential-window pole shift ``lambda_w = lambda - 1/tau``.
+"""
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from hdd_spindle_sim.analysis import ImpactWindow, estimate_frf
+from hdd_spindle_sim.analysis.modal_fit import fit_peaks, fit_poles
+from hdd_spindle_sim.config import load_config
+from hdd_spindle_sim.errors import ConfigError
+from hdd_spindle_sim.rig.simulator import SpindleSimulator
+from hdd_spindle_sim.solve.modal import modes
+from hdd_spindle_sim.units import TWO_PI, rpm_to_rad_s
+
+SPEED_RPM = 5400.0
+
+
+def pole(fn, zeta):
+    return TWO_PI * fn * (-zeta + 1j * np.sqrt(1 - zeta**2))
+
+
+def pole_residue(f, poles, residues):
+    w = TWO_PI * f
+    return sum(r / (1j * w - p) + np.conj(r) / (1j * w - np.conj(p)) for p, r in zip(poles, residues))
+
+
+def test_exact_two_mode_frf_recovers_poles():
+    f = np.arange(0.0, 1500.0, 1.0)
+    poles = [pole(700.0, 0.005), pole(706.0, 0.008), pole(1000.0, 0.01)]
+    h = pole_residue(f, poles, [1e-3, -2e-3j, 5e-3])
+    fit = fit_poles(f, h, band_hz=(680.0, 730.0), n_modes=2)
+    # not round-off: the out-of-band poles are only approximately the straight-line residual a + b w;
+    # measured pole error 5e-6 relative (damping ratios within 0.05 %)
+    assert_allclose(fit.pole_rad_s, poles[:2], rtol=2e-5)
+    assert_allclose(fit.damping_ratio, [0.005, 0.008], rtol=2e-3)
+    assert fit.relative_rms_error < 1e-4
+    both = fit_peaks(f, h, [700.0, 706.0, 1000.0], half_band_hz=15.0)
+    assert_allclose(both.pole_rad_s, poles, rtol=2e-5)
+
+
+@pytest.fixture(scope="module")
+def simulated():
+    """Two 1-s impact records at 5400 rpm (Example 1): 1 Hz lines, responses decayed to < 1e-8."""
+    cfg = load_config("config/paper_example1.yaml")
+    sim = SpindleSimulator(cfg)
+    speed = rpm_to_rad_s(SPEED_RPM)
+    sim.command_speed(speed, ramp_rate_rad_s2=1e9)
+    sim.advance(32)
+    n = int(round(1.0 * sim.sample_rate_hz))
+    force, disp = [], []
+    for _ in range(2):
+        sim.trigger_impact()
+        block = sim.advance(n)
+        force.append(block.force_n)
+        disp.append(block.displacement_m)
+    assert cfg.vibrometer.noise_floor_m > 0
+    return sim, speed, np.array(force), np.array(disp)
+
+
+@pytest.mark.parametrize("label", ["(0,1) unbalanced backward", "(0,2) backward", "(0,1) unbalanced forward",
+                                   "(0,3) backward", "(0,2) forward", "(0,3) forward"])
+def test_simulated_records_match_model_eigenvalues(simulated, label):
+    sim, speed, force, disp = simulated
+    est = estimate_frf(force, disp, sim.sample_rate_hz)
+    md = modes(sim.model, speed)
+    k = md.find(label)[0]
+    f_model, zeta_model = md.frequency_hz[k], md.damping_ratio[k]
+    fit = fit_poles(est.frequency_hz, est.H[0, 0], band_hz=(f_model - 8.0, f_model + 8.0))
+    bin_hz = est.frequency_hz[1]
+    assert len(fit) == 1
+    # brief: frequency within a bin, damping within 10 %; measured: < 0.06 Hz and < 1.5 %
+    assert abs(fit.frequency_hz[0] - f_model) < 0.1 * bin_hz
+    assert abs(fit.damping_ratio[0] / zeta_model - 1) < 0.05
+
+
+def test_close_pair_resolved_with_two_poles(simulated):
+    """(0,0) unbalanced and balanced, 5.2 Hz apart (peaks B1/B2 of the paper's Fig. 7)."""
+    sim, speed, force, disp = simulated
+    est = estimate_frf(force, disp, sim.sample_rate_hz)
+    md = modes(sim.model, speed)
+    ref = [md.frequency_hz[md.find(lab)[0]] for lab in ("(0,0) unbalanced", "(0,0) balanced")]
+    fit = fit_poles(est.frequency_hz, est.H[0, 0], band_hz=(ref[0] - 6.0, ref[1] + 6.0), n_modes=2)
+    assert_allclose(fit.frequency_hz, ref, atol=0.1)
+
+
+def test_exponential_window_is_undone(simulated):
+    sim, speed, force, disp = simulated
+    tau = 0.1                                                 # adds 1/(tau w) ~ 0.0028 at 575 Hz
+    est = estimate_frf(force, disp, sim.sample_rate_hz, window=ImpactWindow(exponential_tau_s=tau))
+    md = modes(sim.model, speed)
+    k = md.find("(0,3) forward")[0]
+    band = (md.frequency_hz[k] - 10.0, md.frequency_hz[k] + 10.0)
+    raw = fit_poles(est.frequency_hz, est.H[0, 0], band_hz=band)
+    fixed = fit_poles(est.frequency_hz, est.H[0, 0], band_hz=band, exponential_tau_s=est.exponential_tau_s)
+    assert raw.damping_ratio[0] > 1.1 * md.damping_ratio[k]
+    assert_allclose(fixed.damping_ratio[0], md.damping_ratio[k], rtol=0.02)
+    assert_allclose(fixed.frequency_hz[0], md.frequency_hz[k], atol=0.05)
+
+
+def test_errors():
+    f = np.arange(10.0)
+    with pytest.raises(ConfigError, match=r"band_hz=\(5, 3\)"):
+        fit_poles(f, np.ones(10), band_hz=(5, 3))
+    with pytest.raises(ConfigError, match=r"holds 3 lines; need >= 5"):
+        fit_poles(f, np.ones(10), band_hz=(1, 3))
+    with pytest.raises(ConfigError, match="n_modes=0"):
+        fit_poles(f, np.ones(10), band_hz=(1, 8), n_modes=0)
+    with pytest.raises(ConfigError, match=r"H\.shape=\(9,\)"):
+        fit_poles(f, np.ones(9), band_hz=(1, 8))
