@@ -80,6 +80,7 @@ class SimulationNode(Node):
         for topic in self._acks:
             self.create_subscription(UInt64, topic, lambda m, t=topic: self._acks.__setitem__(t, m.data), ACKS)
         self.create_service(TriggerImpact, "/hammer/trigger_impact", self.on_trigger)
+        self.publish_state()   # the initial state (t = 0) tells the sweep the rig is up
         on_set_checks(self, {"sample_rate_hz": self._check_rate, "noise_floor_m": self._check_noise}, self._apply)
 
     # -- parameters and commands -----------------------------------------------------------------
@@ -129,6 +130,12 @@ class SimulationNode(Node):
             response.accepted, response.message = False, self._refuse(err)
         return response
 
+    def publish_state(self) -> None:
+        sim = self.sim
+        self.pub_state.publish(_stamp(SpindleState(speed_rad_s=sim.speed_rad_s, target_speed_rad_s=sim.target_speed_rad_s,
+                                                   spin_angle_rad=sim.spin_angle_rad, settled=sim.settled,
+                                                   waviness_on=sim.waviness_on), sim.time_s))
+
     # -- the loop --------------------------------------------------------------------------------
     def ready(self) -> bool:
         if self.waiting:
@@ -156,9 +163,7 @@ class SimulationNode(Node):
             force.point_angle_rad, force.disk_index = sim.config.hammer.angle_rad, ldv.disk_index
             force.force_n, force.n_impacts_started = _floats(block.force_n), block.n_impacts_started
             self.pub_force.publish(force)
-            self.pub_state.publish(_stamp(SpindleState(speed_rad_s=sim.speed_rad_s, target_speed_rad_s=sim.target_speed_rad_s,
-                                                       spin_angle_rad=sim.spin_angle_rad, settled=sim.settled,
-                                                       waviness_on=sim.waviness_on), sim.time_s))
+            self.publish_state()
             if sim.speed_rad_s != self._lines_speed:
                 self._lines_speed = sim.speed_rad_s
                 lines = defect_frequencies(sim.config.bearings, sim.speed_rad_s).lines()

@@ -37,6 +37,8 @@ class SweepNode(Node):
         self.stall_timeout_s = declare(self, "stall_timeout_s", 10.0, "wall seconds without a spindle "
                                        "state before the sweep fails", low=0.1, high=3600.0)
         self.stats_file = declare_stats_file(self)
+        self.n_subscribers = declare(self, "wait_for_subscribers", 0, "subscribers each command/status "
+                                     "topic must have before the sweep starts", low=0, high=100, read_only=True)
         self.status_file = declare(self, "status_file", "", "JSON file mirroring /sweep/status (for a "
                                    "launcher without ROS; '' = none)", read_only=True)
         on_set_checks(self, {}, lambda name, v: setattr(self, name, v) if name == "stall_timeout_s" else None)
@@ -47,12 +49,12 @@ class SweepNode(Node):
         self.create_subscription(SpindleState, "/spindle/state", self.on_state, STATE)
         self.create_subscription(ForceBlock, "/hammer/force", self.on_force, SAMPLES)
         self.create_service(RunSweep, "/sweep/run", self.on_run)
-        self.create_timer(0.5, self.check_stall, clock=WALL)
+        self.create_timer(0.1, self.check_stall, clock=WALL)
         self.speeds: list[float] = sw.speeds_rad_s() if self.autostart else []
         self.impacts_per_step = sw.impacts_per_step
         self.phase, self.step, self.impacts, self.t_mark = ("pending" if self.autostart else "idle"), 0, 0, 0.0
         self.n_started, self.impact_id, self.t_impact = 0, 0, None
-        self.t_now, self.last_state_wall = 0.0, time.monotonic()
+        self.t_now, self.last_state_wall, self.got_state = 0.0, time.monotonic(), False
 
     def on_run(self, request, response):
         if self.phase not in ("idle", "done", "failed"):
@@ -105,11 +107,10 @@ class SweepNode(Node):
 
     def on_state(self, msg) -> None:
         with self.busy("sweep"):
-            self.t_now, self.last_state_wall = stamp_ns(msg) / 1e9, time.monotonic()
+            self.t_now, self.last_state_wall, self.got_state = stamp_ns(msg) / 1e9, time.monotonic(), True
             sw = self.config.sweep
             if self.phase == "pending":
-                self.step = 0
-                self.start_step()
+                self.try_start()
             elif self.phase == "ramping" and msg.settled and msg.target_speed_rad_s == self.speeds[self.step]:
                 self.phase, self.t_mark = "settling", self.t_now
                 self.publish_status("settling")
@@ -127,8 +128,17 @@ class SweepNode(Node):
                     self.phase = "done"
                     self.publish_status("done", f"{len(self.speeds)} steps")
 
+    def try_start(self) -> None:
+        pubs = (self.pub_speed, self.pub_impact, self.pub_status)
+        if all(p.get_subscription_count() >= self.n_subscribers for p in pubs):
+            self.step = 0
+            self.start_step()
+
     def check_stall(self) -> None:
-        if self.phase in ("idle", "done", "failed"):
+        if self.phase == "pending" and self.got_state:
+            self.try_start()
+        if self.phase in ("idle", "done", "failed", "pending"):
+            self.last_state_wall = time.monotonic()
             return
         if time.monotonic() - self.last_state_wall > self.stall_timeout_s:
             self.phase = "failed"

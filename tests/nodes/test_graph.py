@@ -1,0 +1,113 @@
+"""End-to-end tests of the rig graph: run_rig starts the four node processes on a short sweep.
+
+References: the model's eigenfrequencies (solve.modal.modes) for the FRF peaks; independent bag
+readers (rosbags AnyReader with our .msg text, and io.bag.read_bag); the offline replay
+(analysis.replay.analyze_bag) for the live /frf messages; `rerun rrd verify` for the .rrd.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
+
+from hdd_spindle_sim.analysis.replay import analyze_bag, live_frfs  # noqa: E402
+from hdd_spindle_sim.io.bag import read_bag  # noqa: E402
+from hdd_spindle_sim.rig.launcher import run_rig  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+CONFIG = ROOT / "config" / "paper_example1.yaml"
+SHORT = ["sweep.stop_speed_rpm=11700", "sweep.step_speed_rpm=5850", "sweep.record_length_s=0.05"]
+TYPES = ["LdvBlock", "ForceBlock", "SpindleState", "SpeedCommand", "ImpactCommand", "Frf", "BearingLines",
+         "SweepStatus"]
+RERUN = ROOT / ".venv" / "bin" / "rerun"
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rig")
+    return run_rig(CONFIG, out, overrides=SHORT, progress=False, timeout_s=90)
+
+
+def test_frf_peaks_lie_at_model_modes(run):
+    """Every (0,n) family peak of every step's FRF is within 2 frequency bins of a model eigenfrequency."""
+    assert run.ok and [s["step_index"] for s in run.report["steps"]] == [0, 1, 2]
+    for step in run.report["steps"]:
+        assert step["peaks"], step
+        assert max(p["error_bins"] for p in step["peaks"]) <= 2.0, step
+    for name in ("report.json", "report.md", "waterfall.png", "campbell.png", "rig.rrd"):
+        assert (run.out_dir / name).stat().st_size > 0
+
+
+def test_bag_reads_back_with_rosbags_and_read_bag(run):
+    """AnyReader (types from our .msg text) decodes every message; stamps monotonic; LDV contiguous; QoS present."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    store = get_typestore(Stores.ROS2_KILTED) if hasattr(Stores, "ROS2_KILTED") else get_typestore(Stores.LATEST)
+    add = {}
+    for name in TYPES:
+        add.update(get_types_from_msg((ROOT / "msg_defs" / "msg" / f"{name}.msg").read_text(),
+                                      f"hdd_spindle_sim/msg/{name}"))
+    store.register(add)
+    bag = run.out_dir / "bag"
+    with AnyReader([bag], default_typestore=store) as reader:
+        for conn in reader.connections:
+            assert conn.ext.offered_qos_profiles, conn.topic
+        n = 0
+        for conn, _, raw in reader.messages():
+            reader.deserialize(raw, conn.msgtype)
+            n += 1
+    assert n > 100
+    last: dict[str, int] = {}
+    next_index = None
+    for topic, t_ns, msg in read_bag(bag):
+        assert t_ns >= last.get(topic, 0), topic
+        last[topic] = t_ns
+        if topic == "/ldv":
+            assert next_index is None or msg.first_sample_index == next_index
+            next_index = msg.first_sample_index + len(msg.displacement_m)
+    assert next_index and next_index > 0
+    text = (bag / "metadata.yaml").read_text()
+    assert text.count("offered_qos_profiles") >= 9 and "transient_local" in text
+
+
+def test_offline_replay_equals_live_frfs(run, tmp_path):
+    """analyze_bag on the recorded bag reproduces the live /frf messages (to 1e-12 relative)."""
+    live = live_frfs(run.out_dir / "bag")
+    offline = analyze_bag(run.out_dir / "bag", tmp_path)
+    assert [m.step_index for m in live] == [f.step_index for f in offline]
+    for msg, frf in zip(live, offline):
+        h = np.asarray(msg.response_real_m_per_n) + 1j * np.asarray(msg.response_imag_m_per_n)
+        np.testing.assert_allclose(h, frf.estimate.H[0, 0], rtol=1e-12, atol=0)
+
+
+@pytest.mark.skipif(not RERUN.exists(), reason="rerun CLI not in .venv/bin")
+def test_rrd_verifies(run):
+    subprocess.run([str(RERUN), "rrd", "verify", str(run.out_dir / "rig.rrd")], check=True, capture_output=True)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_interrupted_run_leaves_readable_bag_and_rrd(tmp_path, sig):
+    """A run stopped by SIGINT / SIGTERM mid-sweep still leaves a readable bag and a verifiable .rrd."""
+    code = (f"from hdd_spindle_sim.rig.launcher import run_rig\n"
+            f"run_rig({str(CONFIG)!r}, {str(tmp_path)!r}, progress=False, overrides=['sweep.record_length_s=0.05'])\n")
+    proc = subprocess.Popen([sys.executable, "-c", code], env=os.environ.copy())
+    deadline = time.monotonic() + 60
+    while not (tmp_path / "logs" / "status.json").exists() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    time.sleep(1.0)
+    proc.send_signal(sig)
+    assert proc.wait(60) != 0
+    n = sum(1 for _ in read_bag(tmp_path / "bag", ["/ldv"]))
+    assert n > 0
+    if RERUN.exists():
+        subprocess.run([str(RERUN), "rrd", "verify", str(tmp_path / "rig.rrd")], check=True, capture_output=True)
