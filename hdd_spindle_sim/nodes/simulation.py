@@ -44,8 +44,8 @@ def _stamp(msg, t_s: float):
 
 
 class SimulationNode(Node):
-    def __init__(self) -> None:
-        super().__init__("spindle_sim")
+    def __init__(self, **node_kwargs) -> None:
+        super().__init__("spindle_sim", **node_kwargs)
         config = declare_config(self)
         vib = config.vibrometer
         self.real_time = declare(self, "real_time", False, "pace the simulation by the wall clock")

@@ -1,0 +1,27 @@
+# ROS 2 parameter file of the rig graph for config/paper_example2.yaml (launch/rig.launch.py).
+# Paths are relative to the working directory of ros2 launch; outputs go to ./rig_example2/.
+/**:
+  ros__parameters:
+    config_file: config/paper_example2.yaml
+    overrides: [""]                 # section.key=value overrides, e.g. "sweep.record_length_s=0.05"
+    use_sim_time: true
+spindle_sim:
+  ros__parameters:
+    use_sim_time: false             # the simulator publishes /clock
+    real_time: false                # as fast as the subscribers allow
+    wait_for_command: true
+    max_blocks_ahead: 8
+    ack_topics: ["/analyzer/ldv_ack", "/recorder/ldv_ack"]
+sweep:
+  ros__parameters:
+    autostart: true
+    stall_timeout_s: 10.0
+    wait_for_subscribers: 2
+analyzer:
+  ros__parameters:
+    estimator: H1
+recorder:
+  ros__parameters:
+    bag_path: rig_example2/bag
+    rrd_path: rig_example2/rig.rrd
+    flush_interval_s: 1.0

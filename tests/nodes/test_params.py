@@ -1,0 +1,83 @@
+"""Bad parameters and commands are refused with the one-line ConfigError text; the node keeps running.
+
+Reference: the ConfigError messages of SpindleConfig / SpindleSimulator (field, value, allowed range).
+In-process, with an rclpy executor.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+rclpy = pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+
+from hdd_spindle_sim.msg import SpeedCommand  # noqa: E402
+from hdd_spindle_sim.srv import TriggerImpact  # noqa: E402
+
+CONFIG = Path(__file__).resolve().parents[2] / "config" / "paper_example1.yaml"
+
+
+@pytest.fixture
+def sim(rclpy_context):
+    from hdd_spindle_sim.nodes._qos import LATCHED
+    from hdd_spindle_sim.nodes.simulation import SimulationNode
+
+    node = SimulationNode(context=rclpy_context, cli_args=["--ros-args", "-p", f"config_file:={CONFIG}"])
+    client = rclpy.create_node("client", context=rclpy_context)
+    pub = client.create_publisher(SpeedCommand, "/spindle/speed_command", LATCHED)
+    executor = SingleThreadedExecutor(context=rclpy_context)
+    executor.add_node(node)
+    executor.add_node(client)
+    yield node, client, pub, executor
+    executor.shutdown()
+    node.destroy_node()
+    client.destroy_node()
+
+
+def _spin(executor, node, n=20):
+    for _ in range(n):
+        executor.spin_once(timeout_sec=0.02)
+        if node.ready():
+            node.step()
+
+
+def test_negative_and_too_fast_speed_commands_are_refused(sim):
+    node, _, pub, executor = sim
+    pub.publish(SpeedCommand(target_speed_rad_s=-10.0, ramp_rate_rad_s2=100.0))
+    _spin(executor, node)
+    assert node.last_error.startswith("target_speed_rpm=-95.493: must be >= 0 and <= sweep.max_speed_rpm=15000")
+    pub.publish(SpeedCommand(target_speed_rad_s=2000.0, ramp_rate_rad_s2=100.0))
+    _spin(executor, node)
+    assert node.last_error.startswith("target_speed_rpm=19098.6: must be >= 0")
+    pub.publish(SpeedCommand(target_speed_rad_s=100.0, ramp_rate_rad_s2=6283.0))
+    _spin(executor, node)
+    assert node.sim.target_speed_rad_s == 100.0      # still running and obeying good commands
+    assert node.sim.time_s > 0.0
+
+
+def test_zero_sample_rate_parameter_is_refused_with_the_config_text(sim):
+    node, _, _, executor = sim
+    result = node.set_parameters([Parameter("sample_rate_hz", value=0.0)])[0]
+    assert not result.successful
+    assert result.reason == "vibrometer.sample_rate_hz=0: must be > 0 and <= 1e+06"
+    result = node.set_parameters([Parameter("noise_floor_m", value=2e-11)])[0]
+    assert result.successful
+    _spin(executor, node, 3)
+    assert node.sim.config.vibrometer.noise_floor_m == 2e-11
+
+
+def test_bad_impact_request_is_refused_in_the_service_response(sim):
+    node, client, _, executor = sim
+    cli = client.create_client(TriggerImpact, "/hammer/trigger_impact")
+    assert cli.wait_for_service(timeout_sec=5.0)
+    future = cli.call_async(TriggerImpact.Request(peak_force_n=-1.0, duration_s=0.00025))
+    executor.spin_until_future_complete(future, timeout_sec=5.0)
+    response = future.result()
+    assert not response.accepted
+    assert response.message == "peak_force_n=-1: must be > 0 and <= 10000"
+    future = cli.call_async(TriggerImpact.Request(peak_force_n=0.1, duration_s=0.00025))
+    executor.spin_until_future_complete(future, timeout_sec=5.0)
+    assert future.result().accepted
