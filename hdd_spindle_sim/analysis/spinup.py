@@ -9,10 +9,12 @@ FRFs of a replay equal the live ones bit for bit. It therefore depends only on m
 * a hysteresis trigger (:func:`~hdd_spindle_sim.analysis.impacts.detect_impacts` semantics) scans
   the force stream; each trigger opens a record of ``n_record`` samples that starts
   ``n_pretrigger`` samples earlier; a trigger inside the previous record is its second hit;
-* a record is **finalized** once both streams cover it and a spindle state stamped at or after its
-  last sample has arrived (states arrive in order per topic, so the state needed for its tag is
-  there). It is tagged with the speed of the first state stamped at or after the trigger and with
-  the step index of the last sweep status stamped at or before the trigger, and checked by
+* a record is **finalized** once both streams cover it, a spindle state stamped at or after its
+  last sample has arrived and a sweep status stamped at or after its trigger has arrived (each
+  topic arrives in order, so the state and the status needed for its tags are there; the sweep
+  node repeats its status with every spindle state, so this never waits long). It is tagged with
+  the speed of the first state stamped at or after the trigger and with the step index of the
+  last sweep status stamped at or before the trigger, and checked by
   :func:`~hdd_spindle_sim.analysis.impacts.cut_impact_records` (double hit, clipping);
 * a step's FRF (:func:`~hdd_spindle_sim.analysis.frf_estimate.estimate_frf` over its accepted
   records) is emitted when ``impacts_per_step`` records of the step are finalized, when a record of
@@ -154,6 +156,7 @@ class SpinupAnalyzer:
         self._status_idx: list[int] = []
         self._status_step: list[int] = []
         self._end_idx: int | None = None
+        self._final = False            # finish() called: no further message will arrive
         self._steps: dict[int, list[tuple[ImpactRecord, float]]] = {}
         self._emitted: set[int] = set()
         self.n_triggers = 0
@@ -217,6 +220,7 @@ class SpinupAnalyzer:
 
     def finish(self) -> list[StepFrf]:
         """Emit every step that still holds records (end of a run or of a bag)."""
+        self._final = True
         out = self._update()
         return out + [frf for step in sorted(self._steps) if (frf := self._emit(step)) is not None]
 
@@ -249,10 +253,17 @@ class SpinupAnalyzer:
         state = self._state_idx[-1] if self._state_idx else -1
         return min(self._force.end, self._disp.end if self._disp.started else -1, state)
 
+    def _status_cover(self) -> int:
+        """Sample index up to which the sweep status (the step tag) is known."""
+        if self._final:
+            return np.iinfo(np.int64).max
+        return self._status_idx[-1] if self._status_idx else -1
+
     def _update(self) -> list[StepFrf]:
         out: list[StepFrf] = []
-        frontier = self._frontier()
-        while self._pending and self._pending[0] - self.n_pretrigger + self.n_record <= frontier:
+        frontier, status = self._frontier(), self._status_cover()
+        while self._pending and self._pending[0] - self.n_pretrigger + self.n_record <= frontier \
+                and self._pending[0] <= status:
             out.extend(self._finalize(self._pending.pop(0)))
         if self._end_idx is not None and frontier >= self._end_idx and not self._pending:
             out.extend(frf for step in sorted(self._steps) if (frf := self._emit(step)) is not None)

@@ -1,6 +1,8 @@
 """sweep: step the spindle speed through the sweep, fire the hammer at each step, report progress.
 
-Time is sim time: the stamps of /spindle/state (the simulator's clock). Per step: command the speed,
+Time is sim time: the stamps of /spindle/state (the simulator's clock). Every spindle state is answered
+with a /sweep/status stamped like it (a heartbeat: the analysis tags impacts with the step of the
+status in force at the trigger and must know that no later status is in flight). Per step: command the speed,
 wait for a settled state plus ``settle_time_s``, fire ``impacts_per_step`` impacts, each one a full
 ``record_length_s`` after the previous impact actually started (seen as ``n_impacts_started`` rising
 on /hammer/force), then the next step; at the end publish "done". No state for ``stall_timeout_s``
@@ -26,6 +28,9 @@ from ..errors import ConfigError
 from ._params import WALL, BusyClock, declare, declare_config, declare_stats_file, on_set_checks
 from ._qos import LATCHED, SAMPLES, STATE
 from .simulation import _stamp
+
+
+_STATES = ("idle", "ramping", "settling", "impacting", "done", "failed")
 
 
 class SweepNode(Node):
@@ -54,6 +59,7 @@ class SweepNode(Node):
         self.impacts_per_step = sw.impacts_per_step
         self.phase, self.step, self.impacts, self.t_mark = ("pending" if self.autostart else "idle"), 0, 0, 0.0
         self.n_started, self.impact_id, self.t_impact = 0, 0, None
+        self.published = False
         self.t_now, self.last_state_wall, self.got_state = 0.0, time.monotonic(), False
 
     def on_run(self, request, response):
@@ -72,14 +78,15 @@ class SweepNode(Node):
         response.accepted, response.n_steps = True, len(self.speeds)
         return response
 
-    def publish_status(self, state: str, message: str = "") -> None:
+    def publish_status(self, state: str, message: str = "", *, heartbeat: bool = False) -> None:
+        self.published = True
         n = len(self.speeds)
         done = 1.0 if state == "done" else (self.step + self.impacts / self.impacts_per_step) / max(n, 1)
         msg = SweepStatus(step_index=self.step, n_steps=n, target_speed_rad_s=self.speeds[self.step] if n else 0.0,
                           impacts_done=self.impacts, impacts_per_step=self.impacts_per_step, state=state,
                           message=message, progress=min(done, 1.0))
         self.pub_status.publish(_stamp(msg, self.t_now))
-        if self.status_file:
+        if self.status_file and not heartbeat:
             tmp = f"{self.status_file}.tmp"
             with open(tmp, "w", encoding="utf-8") as f:
                 json.dump({"state": state, "step_index": self.step, "n_steps": n, "progress": msg.progress,
@@ -108,25 +115,32 @@ class SweepNode(Node):
     def on_state(self, msg) -> None:
         with self.busy("sweep"):
             self.t_now, self.last_state_wall, self.got_state = stamp_ns(msg) / 1e9, time.monotonic(), True
-            sw = self.config.sweep
-            if self.phase == "pending":
-                self.try_start()
-            elif self.phase == "ramping" and msg.settled and msg.target_speed_rad_s == self.speeds[self.step]:
-                self.phase, self.t_mark = "settling", self.t_now
-                self.publish_status("settling")
-            elif self.phase == "settling" and self.t_now >= self.t_mark + sw.settle_time_s:
+            self.published = False
+            self.advance(msg)
+            if not self.published:
+                self.publish_status(self.phase if self.phase in _STATES else "idle", heartbeat=True)
+
+    def advance(self, msg) -> None:
+        """The sweep's state machine, driven by one spindle state."""
+        sw = self.config.sweep
+        if self.phase == "pending":
+            self.try_start()
+        elif self.phase == "ramping" and msg.settled and msg.target_speed_rad_s == self.speeds[self.step]:
+            self.phase, self.t_mark = "settling", self.t_now
+            self.publish_status("settling")
+        elif self.phase == "settling" and self.t_now >= self.t_mark + sw.settle_time_s:
+            self.fire()
+        elif self.phase == "impacting" and self.t_impact is not None \
+                and self.t_now >= self.t_impact + sw.record_length_s:
+            self.impacts += 1
+            if self.impacts < self.impacts_per_step:
                 self.fire()
-            elif self.phase == "impacting" and self.t_impact is not None \
-                    and self.t_now >= self.t_impact + sw.record_length_s:
-                self.impacts += 1
-                if self.impacts < self.impacts_per_step:
-                    self.fire()
-                elif self.step + 1 < len(self.speeds):
-                    self.step += 1
-                    self.start_step()
-                else:
-                    self.phase = "done"
-                    self.publish_status("done", f"{len(self.speeds)} steps")
+            elif self.step + 1 < len(self.speeds):
+                self.step += 1
+                self.start_step()
+            else:
+                self.phase = "done"
+                self.publish_status("done", f"{len(self.speeds)} steps")
 
     def try_start(self) -> None:
         pubs = (self.pub_speed, self.pub_impact, self.pub_status)
