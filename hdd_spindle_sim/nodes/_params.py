@@ -73,7 +73,12 @@ def on_set_checks(node, checks: dict[str, Check], apply: Callable[[str, Any], No
 
 
 class BusyClock:
-    """Wall seconds a node spends in its own work, by category (``with busy("analysis"): ...``)."""
+    """CPU seconds a node spends in its own work, by category (``with busy("analysis"): ...``).
+
+    CPU time of the calling thread (``time.thread_time``), so a process that waits for a core on a
+    loaded machine is not charged for the wait; :meth:`write` adds the process's total CPU time
+    (every thread: rclpy executor, DDS) as ``process_cpu_s``.
+    """
 
     def __init__(self) -> None:
         self.start = time.perf_counter()
@@ -82,18 +87,18 @@ class BusyClock:
 
     @contextmanager
     def __call__(self, category: str) -> Iterator[None]:
-        t = time.perf_counter()
+        t = time.thread_time()
         try:
             yield
         finally:
-            self.busy_s[category] = self.busy_s.get(category, 0.0) + time.perf_counter() - t
+            self.busy_s[category] = self.busy_s.get(category, 0.0) + time.thread_time() - t
             self.counts[category] = self.counts.get(category, 0) + 1
 
     def write(self, path: str, **extra: Any) -> None:
         """Write ``{"wall_s", "busy_s", "counts", **extra}`` as JSON to ``path`` (nothing if empty)."""
         if path:
-            data = {"wall_s": time.perf_counter() - self.start, "busy_s": self.busy_s, "counts": self.counts,
-                    **extra}
+            data = {"wall_s": time.perf_counter() - self.start, "process_cpu_s": time.process_time(),
+                    "busy_s": self.busy_s, "counts": self.counts, **extra}
             with open(path, "w", encoding="utf-8") as f:
                 json.dump(data, f, indent=1)
 

@@ -3,7 +3,8 @@
 Sample blocks: reliable, volatile, keep-last ``SAMPLE_DEPTH`` (the simulator is paced by the
 subscribers' acknowledgements, so the depth is never reached). Commands and latched state:
 reliable + transient_local, depth 1, on both sides -- except /spindle/state and /sweep/status,
-which the analysis needs complete: transient_local with depth ``SAMPLE_DEPTH`` (``STATE``).
+which the analysis needs complete: transient_local with depth ``SAMPLE_DEPTH`` (``STATE``), and the
+per-step results on /frf, latched for a whole sweep (``RESULTS``).
 """
 
 from __future__ import annotations
@@ -23,6 +24,11 @@ STATE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=SAMPLE_DEPTH,
                    reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 EVENTS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=SAMPLE_DEPTH,
                     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+# /frf: one message per sweep step, kept for late joiners (a recorder or viewer that matches after the
+# first steps, a restarted consumer): transient_local with room for a whole sweep.
+FRF_HISTORY = 4096
+RESULTS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=FRF_HISTORY,
+                     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 ACKS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 # topic -> (type name, QoS); what the recorder records
@@ -34,7 +40,7 @@ TOPICS: dict[str, tuple[str, QoSProfile]] = {
     "/spindle/speed_command": ("hdd_spindle_sim/msg/SpeedCommand", LATCHED),
     "/hammer/impact_command": ("hdd_spindle_sim/msg/ImpactCommand", LATCHED),
     "/sweep/status": ("hdd_spindle_sim/msg/SweepStatus", STATE),
-    "/frf": ("hdd_spindle_sim/msg/Frf", EVENTS),
+    "/frf": ("hdd_spindle_sim/msg/Frf", RESULTS),
     "/clock": ("rosgraph_msgs/msg/Clock", EVENTS),
 }
 # the simulator waits for these acknowledgements (last LDV sample index + 1 consumed)

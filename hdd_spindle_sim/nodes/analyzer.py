@@ -7,12 +7,9 @@ runs offline, and acknowledges consumed LDV samples on /analyzer/ldv_ack (the si
 
 from __future__ import annotations
 
-import array
-
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from std_msgs.msg import UInt64
 
 from hdd_spindle_sim.msg import Frf, ForceBlock, LdvBlock, SpindleState, SweepStatus
 
@@ -20,8 +17,9 @@ from ..analysis.frf_estimate import ESTIMATORS
 from ..analysis.spinup import SpinupAnalyzer, StepFrf, default_trigger_level_n
 from ..errors import ConfigError
 from ._params import WALL, BusyClock, declare, declare_config, declare_stats_file, on_set_checks
-from ._qos import ACK_TOPICS, ACKS, EVENTS, SAMPLES, STATE
-from .simulation import _stamp
+from ._ack import BlockAcknowledger
+from ._qos import ACK_TOPICS, RESULTS, SAMPLES, STATE
+from ._msg import float_array, stamp
 
 
 def _check_estimator(value: str) -> None:
@@ -42,24 +40,17 @@ class AnalyzerNode(Node):
         self.analysis = SpinupAnalyzer.from_config(self.config, estimator=estimator, trigger_level_n=level)
         self.busy = BusyClock()
         self.n_frfs = 0
-        self._ends = {"ldv": 0, "force": 0}
-        self.pub_frf = self.create_publisher(Frf, "/frf", EVENTS)
-        self.pub_ack = self.create_publisher(UInt64, ACK_TOPICS["analyzer"], ACKS)
+        self.pub_frf = self.create_publisher(Frf, "/frf", RESULTS)
         self.sub_ldv = self.create_subscription(LdvBlock, "/ldv", lambda m: self.on_block("ldv", m), SAMPLES)
+        self.acks = BlockAcknowledger(self, ACK_TOPICS["analyzer"], self.sub_ldv,
+                                      every_samples=2 * self.config.vibrometer.block_size)
         self.create_subscription(ForceBlock, "/hammer/force", lambda m: self.on_block("force", m), SAMPLES)
         self.create_subscription(SpindleState, "/spindle/state", lambda m: self.feed("state", m), STATE)
         self.create_subscription(SweepStatus, "/sweep/status", lambda m: self.feed("status", m), STATE)
-        self.create_timer(0.1, self.ack, clock=WALL)
-
-    def ack(self) -> None:
-        if self.sub_ldv.get_publisher_count() > 0:
-            self.pub_ack.publish(UInt64(data=min(self._ends.values())))
 
     def on_block(self, kind: str, msg) -> None:
         self.feed(kind, msg)
-        end = msg.first_sample_index + len(msg.force_n if kind == "force" else msg.displacement_m)
-        self._ends[kind] = max(self._ends[kind], end)
-        self.ack()
+        self.acks.consumed(kind, msg.first_sample_index + len(msg.force_n if kind == "force" else msg.displacement_m))
 
     def feed(self, kind: str, msg) -> None:
         with self.busy("analysis"):
@@ -71,12 +62,12 @@ class AnalyzerNode(Node):
         est = step.estimate
         h = est.H[0, 0]
         f = est.frequency_hz
-        msg = _stamp(Frf(), step.trigger_time_s)
+        msg = stamp(Frf(), step.trigger_time_s)
         msg.speed_rad_s, msg.step_index, msg.n_averages = step.speed_rad_s, step.step_index, est.n_averages
-        msg.frequency_hz = array.array("d", f.tobytes())
-        msg.response_real_m_per_n = array.array("d", h.real.copy().tobytes())
-        msg.response_imag_m_per_n = array.array("d", h.imag.copy().tobytes())
-        msg.coherence = array.array("d", est.coherence[0, 0].tobytes())
+        msg.frequency_hz = float_array(f)
+        msg.response_real_m_per_n = float_array(h.real)
+        msg.response_imag_m_per_n = float_array(h.imag)
+        msg.coherence = float_array(est.coherence[0, 0])
         top = self.config.stack.n_disks - 1
         msg.input_disk_index = msg.output_disk_index = top
         msg.estimator, msg.response_quantity = est.estimator, est.frf_quantity

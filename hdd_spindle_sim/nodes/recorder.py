@@ -17,14 +17,14 @@ import yaml
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
-from std_msgs.msg import UInt64
 
 from ..config import config_to_dict
 from ..errors import ConfigError, SpindleSimError
 from ..io import rerun_log
 from ..io.bag import BagWriter
 from ._params import WALL, BusyClock, declare, declare_config, declare_stats_file, on_set_checks
-from ._qos import ACK_TOPICS, ACKS, TOPICS, bag_qos, message_class
+from ._ack import BlockAcknowledger
+from ._qos import ACK_TOPICS, TOPICS, bag_qos, message_class
 
 
 def header_time_ns(cdr: bytes) -> int:
@@ -32,6 +32,40 @@ def header_time_ns(cdr: bytes) -> int:
     little = cdr[1] == 1
     sec, nanosec = struct.unpack_from("<iI" if little else ">iI", cdr, 4)
     return max(0, sec * 1_000_000_000 + nanosec)
+
+
+SAMPLE_TOPICS = ("/ldv", "/hammer/force")
+RERUN_PATHS = {"/ldv": "/ldv/displacement_m", "/hammer/force": "/force/force_n"}
+
+
+class _SampleBatch:
+    """Contiguous sample blocks collected for one Rerun ``send_columns`` call."""
+
+    def __init__(self, max_samples: int) -> None:
+        self.max_samples = max_samples
+        self.clear()
+
+    def clear(self) -> None:
+        self.values: list = []
+        self.n = 0
+        self.next_index = None
+        self.t0_s = 0.0
+        self.sample_rate_hz = 0.0
+
+    @property
+    def full(self) -> bool:
+        return self.n >= self.max_samples
+
+    def append(self, first_index: int, t0_s: float, sample_rate_hz: float, values) -> bool:
+        """Add a block; False (nothing added) if it does not continue the batch."""
+        if self.values and (first_index != self.next_index or sample_rate_hz != self.sample_rate_hz):
+            return False
+        if not self.values:
+            self.t0_s, self.sample_rate_hz = t0_s, sample_rate_hz
+        self.values.append(np.asarray(values))
+        self.n += len(values)
+        self.next_index = first_index + len(values)
+        return True
 
 
 class RecorderNode(Node):
@@ -53,20 +87,18 @@ class RecorderNode(Node):
         self.busy = BusyClock()
         self.types = {topic: message_class(type_name) for topic, (type_name, _) in TOPICS.items()}
         self.waterfall: dict[int, tuple[float, np.ndarray, np.ndarray]] = {}
-        self._ends = {"/ldv": 0, "/hammer/force": 0}
-        self.pub_ack = self.create_publisher(UInt64, ACK_TOPICS["recorder"], ACKS)
         self.subs = {}
         for topic, (type_name, qos) in TOPICS.items():
             self.bag.add_topic(topic, type_name, qos=bag_qos(qos))
             self.subs[topic] = self.create_subscription(self.types[topic], topic,
                                                         lambda raw, t=topic: self.on_raw(t, raw), qos, raw=True)
-        self.create_timer(0.1, self.ack, clock=WALL)
+        block = cfg.vibrometer.block_size
+        self.acks = BlockAcknowledger(self, ACK_TOPICS["recorder"], self.subs["/ldv"], every_samples=2 * block,
+                                      streams=SAMPLE_TOPICS)
+        # Rerun: blocks of samples are sent in batches (one send_columns per ~8 blocks, not per block)
+        self.batches = {topic: _SampleBatch(8 * block) for topic in SAMPLE_TOPICS}
         self.create_timer(max(self.flush_interval_s, 0.05), self.flush, clock=WALL)
         self.closed = False
-
-    def ack(self) -> None:
-        if self.subs["/ldv"].get_publisher_count() > 0:
-            self.pub_ack.publish(UInt64(data=min(self._ends.values())))
 
     def flush(self) -> None:
         with self.busy("recording"):
@@ -76,21 +108,24 @@ class RecorderNode(Node):
         t_ns = header_time_ns(raw)
         with self.busy("recording"):
             self.bag.write(topic, raw, log_time_ns=t_ns)
-        if topic in self._ends or (self.rec is not None and topic in ("/spindle/state", "/frf")):
-            with self.busy("rerun"):
-                self.log_rerun(topic, deserialize_message(raw, self.types[topic]), t_ns / 1e9)
-        if topic in self._ends:
-            self.ack()
+        if topic in SAMPLE_TOPICS or (self.rec is not None and topic in ("/spindle/state", "/frf")):
+            msg = deserialize_message(raw, self.types[topic])
+            if topic in SAMPLE_TOPICS:
+                values = msg.displacement_m if topic == "/ldv" else msg.force_n
+                self.acks.consumed(topic, msg.first_sample_index + len(values))
+            if self.rec is not None:
+                with self.busy("rerun"):
+                    self.log_rerun(topic, msg, t_ns / 1e9)
 
     def log_rerun(self, topic: str, msg, t_s: float) -> None:
-        if topic == "/ldv":
-            self._ends[topic] = max(self._ends[topic], msg.first_sample_index + len(msg.displacement_m))
-            if self.rec is not None:
-                rerun_log.log_samples(self.rec, "/ldv/displacement_m", t_s, msg.sample_rate_hz, msg.displacement_m)
-        elif topic == "/hammer/force":
-            self._ends[topic] = max(self._ends[topic], msg.first_sample_index + len(msg.force_n))
-            if self.rec is not None:
-                rerun_log.log_samples(self.rec, "/force/force_n", t_s, msg.sample_rate_hz, msg.force_n)
+        if topic in SAMPLE_TOPICS:
+            values = msg.displacement_m if topic == "/ldv" else msg.force_n
+            batch = self.batches[topic]
+            if not batch.append(msg.first_sample_index, t_s, msg.sample_rate_hz, values):
+                self.send_batch(topic)
+                batch.append(msg.first_sample_index, t_s, msg.sample_rate_hz, values)
+            if batch.full:
+                self.send_batch(topic)
         elif topic == "/spindle/state":
             rerun_log.log_scalar(self.rec, "/spindle/speed_rad_s", t_s, msg.speed_rad_s)
         elif topic == "/frf":
@@ -99,6 +134,13 @@ class RecorderNode(Node):
             rerun_log.log_frf(self.rec, "/frf", msg.speed_rad_s, f, h, np.asarray(msg.coherence), time_s=t_s)
             self.waterfall[msg.step_index] = (msg.speed_rad_s, f, np.abs(h))
 
+    def send_batch(self, topic: str) -> None:
+        batch = self.batches[topic]
+        if batch.values:
+            rerun_log.log_samples(self.rec, RERUN_PATHS[topic], batch.t0_s, batch.sample_rate_hz,
+                                  np.concatenate(batch.values))
+        batch.clear()
+
     def close(self) -> None:
         """Finish both files (idempotent): the waterfall into the .rrd, the bag's summary."""
         if self.closed:
@@ -106,6 +148,8 @@ class RecorderNode(Node):
         self.closed = True
         try:
             if self.rec is not None:
+                for topic in SAMPLE_TOPICS:
+                    self.send_batch(topic)
                 rows = [self.waterfall[k] for k in sorted(self.waterfall)]
                 rows = [r for r in rows if r[1].shape == rows[0][1].shape] if rows else []
                 if rows:

@@ -8,7 +8,6 @@ with ``real_time`` also by the wall clock. Bad commands are refused with the Con
 
 from __future__ import annotations
 
-import array
 import dataclasses
 import time
 
@@ -25,23 +24,8 @@ from ..errors import ConfigError
 from ..model.bearings import defect_frequencies
 from ..rig.simulator import SpindleSimulator
 from ._params import BusyClock, declare, declare_config, declare_stats_file, on_set_checks
+from ._msg import NS, float_array, stamp
 from ._qos import ACKS, EVENTS, LATCHED, SAMPLES, STATE
-
-NS = 1_000_000_000
-
-
-def _floats(x) -> array.array:
-    out = array.array("d")
-    out.frombytes(x.astype("float64").tobytes())
-    return out
-
-
-def _stamp(msg, t_s: float):
-    ns = int(round(t_s * NS))
-    msg.header.stamp.sec, msg.header.stamp.nanosec = ns // NS, ns % NS
-    msg.header.frame_id = "rig"
-    return msg
-
 
 class SimulationNode(Node):
     def __init__(self, **node_kwargs) -> None:
@@ -54,7 +38,7 @@ class SimulationNode(Node):
         self.publish_clock = declare(self, "publish_clock", True, "publish /clock (sim time)", read_only=True)
         rate = declare(self, "sample_rate_hz", vib.sample_rate_hz, "LDV sample rate [Hz] (start-up only; "
                        "0 reaches the check)", low=0.0, high=1e6)
-        self.max_ahead = declare(self, "max_blocks_ahead", 8, "blocks the simulator may run ahead of "
+        self.max_ahead = declare(self, "max_blocks_ahead", 16, "blocks the simulator may run ahead of "
                                  "the acknowledging subscribers", low=1, high=10000, read_only=True)
         self.waiting = declare(self, "wait_for_command", False, "hold sim time at 0 until the first speed "
                                "command arrives", read_only=True)
@@ -132,9 +116,10 @@ class SimulationNode(Node):
 
     def publish_state(self) -> None:
         sim = self.sim
-        self.pub_state.publish(_stamp(SpindleState(speed_rad_s=sim.speed_rad_s, target_speed_rad_s=sim.target_speed_rad_s,
+        self.pub_state.publish(stamp(SpindleState(speed_rad_s=sim.speed_rad_s, target_speed_rad_s=sim.target_speed_rad_s,
                                                    spin_angle_rad=sim.spin_angle_rad, settled=sim.settled,
-                                                   waviness_on=sim.waviness_on), sim.time_s))
+                                                   waviness_on=sim.waviness_on,
+                                                   n_impacts_started=sim.n_impacts_started), sim.time_s))
 
     # -- the loop --------------------------------------------------------------------------------
     def ready(self) -> bool:
@@ -150,24 +135,24 @@ class SimulationNode(Node):
         with self.busy("simulation"):
             block = sim.advance()
         with self.busy("transport"):
-            ldv = _stamp(LdvBlock(), block.t0_s)
+            ldv = stamp(LdvBlock(), block.t0_s)
             ldv.first_sample_index, ldv.sample_rate_hz = block.first_sample_index, block.sample_rate_hz
             ldv.spot_radius_m = vib.radius_m or sim.config.disk.outer_radius_m
             ldv.spot_angle_rad, ldv.disk_index = vib.angle_rad, sim.config.stack.n_disks - 1
-            ldv.displacement_m, ldv.velocity_m_s = _floats(block.displacement_m), _floats(block.velocity_m_s)
+            ldv.displacement_m, ldv.velocity_m_s = float_array(block.displacement_m), float_array(block.velocity_m_s)
             ldv.n_samples, ldv.noise_floor_m = block.n_samples, vib.noise_floor_m
             self.pub_ldv.publish(ldv)
-            force = _stamp(ForceBlock(), block.t0_s)
+            force = stamp(ForceBlock(), block.t0_s)
             force.first_sample_index, force.sample_rate_hz = block.first_sample_index, block.sample_rate_hz
             force.point_radius_m = sim.config.hammer.radius_m or sim.config.disk.outer_radius_m
             force.point_angle_rad, force.disk_index = sim.config.hammer.angle_rad, ldv.disk_index
-            force.force_n, force.n_impacts_started = _floats(block.force_n), block.n_impacts_started
+            force.force_n, force.n_impacts_started = float_array(block.force_n), block.n_impacts_started
             self.pub_force.publish(force)
             self.publish_state()
             if sim.speed_rad_s != self._lines_speed:
                 self._lines_speed = sim.speed_rad_s
                 lines = defect_frequencies(sim.config.bearings, sim.speed_rad_s).lines()
-                self.pub_lines.publish(_stamp(BearingLines(
+                self.pub_lines.publish(stamp(BearingLines(
                     speed_rad_s=sim.speed_rad_s, n_lines=len(lines), frequency_hz=[ln.frequency_hz for ln in lines],
                     direction=[int(ln.direction) for ln in lines], names=[ln.name for ln in lines]), sim.time_s))
             if self.publish_clock:
@@ -185,8 +170,12 @@ def main(args=None) -> None:
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         while rclpy.ok():
-            executor.spin_once(timeout_sec=0.0 if node.ready() else 0.002)
-            if node.ready():
+            # step while allowed (a few blocks between spins keep the executor overhead small), then
+            # serve callbacks; when paced, block in the wait set until an acknowledgement arrives
+            executor.spin_once(timeout_sec=0.0 if node.ready() else 0.02)
+            for _ in range(4):
+                if not node.ready():
+                    break
                 node.step()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -5,7 +5,7 @@ with a /sweep/status stamped like it (a heartbeat: the analysis tags impacts wit
 status in force at the trigger and must know that no later status is in flight). Per step: command the speed,
 wait for a settled state plus ``settle_time_s``, fire ``impacts_per_step`` impacts, each one a full
 ``record_length_s`` after the previous impact actually started (seen as ``n_impacts_started`` rising
-on /hammer/force), then the next step; at the end publish "done". No state for ``stall_timeout_s``
+on /spindle/state), then the next step; at the end publish "done". No state for ``stall_timeout_s``
 wall seconds: "failed".
 """
 
@@ -19,15 +19,14 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
-from hdd_spindle_sim.msg import ForceBlock, ImpactCommand, SpeedCommand, SpindleState, SweepStatus
+from hdd_spindle_sim.msg import ImpactCommand, SpeedCommand, SpindleState, SweepStatus
 from hdd_spindle_sim.srv import RunSweep
 
-from ..analysis.spinup import stamp_ns
 from ..config import SweepConfig
 from ..errors import ConfigError
 from ._params import WALL, BusyClock, declare, declare_config, declare_stats_file, on_set_checks
-from ._qos import LATCHED, SAMPLES, STATE
-from .simulation import _stamp
+from ._qos import LATCHED, STATE
+from ._msg import stamp, stamp_s
 
 
 _STATES = ("idle", "ramping", "settling", "impacting", "done", "failed")
@@ -52,7 +51,6 @@ class SweepNode(Node):
         self.pub_impact = self.create_publisher(ImpactCommand, "/hammer/impact_command", LATCHED)
         self.pub_status = self.create_publisher(SweepStatus, "/sweep/status", STATE)
         self.create_subscription(SpindleState, "/spindle/state", self.on_state, STATE)
-        self.create_subscription(ForceBlock, "/hammer/force", self.on_force, SAMPLES)
         self.create_service(RunSweep, "/sweep/run", self.on_run)
         self.create_timer(0.1, self.check_stall, clock=WALL)
         self.speeds: list[float] = sw.speeds_rad_s() if self.autostart else []
@@ -85,7 +83,7 @@ class SweepNode(Node):
         msg = SweepStatus(step_index=self.step, n_steps=n, target_speed_rad_s=self.speeds[self.step] if n else 0.0,
                           impacts_done=self.impacts, impacts_per_step=self.impacts_per_step, state=state,
                           message=message, progress=min(done, 1.0))
-        self.pub_status.publish(_stamp(msg, self.t_now))
+        self.pub_status.publish(stamp(msg, self.t_now))
         if self.status_file and not heartbeat:
             tmp = f"{self.status_file}.tmp"
             with open(tmp, "w", encoding="utf-8") as f:
@@ -93,29 +91,26 @@ class SweepNode(Node):
                            "message": message, "sim_time_s": self.t_now}, f)
             os.replace(tmp, self.status_file)
 
-    def on_force(self, msg) -> None:
-        if msg.n_impacts_started > self.n_started:
-            self.n_started = msg.n_impacts_started
-            self.t_impact = stamp_ns(msg) / 1e9
-
     def start_step(self) -> None:
         self.phase, self.impacts, self.t_impact = "ramping", 0, None
         cmd = SpeedCommand(target_speed_rad_s=self.speeds[self.step],
                            ramp_rate_rad_s2=self.config.sweep.ramp_rate_rad_s2)
-        self.pub_speed.publish(_stamp(cmd, self.t_now))
+        self.pub_speed.publish(stamp(cmd, self.t_now))
         self.publish_status("ramping")
 
     def fire(self) -> None:
         self.phase, self.t_impact, self.impact_id = "impacting", None, self.impact_id + 1
         self.publish_status("impacting")
         hammer = self.config.hammer
-        self.pub_impact.publish(_stamp(ImpactCommand(peak_force_n=hammer.peak_force_n, duration_s=hammer.duration_s,
+        self.pub_impact.publish(stamp(ImpactCommand(peak_force_n=hammer.peak_force_n, duration_s=hammer.duration_s,
                                                      impact_id=self.impact_id), self.t_now))
 
     def on_state(self, msg) -> None:
         with self.busy("sweep"):
-            self.t_now, self.last_state_wall, self.got_state = stamp_ns(msg) / 1e9, time.monotonic(), True
+            self.t_now, self.last_state_wall, self.got_state = stamp_s(msg), time.monotonic(), True
             self.published = False
+            if msg.n_impacts_started > self.n_started:
+                self.n_started, self.t_impact = msg.n_impacts_started, self.t_now
             self.advance(msg)
             if not self.published:
                 self.publish_status(self.phase if self.phase in _STATES else "idle", heartbeat=True)

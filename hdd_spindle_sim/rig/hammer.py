@@ -37,13 +37,19 @@ def half_sine_spectrum(frequency_hz: npt.ArrayLike, duration_s: float) -> npt.ND
 @lru_cache(maxsize=16)
 def band_limited_kernel(duration_s: float, sample_rate_hz: float) -> npt.NDArray[np.float64]:
     """Samples of the band-limited unit half-sine at offsets ``-LEAD_SAMPLES .. +LEAD_SAMPLES + contact``
-    samples from the contact start (read-only array)."""
+    samples from the contact start (read-only array).
+
+    Band-limiting is the convolution with the ideal low-pass ``h(t) = sin(2 pi B t) / (pi t)``,
+    ``B = fs / 2``: ``x(t) = int_0^T sin(pi tau / T) h(t - tau) d tau``, a smooth integral over the
+    contact evaluated by Gauss-Legendre quadrature (the inverse transform of :func:`half_sine_spectrum`).
+    """
     n_contact = int(np.ceil(duration_s * sample_rate_hz))
     offsets = np.arange(-LEAD_SAMPLES, n_contact + LEAD_SAMPLES + 1)
-    nyquist = sample_rate_hz / 2.0
-    f = np.linspace(-nyquist, nyquist, 40001)
-    spectrum = half_sine_spectrum(f, duration_s)
-    t = offsets / sample_rate_hz
-    values = np.trapezoid(spectrum[None, :] * np.exp(2j * np.pi * np.outer(t, f)), f, axis=1).real
+    nodes, weights = np.polynomial.legendre.leggauss(64)
+    tau = 0.5 * duration_s * (nodes + 1.0)
+    bandwidth = sample_rate_hz / 2.0
+    lag = offsets[:, None] / sample_rate_hz - tau[None, :]
+    lowpass = 2.0 * bandwidth * np.sinc(2.0 * bandwidth * lag)      # sin(2 pi B t)/(pi t)
+    values = lowpass @ (0.5 * duration_s * weights * np.sin(np.pi * tau / duration_s))
     values.setflags(write=False)
     return values

@@ -116,6 +116,9 @@ def frf_from_message(msg: Any) -> StepFrf:
                    trigger_time_s=stamp_ns(msg) / 1e9, estimate=est, n_records=int(msg.n_averages), n_rejected=0)
 
 
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
 def _stats(out: Path, wall_s: float) -> dict[str, Any]:
     stats = {name: _read_json(out / "logs" / f"{name}.stats.json") for name in NODES}
     sim_time_s = float(stats["simulation"].get("sim_time_s", 0.0))
@@ -125,8 +128,12 @@ def _stats(out: Path, wall_s: float) -> dict[str, Any]:
             "recording": stats["recorder"].get("busy_s", {}).get("recording", 0.0),
             "rerun": stats["recorder"].get("busy_s", {}).get("rerun", 0.0),
             "sweep": stats["sweep"].get("busy_s", {}).get("sweep", 0.0)}
+    cpu = {name: float(s.get("process_cpu_s", 0.0)) for name, s in stats.items()}
+    total_cpu = sum(cpu.values())
     return {"wall_s": wall_s, "sim_time_s": sim_time_s, "real_time_factor": sim_time_s / wall_s if wall_s else 0.0,
             "busy_s": busy, "busy_share_of_wall": {k: v / wall_s for k, v in busy.items()} if wall_s else {},
+            "process_cpu_s": cpu,
+            "busy_share_of_cpu": {k: v / total_cpu for k, v in busy.items()} if total_cpu else {},
             "n_blocks": stats["simulation"].get("n_blocks", 0)}
 
 
@@ -152,6 +159,10 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     params = _params(str(config_path), overrides, out, stall_timeout_s, rrd)
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1",
                ROS_DOMAIN_ID=str(random.SystemRandom().randint(1, 100)))
+    # Four node processes share the cores: a multi-threaded BLAS in each would spin its worker threads
+    # against the other nodes (measured: 4x the simulator's CPU). One BLAS thread per node, unless set.
+    for var in BLAS_THREAD_VARIABLES:
+        env.setdefault(var, "1")
     stop = threading.Event()
     reason = {"signal": ""}
 
@@ -164,6 +175,7 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
         for sig in (signal.SIGINT, signal.SIGTERM):
             previous[sig] = signal.signal(sig, on_signal)
     procs: dict[str, subprocess.Popen] = {}
+    t_first_status = None
     bar = None
     t0 = time.monotonic()
     status, message = "ok", ""
@@ -178,8 +190,11 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
             from tqdm import tqdm
 
             bar = tqdm(total=len(config.sweep.speeds_rad_s()), unit="step", desc=config.name)
+        t_first_status = None
         while True:
             st = _read_json(out / "logs" / "status.json")
+            if st and t_first_status is None:
+                t_first_status = time.monotonic()
             if bar is not None and st:
                 bar.n = int(st["step_index"]) + (1 if st["state"] == "done" else 0)
                 bar.set_postfix_str(f"{st['state']} t_sim={st.get('sim_time_s', 0):.2f}s", refresh=True)
@@ -207,8 +222,13 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
             bar.close()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
-    wall_s = time.monotonic() - t0
+    t_end = time.monotonic()
+    wall_s = t_end - t0
     stats = _stats(out, wall_s)
+    # the sweep itself, from its first status to the end, without process start-up and discovery
+    stats["sweep_wall_s"] = t_end - t_first_status if t_first_status is not None else 0.0
+    stats["startup_wall_s"] = (t_first_status - t0) if t_first_status is not None else wall_s
+    stats["sweep_real_time_factor"] = stats["sim_time_s"] / stats["sweep_wall_s"] if stats["sweep_wall_s"] else 0.0
     stats["exit_codes"] = codes
     frfs: list[StepFrf] = []
     try:

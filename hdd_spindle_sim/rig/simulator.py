@@ -86,7 +86,10 @@ class SpindleSimulator:
         directions = np.column_stack([self._c_hammer, waviness_directions(m)])
         self.sample_rate_hz = config.vibrometer.sample_rate_hz
         self.dt = 1.0 / self.sample_rate_hz
-        self._stepper = ExactStepper(m, directions, self.sample_rate_hz, cache_size=256)
+        nd = m.n_dof
+        outputs = np.zeros((3, 2 * nd))   # c p, c p', c_theta p: the LDV's displacement and velocity parts
+        outputs[0, :nd], outputs[1, nd:], outputs[2, :nd] = self._c_ldv, self._c_ldv, self._c_ldv_theta
+        self._stepper = ExactStepper(m, directions, self.sample_rate_hz, output_matrix=outputs, cache_size=256)
         self._rng = np.random.default_rng(config.seed)
         self._update = speed_update_samples
         self._quantum = speed_quantum_rad_s
@@ -194,27 +197,25 @@ class SpindleSimulator:
                                                self.config.bearings.contact_angle_rad)
         return comps
 
-    def _step(self, k0: int, k1: int, index: npt.NDArray[np.int64], wav: FloatArray, fine: np.ndarray,
-              states: FloatArray) -> None:
-        """Step samples ``k0..k1`` (one held speed): sample-rate FOH, or sub-sample steps during contact."""
-        k = k0
-        while k < k1:
-            j = k
-            while j < k1 and fine[j] == fine[k]:
-                j += 1
-            if not fine[k]:
-                u = np.column_stack([np.zeros(j - k), wav[k:j]])
-                states[k:j] = self._stepper.step(u)
-            else:
-                m = HAMMER_SUBSTEPS
-                t_fine = (index[k] - 1 + np.arange(1, (j - k) * m + 1) / m) * self.dt
-                w_prev = self._stepper._u_last[1:]
-                w_grid = np.vstack([w_prev, wav[k:j]])
-                frac = np.arange(1, (j - k) * m + 1) / m
-                w_fine = np.column_stack([np.interp(frac, np.arange(j - k + 1), w_grid[:, c]) for c in range(3)])
-                u = np.column_stack([self._contact_force(t_fine), w_fine])
-                states[k:j] = self._stepper.step(u, substeps=m)
-            k = j
+    def _runs(self, speeds: FloatArray, fine: np.ndarray) -> list[tuple[int, int, float, bool]]:
+        """Split a block into runs ``(k0, k1, held speed, contact)`` of one held speed and one stepping kind."""
+        held = np.round(speeds / self._quantum) * self._quantum
+        for k0 in range(0, len(speeds), self._update):   # the speed is held over each sub-block
+            held[k0:k0 + self._update] = held[k0]
+        edges = np.flatnonzero((np.diff(held) != 0) | (np.diff(fine.astype(np.int8)) != 0)) + 1
+        bounds = np.concatenate([[0], edges, [len(speeds)]])
+        return [(int(a), int(b), float(held[a]), bool(fine[a])) for a, b in zip(bounds[:-1], bounds[1:])]
+
+    def _step_run(self, k0: int, k1: int, index: npt.NDArray[np.int64], wav: FloatArray, contact: bool) -> FloatArray:
+        """Step samples ``k0..k1``: sample-rate FOH, or sub-sample steps with the exact pulse during contact."""
+        if not contact:
+            return self._stepper.step(np.column_stack([np.zeros(k1 - k0), wav[k0:k1]]))
+        m = HAMMER_SUBSTEPS
+        frac = np.arange(1, (k1 - k0) * m + 1) / m
+        t_fine = (index[k0] - 1 + frac) * self.dt
+        w_grid = np.vstack([self._stepper._u_last[1:], wav[k0:k1]])
+        w_fine = np.column_stack([np.interp(frac, np.arange(k1 - k0 + 1), w_grid[:, c]) for c in range(3)])
+        return self._stepper.step(np.column_stack([self._contact_force(t_fine), w_fine]), substeps=m)
 
     def advance(self, n_samples: int | None = None) -> SimBlock:
         """Simulate the next ``n_samples`` samples (one LDV block by default) and return them."""
@@ -224,14 +225,12 @@ class SpindleSimulator:
         speeds = self._speed_profile(n)
         wav = self._waviness_inputs(speeds)
         fine = self._contact_samples(index)
-        states = np.empty((n, 2 * self.model.n_dof))
-        for k0 in range(0, n, self._update):
-            k1 = min(n, k0 + self._update)
-            self._stepper.set_speed(round(speeds[k0] / self._quantum) * self._quantum)
-            self._step(k0, k1, index, wav, fine, states)
-        nd = self.model.n_dof
-        disp = states[:, :nd] @ self._c_ldv
-        vel = states[:, nd:] @ self._c_ldv + speeds * (states[:, :nd] @ self._c_ldv_theta)
+        out = np.empty((n, 3))
+        for k0, k1, speed, contact in self._runs(speeds, fine):
+            self._stepper.set_speed(speed)
+            out[k0:k1] = self._step_run(k0, k1, index, wav, contact)
+        disp = out[:, 0]
+        vel = out[:, 1] + speeds * out[:, 2]
         noise = self.config.vibrometer.noise_floor_m
         if noise > 0.0:
             disp = disp + self._rng.normal(0.0, noise, n)

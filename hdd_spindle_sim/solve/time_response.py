@@ -20,8 +20,8 @@ from typing import Callable
 
 import numpy as np
 import numpy.typing as npt
-import scipy.integrate
 import scipy.linalg
+import scipy.signal
 
 from ..model.spindle import SpindleModel
 
@@ -75,18 +75,27 @@ class ExactStepper:
     sample_rate_hz : float
     x0 : (2 n_dof,) ndarray, optional
         Initial state ``[p; p']``, zero by default.
+    output_matrix : (n_out, 2 n_dof) ndarray, optional
+        If given, :meth:`step` returns the outputs ``y = C x`` instead of the states, and long runs at
+        one speed take the modal path: in the eigenbasis of ``A`` (``x = V z``) the recursion decouples
+        into ``z_{k+1} = exp(lambda dt) z_k + V^-1 (Gamma_a u_k + Gamma_b u_{k+1})``, one first-order
+        filter per mode (``scipy.signal.lfilter``), the same exact discretisation at a fraction of the cost.
     cache_size : int
         Number of speeds whose discretisation is kept.
     """
 
+    MODAL_MIN_SAMPLES = 64
+
     def __init__(self, model: SpindleModel, force_directions: FloatArray, sample_rate_hz: float, *,
-                 x0: FloatArray | None = None, cache_size: int = 64) -> None:
+                 x0: FloatArray | None = None, output_matrix: FloatArray | None = None,
+                 cache_size: int = 64) -> None:
         self.model = model
         self.dt = 1.0 / sample_rate_hz
         self._b = input_matrix(model, np.asarray(force_directions, dtype=float))
         self.x = np.zeros(2 * model.n_dof) if x0 is None else np.array(x0, dtype=float)
         self._u_last = np.zeros(self._b.shape[1])
-        self._cache: OrderedDict[float, tuple[FloatArray, FloatArray, FloatArray]] = OrderedDict()
+        self._c = None if output_matrix is None else np.atleast_2d(np.asarray(output_matrix, dtype=float))
+        self._cache: OrderedDict[tuple, tuple] = OrderedDict()
         self._cache_size = cache_size
         self.speed_rad_s = 0.0
 
@@ -94,20 +103,39 @@ class ExactStepper:
         """Use spin speed ``speed_rad_s`` from the next sample on."""
         self.speed_rad_s = float(speed_rad_s)
 
-    def _discretization(self, substeps: int = 1) -> tuple[FloatArray, FloatArray, FloatArray]:
-        key = (self.speed_rad_s, substeps)
+    def _cached(self, key: tuple, build):
         if key in self._cache:
             self._cache.move_to_end(key)
             return self._cache[key]
-        a, _ = self.model.state_space(self.speed_rad_s)
-        entry = foh_discretization(a, self._b, self.dt / substeps)
+        entry = build()
         self._cache[key] = entry
         if len(self._cache) > self._cache_size:
             self._cache.popitem(last=False)
         return entry
 
+    def _discretization(self, substeps: int = 1) -> tuple[FloatArray, FloatArray, FloatArray]:
+        return self._cached(("dense", self.speed_rad_s, substeps), lambda: foh_discretization(
+            self.model.state_space(self.speed_rad_s)[0], self._b, self.dt / substeps))
+
+    def _modal(self):
+        """``(lambda_d, V, V^-1, V^-1 Gamma_a, V^-1 Gamma_b, C V)`` at the current speed, for one mode of
+        each complex-conjugate pair (its partner's contribution is the conjugate: the state is real),
+        with the weights 2 folded into ``V`` and ``C V`` (1 for a real eigenvalue)."""
+        def build():
+            a, _ = self.model.state_space(self.speed_rad_s)
+            lam, v = scipy.linalg.eig(a)
+            v_inv = np.linalg.inv(v)
+            _, g_a, g_b = self._discretization()
+            tol = 1e-9 * np.max(np.abs(lam))
+            keep = lam.imag >= -tol
+            weight = np.where(lam[keep].imag > tol, 2.0, 1.0)
+            v_half = v[:, keep] * weight
+            return (np.exp(lam[keep] * self.dt), v_half, v_inv[keep], v_inv[keep] @ g_a, v_inv[keep] @ g_b,
+                    self._c @ v_half)
+        return self._cached(("modal", self.speed_rad_s), build)
+
     def step(self, u: FloatArray, substeps: int = 1) -> FloatArray:
-        """Advance by ``len(u) // substeps`` samples; return the states at those samples.
+        """Advance by ``len(u) // substeps`` samples; return the states (or outputs) at those samples.
 
         ``u[k]`` is the input at the k-th new (sub-)sample; the input at the current state (the previous
         sample) is remembered from the last call. With ``substeps = M`` the inputs are given on a grid
@@ -117,6 +145,8 @@ class ExactStepper:
         u = np.asarray(u, dtype=float).reshape(len(u), -1)
         if len(u) % substeps:
             raise ValueError(f"len(u)={len(u)}: must be a multiple of substeps={substeps}")
+        if self._c is not None and substeps == 1 and len(u) >= self.MODAL_MIN_SAMPLES:
+            return self._step_modal(u)
         phi, g_a, g_b = self._discretization(substeps)
         u_prev = np.vstack([self._u_last[None, :], u[:-1]])
         drive = u_prev @ g_a.T + u @ g_b.T
@@ -130,7 +160,19 @@ class ExactStepper:
         self.x = x
         if len(u):
             self._u_last = u[-1].copy()
-        return out
+        return out if self._c is None else out @ self._c.T
+
+    def _step_modal(self, u: FloatArray) -> FloatArray:
+        lam_d, v, v_inv, g_a, g_b, cv = self._modal()
+        u_prev = np.vstack([self._u_last[None, :], u[:-1]])
+        drive = u_prev @ g_a.T + u @ g_b.T            # (n, n_modes) complex
+        z_last = v_inv @ self.x
+        z = np.empty_like(drive)
+        for m, lam in enumerate(lam_d):
+            z[:, m], _ = scipy.signal.lfilter([1.0], [1.0, -lam], drive[:, m], zi=[lam * z_last[m]])
+        self.x = np.real(v @ z[-1])
+        self._u_last = u[-1].copy()
+        return np.real(z @ cv.T)
 
 
 @dataclass(frozen=True)
@@ -193,6 +235,8 @@ def simulate_bdf(model: SpindleModel, speed_rad_s: float | Callable[[float], flo
         static = np.abs(np.linalg.solve(model.K(speed(0.0)), np.asarray(force_directions) @ np.abs(u).max(axis=0)))
         atol = rtol * max(float(static.max()), 1e-30)
     x_init = np.zeros(2 * n) if x0 is None else np.asarray(x0, dtype=float)
+    import scipy.integrate  # only the BDF path needs it (keeps the rig nodes quick to start)
+
     sol = scipy.integrate.solve_ivp(rhs, (t[0], t[-1]), x_init, method="BDF", t_eval=t, rtol=rtol, atol=atol,
                                     jac=lambda time, x: a_of(time), max_step=1.0 / sample_rate_hz)
     if not sol.success:

@@ -12,3 +12,5 @@ float64 spin_angle_rad
 bool settled
 # True if the bearing-waviness excitation is enabled.
 bool waviness_on
+# Hammer impacts the rig has started so far (rises in the state that follows an impact's start).
+uint32 n_impacts_started

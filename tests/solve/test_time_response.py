@@ -171,3 +171,24 @@ def test_waviness_steady_state_matches_the_harmonic_solution():
     harmonic = np.real((c @ z) * np.exp(1j * w * t))
     tail = t > 1.0
     assert np.max(np.abs(y[tail] - harmonic[tail])) < 1e-4 * np.max(np.abs(harmonic))
+
+
+def test_modal_path_equals_the_dense_recursion(model):
+    """The modal (eigenbasis, one filter per mode) path of ExactStepper reproduces the dense matrix
+    recursion to 1e-9 of the response, across calls and a speed change."""
+    hp = hammer_point(model)
+    b, c_theta = model.point_vector(hp.disk_index, hp.radius_m, hp.angle_rad)
+    n = model.n_dof
+    c_out = np.zeros((2, 2 * n))
+    c_out[0, :n], c_out[1, n:] = b, b
+    u = half_sine_pulse(0.1, 2.5e-4, FS, 4096, start_s=1e-3)[:, None]
+    dense = ExactStepper(model, b[:, None], FS)
+    modal = ExactStepper(model, b[:, None], FS, output_matrix=c_out)
+    ref, got = [], []
+    for k0, k1, w in ((0, 2000, 700.0), (2000, 4096, 900.0)):
+        dense.set_speed(w)
+        modal.set_speed(w)
+        ref.append(dense.step(u[k0:k1]) @ c_out.T)
+        got.append(modal.step(u[k0:k1]))
+    ref, got = np.vstack(ref), np.vstack(got)
+    assert np.all(np.max(np.abs(got - ref), axis=0) < 1e-9 * np.abs(ref).max(axis=0))

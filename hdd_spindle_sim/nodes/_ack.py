@@ -1,0 +1,38 @@
+"""Acknowledgements of consumed sample blocks: the simulator's pacing (see nodes/simulation.py).
+
+A consumer reports the first LDV sample index it has not yet consumed (the minimum over the LDV and
+force streams). It sends at most one acknowledgement per ``every_samples`` of progress, plus a
+periodic one from a timer, so that pacing costs one small message per few blocks instead of two
+per block.
+"""
+
+from __future__ import annotations
+
+from std_msgs.msg import UInt64
+
+from ._params import WALL
+from ._qos import ACKS
+
+
+class BlockAcknowledger:
+    """Publish ``UInt64(min consumed end)`` on ``topic`` when it has advanced by ``every_samples``."""
+
+    def __init__(self, node, topic: str, source_subscription, *, every_samples: int, streams=("ldv", "force"),
+                 period_s: float = 0.1) -> None:
+        self._pub = node.create_publisher(UInt64, topic, ACKS)
+        self._source = source_subscription
+        self._every = max(1, int(every_samples))
+        self.ends = {name: 0 for name in streams}
+        self._sent = -1
+        node.create_timer(period_s, self.send, clock=WALL)
+
+    def consumed(self, stream: str, end: int) -> None:
+        """Record that ``stream`` has been consumed up to sample ``end`` (exclusive)."""
+        self.ends[stream] = max(self.ends[stream], int(end))
+        if min(self.ends.values()) - self._sent >= self._every:
+            self.send()
+
+    def send(self) -> None:
+        if self._source.get_publisher_count() > 0:
+            self._sent = min(self.ends.values())
+            self._pub.publish(UInt64(data=self._sent))
