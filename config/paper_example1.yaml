@@ -40,6 +40,7 @@ bearings:
   n_balls: 10                    # Table 1: Z = 10
 waviness:
   enabled: false                 # Example 1: "without ball-bearing defect assumption"
+  window_margin_fraction: 0.02   # not in the paper: a line within 2 % of an excitable mode interacts (safe window)
 hammer:
   peak_force_n: 0.1              # paper Sec. 6.1: F_z = 0.1 N
   duration_s: 0.00025            # not in the paper ("within a short time"): half-sine contact of 0.25 ms

@@ -44,6 +44,7 @@ waviness:
   bearing: upper                 # not in the paper: the wavy bearing (a single defect, as eq. 22-28 assume)
   lines: [outer_backward, outer_forward, ball_backward, ball_forward]   # paper Sec. 6.2
   n_harmonics: 1
+  window_margin_fraction: 0.02   # not in the paper: a line within 2 % of an excitable mode interacts (safe window)
 hammer:
   peak_force_n: 0.1              # paper Sec. 6.1: F_z = 0.1 N
   duration_s: 0.00025            # not in the paper ("within a short time"): half-sine contact of 0.25 ms

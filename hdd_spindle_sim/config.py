@@ -221,6 +221,9 @@ class WavinessConfig(_Checked):
     bearing: str = _param("upper", choices=("upper", "lower", "both"))  # not in the paper: the wavy bearing
     lines: tuple[str, ...] = field(default=WAVINESS_LINES[:4])  # paper Sec. 6.2: the four lines
     n_harmonics: int = _param(1, ge=1, le=10)
+    # the safe operating window (paper Sec. 6.2): a line closer to a bearing-excitable mode than this
+    # fraction of the mode frequency counts as an interaction (the paper gives no margin)
+    window_margin_fraction: float = _param(0.02, ge=0.0, le=0.5)
 
     def _check_relations(self) -> None:
         if not isinstance(self.lines, tuple) or not self.lines:

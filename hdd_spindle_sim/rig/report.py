@@ -104,6 +104,28 @@ def write_plots(out_dir: str | os.PathLike[str], config: SpindleConfig, model: S
     return written
 
 
+def safe_window_section(config: SpindleConfig, model: SpindleModel) -> dict[str, Any]:
+    """The spindle's safe operating window over the sweep range (paper Sec. 6.2), from the model.
+
+    Speeds where no configured bearing defect line (with ``waviness.n_harmonics`` harmonics) comes
+    within ``waviness.window_margin_fraction`` of a mode the bearings can excite
+    (:func:`~hdd_spindle_sim.analysis.safe_window.safe_operating_window`), with the crossings found.
+    """
+    from ..analysis.safe_window import safe_operating_window
+
+    sw = config.sweep
+    speeds = np.linspace(sw.start_speed_rad_s, sw.stop_speed_rad_s, 120) if sw.stop_speed_rad_s > sw.start_speed_rad_s \
+        else np.array([sw.start_speed_rad_s, sw.start_speed_rad_s + 1.0])
+    window = safe_operating_window(model, speeds, lines=config.waviness.lines, n_harmonics=config.waviness.n_harmonics,
+                                   margin_fraction=config.waviness.window_margin_fraction)
+    return {"margin": window.margin_description, "lines": list(config.waviness.lines),
+            "n_harmonics": config.waviness.n_harmonics,
+            "safe_ranges_rpm": [[float(a), float(b)] for a, b in window.safe_ranges_rpm],
+            "crossings": [{"speed_rpm": c.speed_rpm, "line": c.line_name, "mode_label": c.mode_label,
+                           "frequency_hz": c.frequency_hz} for c in window.crossings],
+            "excitable_modes": list(window.excitable_labels)}
+
+
 def build_report(config: SpindleConfig, model: SpindleModel, frfs: Sequence[StepFrf], *,
                  stats: dict[str, Any] | None = None, exit_status: str = "ok",
                  message: str = "") -> dict[str, Any]:
@@ -111,6 +133,7 @@ def build_report(config: SpindleConfig, model: SpindleModel, frfs: Sequence[Step
     return {"config_name": config.name, "seed": config.seed,
             "n_steps_planned": len(config.sweep.speeds_rad_s()), "n_steps": len(frfs),
             "exit_status": exit_status, "message": message, "stats": stats or {},
+            "safe_window": safe_window_section(config, model),
             "steps": step_rows(model, frfs)}
 
 
@@ -139,6 +162,17 @@ def _markdown(report: dict[str, Any]) -> str:
                 value = f"{value:.4g}"
             lines.append(f"| {key} | {value} |")
         lines.append("")
+    window = report.get("safe_window")
+    if window:
+        ranges = ", ".join(f"{a:.0f}-{b:.0f} rpm" for a, b in window["safe_ranges_rpm"]) or "none"
+        lines += ["## Safe operating window (model)", "",
+                  f"Bearing lines {', '.join(window['lines'])} (harmonics 1-{window['n_harmonics']}) against the "
+                  f"bearing-excitable modes, {window['margin']}: **{ranges}**.", ""]
+        if window["crossings"]:
+            lines += ["| crossing speed [rpm] | line | mode | frequency [Hz] |", "|---:|---|---|---:|"]
+            lines += [f"| {c['speed_rpm']:.0f} | {c['line']} | {c['mode_label']} | {c['frequency_hz']:.1f} |"
+                      for c in window["crossings"]]
+            lines.append("")
     lines += ["## FRF peaks against the model", "",
               "| step | speed [rpm] | averages | peak [Hz] | model mode [Hz] | label | error [bins] |",
               "|---:|---:|---:|---:|---:|---|---:|"]
