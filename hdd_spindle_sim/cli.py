@@ -202,33 +202,28 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE", help="override a config value")
         return p
 
-    p = with_config("modes", "complex modes at one speed, labelled")
-    p.add_argument("--rpm", type=str, required=True)
+    def model_command(name: str, help_text: str, func, *, rpm_metavar: str = "RPM", max_frequency_hz: str | None,
+                      png: bool = True) -> argparse.ArgumentParser:
+        p = with_config(name, help_text)
+        p.add_argument("--rpm", type=str, required=True, metavar=rpm_metavar)
+        if max_frequency_hz is not None:
+            p.add_argument("--max-frequency-hz", type=str, default=max_frequency_hz)
+        p.add_argument("--json", action="store_true", help="machine-readable output (units in the field names)")
+        if png:
+            p.add_argument("--png", metavar="FILE", help="also write a PNG plot")
+        p.set_defaults(func=func)
+        return p
+
+    p = model_command("modes", "complex modes at one speed, labelled", cmd_modes, max_frequency_hz="10000",
+                      png=False)
     p.add_argument("--fixed-hub", action="store_true", help="disks clamped on a hub that does not move")
-    p.add_argument("--max-frequency-hz", type=str, default="10000")
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(func=cmd_modes)
-
-    p = with_config("campbell", "Campbell diagram over a speed range")
-    p.add_argument("--rpm", type=str, required=True, metavar="START:STOP:STEP")
-    p.add_argument("--max-frequency-hz", type=str, default="2500")
-    p.add_argument("--json", action="store_true")
-    p.add_argument("--png", metavar="FILE")
-    p.set_defaults(func=cmd_campbell)
-
-    p = with_config("frf", "analytic FRF hammer -> vibrometer (top disk rim) at one speed")
-    p.add_argument("--rpm", type=str, required=True)
-    p.add_argument("--max-frequency-hz", type=str, default="2500")
+    model_command("campbell", "Campbell diagram over a speed range", cmd_campbell, rpm_metavar="START:STOP:STEP",
+                  max_frequency_hz="2500")
+    p = model_command("frf", "analytic FRF hammer -> vibrometer (top disk rim) at one speed", cmd_frf,
+                      max_frequency_hz="2500")
     p.add_argument("--n-freq", type=str, default="2500")
-    p.add_argument("--json", action="store_true")
-    p.add_argument("--png", metavar="FILE")
-    p.set_defaults(func=cmd_frf)
-
-    p = with_config("bearing", "bearing defect frequencies at one speed (eq. 22-28)")
-    p.add_argument("--rpm", type=str, required=True)
-    p.add_argument("--json", action="store_true")
-    p.add_argument("--png", metavar="FILE")
-    p.set_defaults(func=cmd_bearing)
+    model_command("bearing", "bearing defect frequencies at one speed (eq. 22-28)", cmd_bearing,
+                  max_frequency_hz=None)
 
     p = with_config("run", "run the whole ROS 2 rig on a config: sweep, bag, .rrd, plots, report")
     p.add_argument("--out", required=True, metavar="DIR")
