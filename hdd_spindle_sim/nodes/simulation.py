@@ -4,6 +4,17 @@ Each loop iteration advances one LDV block and publishes it; the loop is paced s
 most ``max_blocks_ahead`` blocks ahead of every acknowledging subscriber (``ack_topics``: the last
 LDV sample index + 1 each has consumed; nothing is published before each has acknowledged once), and
 with ``real_time`` also by the wall clock. Bad commands are refused with the ConfigError text.
+
+Determinism (``command_lead_blocks`` > 0, as the launcher runs it): a speed or impact command
+stamped ``t`` takes effect at the first block boundary at or after sample ``round(t * fs) + lead``
+(``lead = command_lead_blocks * block_size``), not when it happens to arrive, and the simulator
+never starts a block later than ``lead`` samples past the newest /sweep/status stamp (the sweep
+answers every spindle state with a status, published after its commands). So the instant a command
+acts on is fixed by its stamp and two runs of one config and seed give identical samples. Before
+each block every pending callback is served, so a command sent before the status that releases
+its block is in place. A command that still comes too late is applied at once and counted
+(``n_late_commands`` in the stats, an error in the log). ``command_lead_blocks`` = 0: commands act
+on arrival and /sweep/status is not waited for (a simulator without a sweep node).
 """
 
 from __future__ import annotations
@@ -17,14 +28,14 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import UInt64
 
-from hdd_spindle_sim.msg import BearingLines, ForceBlock, LdvBlock, SpindleState
+from hdd_spindle_sim.msg import BearingLines, ForceBlock, LdvBlock, SpindleState, SweepStatus
 from hdd_spindle_sim.srv import TriggerImpact
 
 from ..errors import ConfigError
 from ..model.bearings import defect_frequencies
 from ..rig.simulator import SpindleSimulator
 from ._params import BusyClock, declare, declare_config, declare_stats_file, on_set_checks
-from ._msg import NS, float_array, stamp
+from ._msg import NS, float_array, stamp, stamp_s
 from ._qos import ACKS, EVENTS, LATCHED, SAMPLES, STATE
 
 class SimulationNode(Node):
@@ -43,6 +54,9 @@ class SimulationNode(Node):
         self.waiting = declare(self, "wait_for_command", False, "hold sim time at 0 until the first speed "
                                "command arrives", read_only=True)
         ack_topics = declare(self, "ack_topics", [], "acknowledgement topics to wait for", read_only=True)
+        self.lead_blocks = declare(self, "command_lead_blocks", 0, "blocks after its stamp at which a command "
+                                   "takes effect; > 0 also paces the simulator by /sweep/status (deterministic "
+                                   "runs); 0 = commands act on arrival", low=0, high=1000, read_only=True)
         self.stats_file = declare_stats_file(self)
         config = config.replace(vibrometer=dataclasses.replace(vib, sample_rate_hz=rate, noise_floor_m=noise),
                                 waviness=dataclasses.replace(config.waviness, enabled=waviness))
@@ -53,16 +67,25 @@ class SimulationNode(Node):
         self._lines_speed: float | None = None
         self._acks: dict[str, int | None] = {t: None for t in ack_topics if t}
         self._t_start = time.monotonic()
+        self._lead = self.lead_blocks * vib.block_size
+        self._commands: list[tuple[int, int, int, object]] = []   # (sample index, kind, arrival, msg)
+        self._n_arrivals = 0
+        self.n_late_commands = 0
+        self.n_callbacks = 0
+        self._status_index: int | None = None
         self.pub_ldv = self.create_publisher(LdvBlock, "/ldv", SAMPLES)
         self.pub_force = self.create_publisher(ForceBlock, "/hammer/force", SAMPLES)
         self.pub_state = self.create_publisher(SpindleState, "/spindle/state", STATE)
         self.pub_lines = self.create_publisher(BearingLines, "/bearing/lines", LATCHED)
         self.pub_clock = self.create_publisher(Clock, "/clock", EVENTS)
         from hdd_spindle_sim.msg import ImpactCommand, SpeedCommand
-        self.create_subscription(SpeedCommand, "/spindle/speed_command", self.on_speed, LATCHED)
-        self.create_subscription(ImpactCommand, "/hammer/impact_command", self.on_impact, LATCHED)
+        self.create_subscription(SpeedCommand, "/spindle/speed_command", self._counted(self.on_speed), LATCHED)
+        self.create_subscription(ImpactCommand, "/hammer/impact_command", self._counted(self.on_impact), LATCHED)
+        if self._lead:
+            self.create_subscription(SweepStatus, "/sweep/status", self._counted(self.on_status), STATE)
         for topic in self._acks:
-            self.create_subscription(UInt64, topic, lambda m, t=topic: self._acks.__setitem__(t, m.data), ACKS)
+            self.create_subscription(UInt64, topic, self._counted(lambda m, t=topic: self._acks.__setitem__(t, m.data)),
+                                     ACKS)
         self.create_service(TriggerImpact, "/hammer/trigger_impact", self.on_trigger)
         self.publish_state()   # the initial state (t = 0) tells the sweep the rig is up
         on_set_checks(self, {"sample_rate_hz": self._check_rate, "noise_floor_m": self._check_noise}, self._apply)
@@ -90,21 +113,55 @@ class SimulationNode(Node):
         self.get_logger().error(f"refused: {err}")
         return self.last_error
 
-    def on_speed(self, msg) -> None:
-        self.waiting = False
+    def _counted(self, callback):
+        def wrapped(msg):
+            self.n_callbacks += 1
+            callback(msg)
+        return wrapped
+
+    def _schedule(self, kind: int, msg) -> None:
+        """Queue a command (kind 0 speed, 1 impact) for its block, or run it now without a lead."""
+        if not self._lead:
+            self._run_command(kind, msg)
+            return
+        block = self.sim.config.vibrometer.block_size
+        index = int(round(stamp_s(msg) * self.sim.sample_rate_hz)) + self._lead
+        index = -(-index // block) * block
+        self._n_arrivals += 1
+        self._commands.append((index, kind, self._n_arrivals, msg))
+        self._commands.sort(key=lambda c: c[:3])
+
+    def _run_command(self, kind: int, msg) -> None:
         try:
-            self.sim.command_speed(msg.target_speed_rad_s, msg.ramp_rate_rad_s2 or None)
+            if kind == 0:
+                self.sim.command_speed(msg.target_speed_rad_s, msg.ramp_rate_rad_s2 or None)
+            else:
+                self.sim.trigger_impact(msg.peak_force_n or None, msg.duration_s or None)
         except ConfigError as err:
             self._refuse(err)
+
+    def _apply_due_commands(self) -> None:
+        while self._commands and self._commands[0][0] <= self.sim.sample_index:
+            index, kind, _, msg = self._commands.pop(0)
+            if index < self.sim.sample_index:
+                self.n_late_commands += 1
+                self.get_logger().error(f"command stamped {stamp_s(msg):.6f} s due at sample {index} arrived at "
+                                        f"sample {self.sim.sample_index}: applied late (run not deterministic)")
+            self._run_command(kind, msg)
+
+    def on_speed(self, msg) -> None:
+        self.waiting = False
+        self._schedule(0, msg)
 
     def on_impact(self, msg) -> None:
         if msg.impact_id in self._seen_impacts:
             return
         self._seen_impacts.add(msg.impact_id)
-        try:
-            self.sim.trigger_impact(msg.peak_force_n or None, msg.duration_s or None)
-        except ConfigError as err:
-            self._refuse(err)
+        self._schedule(1, msg)
+
+    def on_status(self, msg) -> None:
+        index = int(round(stamp_s(msg) * self.sim.sample_rate_hz))
+        self._status_index = index if self._status_index is None else max(self._status_index, index)
 
     def on_trigger(self, request, response):
         try:
@@ -127,11 +184,14 @@ class SimulationNode(Node):
             return False
         if self.real_time and self.sim.time_s > time.monotonic() - self._t_start:
             return False
+        if self._lead and (self._status_index is None or self.sim.sample_index > self._status_index + self._lead):
+            return False
         limit = self.sim.sample_index - self.max_ahead * self.sim.config.vibrometer.block_size
         return all(ack is not None and ack >= limit for ack in self._acks.values())
 
     def step(self) -> None:
         sim, vib = self.sim, self.sim.config.vibrometer
+        self._apply_due_commands()
         with self.busy("simulation"):
             block = sim.advance()
         with self.busy("transport"):
@@ -162,6 +222,15 @@ class SimulationNode(Node):
                 self.pub_clock.publish(clock)
 
 
+def drain(executor, node, max_callbacks: int = 64) -> None:
+    """Serve every callback that is ready now (commands before the status that releases their block)."""
+    for _ in range(max_callbacks):
+        n = node.n_callbacks
+        executor.spin_once(timeout_sec=0.0)
+        if node.n_callbacks == n:
+            break
+
+
 def main(args=None) -> None:
     rclpy.init(args=args)
     node = None
@@ -174,6 +243,7 @@ def main(args=None) -> None:
             # serve callbacks; when paced, block in the wait set until an acknowledgement arrives
             executor.spin_once(timeout_sec=0.0 if node.ready() else 0.02)
             for _ in range(4):
+                drain(executor, node)
                 if not node.ready():
                     break
                 node.step()
@@ -184,7 +254,8 @@ def main(args=None) -> None:
         raise SystemExit(2)
     finally:
         if node is not None:
-            node.busy.write(node.stats_file, sim_time_s=node.sim.time_s, n_blocks=node.busy.counts.get("simulation", 0))
+            node.busy.write(node.stats_file, sim_time_s=node.sim.time_s, n_blocks=node.busy.counts.get("simulation", 0),
+                            n_late_commands=node.n_late_commands)
             node.destroy_node()
         rclpy.try_shutdown()
 

@@ -100,10 +100,11 @@ class SweepNode(Node):
 
     def fire(self) -> None:
         self.phase, self.t_impact, self.impact_id = "impacting", None, self.impact_id + 1
-        self.publish_status("impacting")
         hammer = self.config.hammer
+        # the command before the status: a simulator paced by /sweep/status has it when the status arrives
         self.pub_impact.publish(stamp(ImpactCommand(peak_force_n=hammer.peak_force_n, duration_s=hammer.duration_s,
                                                      impact_id=self.impact_id), self.t_now))
+        self.publish_status("impacting")
 
     def on_state(self, msg) -> None:
         with self.busy("sweep"):

@@ -37,6 +37,9 @@ from .report import build_report, write_plots, write_report
 
 NODES = ("recorder", "analyzer", "sweep", "simulation")   # start order; the simulator last
 STOP_ORDER = ("sweep", "simulation", "analyzer", "recorder")
+# commands act 2 blocks after their stamp and the simulator is paced by /sweep/status: deterministic
+# runs (nodes/simulation.py); 2 blocks let the simulator compute one block while the sweep answers
+COMMAND_LEAD_BLOCKS = 2
 
 
 @dataclass
@@ -61,7 +64,7 @@ def _params(config_path: str, overrides: Sequence[str], out: Path, stall_timeout
     params = {
         "/**": {"ros__parameters": common},
         "spindle_sim": {"ros__parameters": {"use_sim_time": False, "stats_file": stats["simulation"],
-                                            "wait_for_command": True,
+                                            "wait_for_command": True, "command_lead_blocks": COMMAND_LEAD_BLOCKS,
                                             "ack_topics": ["/analyzer/ldv_ack", "/recorder/ldv_ack"]}},
         "sweep": {"ros__parameters": {"stats_file": stats["sweep"], "status_file": str(out / "logs" / "status.json"),
                                       "stall_timeout_s": float(stall_timeout_s),
