@@ -181,8 +181,22 @@ def cmd_bearing(args: argparse.Namespace) -> None:
 def cmd_run(args: argparse.Namespace) -> int:
     from .rig.launcher import run_rig
 
-    report = run_rig(args.config, args.out, overrides=list(args.set or []), progress=not args.no_progress)
-    return 0 if getattr(report, "ok", True) else 1
+    result = run_rig(args.config, args.out, overrides=list(args.set or []), progress=not args.no_progress)
+    _print_run_summary(result.out_dir, result.report)
+    return 0
+
+
+def _print_run_summary(out_dir, report: dict) -> None:
+    stats = report.get("stats", {})
+    window = report.get("safe_window") or {}
+    ranges = ", ".join(f"{a:.0f}-{b:.0f} rpm" for a, b in window.get("safe_ranges_rpm", [])) or "none"
+    print(f"{report['config_name']}: {report['n_steps']} of {report['n_steps_planned']} steps, "
+          f"{stats.get('sim_time_s', 0.0):.1f} s simulated in {stats.get('wall_s', 0.0):.1f} s "
+          f"(real-time factor {stats.get('real_time_factor', 0.0):.1f}, sweep phase "
+          f"{stats.get('sweep_real_time_factor', 0.0):.1f})")
+    print(f"safe operating window (model, {window.get('margin', '')}): {ranges}")
+    for name in ("bag", "rig.rrd", "waterfall.png", "campbell.png", "report.md", "report.json"):
+        print(f"  {out_dir}/{name}")
 
 
 def cmd_analyze(args: argparse.Namespace) -> int:
