@@ -12,7 +12,9 @@ disk:
                                  # (the paper prints 13.53 g; the model uses the mass its elements integrate)
   poisson_ratio: 0.3             # Table 1
   modal_damping_ratio: 0.005     # not in the paper: modal damping ratio of each clamped disk mode
-  max_nodal_diameters: 3         # paper Sec. 6.1: component modes (0,0) to (0,3)
+  max_nodal_diameters: 3         # paper Sec. 6.1: component modes (0,0) to (0,3). The paper counts "8"; (0,0)
+                                 # plus the cos/sin pairs of (0,1)-(0,3) are 7 per disk: an axisymmetric
+                                 # disk keeps whole pairs, so the 8th (half a (0,4) pair) is left out
   n_nodal_circles: 1             # paper Sec. 6.1: p = 0 only
   n_elements: 24                 # radial ring elements (frequency error < 1e-5 against the exact plate)
 stack:

@@ -135,7 +135,7 @@ class DiskConfig(_Checked):
     density_kg_m3: float = _param(2700.0, gt=0.0)           # Table 1: rho = 2700 kg/m^3
     poisson_ratio: float = _param(0.3, gt=-1.0, lt=0.5)     # Table 1: nu = 0.3
     modal_damping_ratio: float = _param(0.005, ge=0.0, lt=1.0)  # not in the paper: disk modal damping
-    max_nodal_diameters: int = _param(3, ge=0, le=12)       # paper Sec. 6.1: families (0,0)..(0,3)
+    max_nodal_diameters: int = _param(3, ge=0, le=12)       # paper Sec. 6.1: families (0,0)..(0,3), 7 coordinates
     n_nodal_circles: int = _param(1, ge=1, le=4)            # radial modes kept per family (paper: 1)
     n_elements: int = _param(24, ge=2, le=400)              # radial finite elements (mesh density)
 
