@@ -199,10 +199,39 @@ def _print_run_summary(out_dir, report: dict) -> None:
         print(f"  {out_dir}/{name}")
 
 
-def cmd_analyze(args: argparse.Namespace) -> int:
-    from .analysis.replay import analyze_bag
+def _topics(pairs: list[str] | None) -> dict[str, str] | None:
+    from .analysis.spinup import TOPICS
 
-    analyze_bag(args.bag, args.out)
+    if not pairs:
+        return None
+    topics = {}
+    for text in pairs:
+        kind, _, name = text.partition("=")
+        if kind not in TOPICS or not name.startswith("/"):
+            raise ConfigError(f"--topic {text!r}: must be KIND=/topic with KIND one of {', '.join(TOPICS)}")
+        topics[kind] = name
+    return topics
+
+
+def cmd_analyze(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .analysis.replay import analyze_bag
+    from .analysis.waterfall import build_waterfall
+    from .io.export import write_frf_csv, write_waterfall_uff
+
+    frfs = analyze_bag(args.bag, args.out, topics=_topics(args.topic), estimator=args.estimator)
+    out = Path(args.out)
+    print(f"{args.bag}: {len(frfs)} step FRFs; waterfall, Campbell and report in {out}")
+    if frfs and args.uff:
+        path = write_waterfall_uff(out / "frfs.uff", build_waterfall(frfs))
+        print(f"  UFF 58 (FRF and coherence per step): {path}")
+    if frfs and args.csv:
+        for step in frfs:
+            est = step.estimate
+            write_frf_csv(out / "csv" / f"step_{step.step_index:04d}_{units.rad_s_to_rpm(step.speed_rad_s):.0f}rpm.csv",
+                          est.frequency_hz, est.H[0, 0], coherence=est.coherence[0, 0], frf_quantity=est.frf_quantity)
+        print(f"  CSV (one file per step): {out / 'csv'}")
     return 0
 
 
@@ -248,6 +277,11 @@ def build_parser() -> argparse.ArgumentParser:
                        description="replay a bag offline through the analysis")
     p.add_argument("bag", metavar="BAG")
     p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--estimator", choices=("H1", "H2", "Hv"), default=None, help="FRF estimator (default: H1)")
+    p.add_argument("--topic", action="append", metavar="KIND=/NAME",
+                   help="topic names of a bag from another rig, KIND in force, ldv, state, status")
+    p.add_argument("--uff", action="store_true", help="also export the FRFs as Universal File Format 58")
+    p.add_argument("--csv", action="store_true", help="also export each step's FRF as CSV")
     p.set_defaults(func=cmd_analyze)
     return parser
 

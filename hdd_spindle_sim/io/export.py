@@ -25,8 +25,6 @@ Corporation; as documented by pyuff, ``pyuff.datasets.dataset_58``).
 from __future__ import annotations
 
 import csv
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable
@@ -35,14 +33,24 @@ import numpy as np
 import numpy.typing as npt
 
 from hdd_spindle_sim.errors import ConfigError
+from hdd_spindle_sim.io.atomic import atomic_path
 
 __all__ = ["UffFunction", "write_frf_uff", "write_waterfall_uff", "read_uff_functions", "write_frf_csv",
-           "CSV_COLUMNS", "FUNCTION_TYPE_FRF", "FUNCTION_TYPE_COHERENCE", "DIRECTION_Z"]
+           "CSV_COLUMNS", "csv_columns", "FUNCTION_TYPE_FRF", "FUNCTION_TYPE_COHERENCE", "DIRECTION_Z"]
 
 FUNCTION_TYPE_FRF = 4
 FUNCTION_TYPE_COHERENCE = 6
 DIRECTION_Z = 3
-CSV_COLUMNS = ("frequency_hz", "real", "imag", "magnitude", "phase_deg", "coherence")
+_CSV_UNITS = {"displacement": "m_per_n", "velocity": "m_per_s_per_n", "acceleration": "m_per_s2_per_n"}
+
+
+def csv_columns(frf_quantity: str = "displacement") -> tuple[str, ...]:
+    """CSV header of an FRF of ``frf_quantity`` (the unit is in every column name)."""
+    unit = _CSV_UNITS[frf_quantity]
+    return ("frequency_hz", f"real_{unit}", f"imag_{unit}", f"magnitude_{unit}", "phase_deg", "coherence")
+
+
+CSV_COLUMNS = csv_columns("displacement")
 _SPEC_FREQUENCY, _SPEC_FORCE, _SPEC_UNKNOWN = 18, 13, 0
 _NUMERATOR = {"displacement": (8, "m"), "velocity": (11, "m/s"), "acceleration": (12, "m/s^2")}
 
@@ -87,15 +95,6 @@ def _check_frf(frequency_hz: npt.ArrayLike, H: npt.ArrayLike, coherence: npt.Arr
     return f, h, c
 
 
-def _atomic_target(path: str | Path) -> tuple[Path, str]:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    os.unlink(tmp)  # pyuff refuses to "overwrite" nothing; it creates the file itself
-    return path, tmp
-
-
 def _datasets(f, h, c, *, speed_rpm, response_node, response_direction, reference_node, reference_direction,
               frf_quantity, description, binary):
     pyuff = _pyuff()
@@ -126,14 +125,9 @@ def _datasets(f, h, c, *, speed_rpm, response_node, response_direction, referenc
 
 def _write_sets(path: str | Path, sets: list[dict]) -> Path:
     pyuff = _pyuff()
-    target, tmp = _atomic_target(path)
-    try:
-        pyuff.UFF(tmp).write_sets(sets, mode="add")
-        os.replace(tmp, target)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return target
+    with atomic_path(path, create=False) as tmp:  # pyuff creates the file itself
+        pyuff.UFF(str(tmp)).write_sets(sets, mode="add")
+    return Path(path)
 
 
 def write_frf_uff(path: str | Path, frequency_hz: npt.ArrayLike, H: npt.ArrayLike, *,
@@ -224,27 +218,21 @@ def read_uff_functions(path: str | Path) -> list[UffFunction]:
 
 
 def write_frf_csv(path: str | Path, frequency_hz: npt.ArrayLike, H: npt.ArrayLike, *,
-                  coherence: npt.ArrayLike | None = None) -> Path:
-    """Write one FRF as CSV with the columns :data:`CSV_COLUMNS` (coherence NaN when not given).
+                  coherence: npt.ArrayLike | None = None, frf_quantity: str = "displacement") -> Path:
+    """Write one FRF as CSV with the columns :func:`csv_columns` (coherence NaN when not given).
 
     Values are written with 17 significant digits (``repr`` of a float64), so a reader gets the
     same numbers back.
     """
+    if frf_quantity not in _CSV_UNITS:
+        raise ConfigError(f"frf_quantity={frf_quantity!r}: must be one of {', '.join(_CSV_UNITS)}")
     f, h, c = _check_frf(frequency_hz, H, coherence)
     if c is None:
         c = np.full(f.shape, np.nan)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix=".csv", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(CSV_COLUMNS)
-            rows: Iterable = zip(f, h.real, h.imag, np.abs(h), np.degrees(np.angle(h)), c)
-            for row in rows:
-                w.writerow([repr(float(v)) for v in row])
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(csv_columns(frf_quantity))
+        rows: Iterable = zip(f, h.real, h.imag, np.abs(h), np.degrees(np.angle(h)), c)
+        for row in rows:
+            w.writerow([repr(float(v)) for v in row])
+    return Path(path)

@@ -6,8 +6,6 @@ labelled with units; speeds are shown in rpm and frequencies in Hz (the edge uni
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 from typing import Callable, Sequence
 
@@ -15,6 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..units import rad_s_to_rpm
+from .atomic import atomic_path
 
 BearingLinesFn = Callable[[float], "Sequence[tuple[str, float]]"]
 """Maps a speed [rad/s] to ``[(name, frequency_hz), ...]`` (e.g. from ``defect_frequencies(...).lines()``)."""
@@ -34,22 +33,13 @@ def _pyplot():
 
 def _save(fig, path: str | Path) -> Path:
     """Save atomically: a reader never sees a half-written PNG."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix=".png", dir=path.parent)
-    os.close(fd)
     try:
-        fig.savefig(tmp, dpi=120, bbox_inches="tight")
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; a plot is as readable as any other file
-        os.replace(tmp, path)
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=120, bbox_inches="tight", format="png")
     finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
         fig.clf()
         _pyplot().close(fig)
-    return path
+    return Path(path)
 
 
 def _bearing_overlay(ax, speeds_rad_s: npt.NDArray[np.float64], bearing_lines_fn: BearingLinesFn | None,

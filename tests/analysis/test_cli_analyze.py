@@ -1,0 +1,40 @@
+"""`hdd-spindle-rig analyze BAG --out DIR --uff --csv`: the offline replay from the command line, with the FRF
+exports read back by an independent reader (pyuff) and the csv module."""
+
+import csv
+
+import numpy as np
+import pytest
+
+from hdd_spindle_sim.cli import main
+
+from .test_replay import offline_bag  # noqa: F401  (the shared offline bag fixture)
+
+
+def test_analyze_exports_uff58_and_csv(offline_bag, tmp_path, capsys):  # noqa: F811
+    pyuff = pytest.importorskip("pyuff", reason="pyuff is installed by tools/setup.sh")
+    path, expected = offline_bag
+    assert main(["analyze", str(path), "--out", str(tmp_path), "--uff", "--csv"]) == 0
+    assert f"{len(expected)} step FRFs" in capsys.readouterr().out
+    sets = [s for s in pyuff.UFF(str(tmp_path / "frfs.uff")).read_sets() if s["func_type"] == 4]
+    assert len(sets) == len(expected)
+    by_speed = sorted(expected, key=lambda s: s.speed_rad_s)
+    for data, step in zip(sets, by_speed):
+        h = step.estimate.H[0, 0]
+        np.testing.assert_allclose(data["data"], h, rtol=1e-9, atol=1e-12 * np.abs(h).max())
+    files = sorted((tmp_path / "csv").glob("step_*.csv"))
+    assert len(files) == len(expected)
+    with open(files[0], newline="") as fh:
+        rows = list(csv.reader(fh))
+    assert rows[0][:3] == ["frequency_hz", "real_m_per_n", "imag_m_per_n"]
+    step0 = min(expected, key=lambda s: s.step_index)
+    assert float(rows[1 + 10][1]) == step0.estimate.H[0, 0, 10].real
+
+
+def test_analyze_rejects_a_bad_topic_option_and_writes_nothing(offline_bag, tmp_path, capsys):  # noqa: F811
+    path, _ = offline_bag
+    out = tmp_path / "out"
+    assert main(["analyze", str(path), "--out", str(out), "--topic", "speed=/x"]) == 2
+    assert capsys.readouterr().err.strip() == ("hdd-spindle-rig: error: --topic 'speed=/x': must be KIND=/topic "
+                                               "with KIND one of force, ldv, state, status")
+    assert not out.exists()
