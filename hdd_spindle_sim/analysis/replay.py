@@ -93,6 +93,16 @@ def analyze_bag(bag_path: str | os.PathLike[str], out_dir: str | os.PathLike[str
     except (AttributeError, TypeError) as err:
         raise BagError(f"bag path={str(bag_path)!r}: messages do not have the rig's fields: {err}") from None
     frfs.extend(analyzer.finish())
+    faults = analyzer.stream_faults()
+    n_bad = sum(faults[f"{k}_{c}"] for k in ("ldv", "force") for c in ("n_gaps", "n_duplicate_blocks"))
+    if n_bad:
+        from hdd_spindle_sim.io.bag import BagWarning
+
+        warnings.warn(BagWarning(
+            f"bag path={str(bag_path)!r}: /ldv {faults['ldv_n_gaps']} gaps ({faults['ldv_n_missing_samples']} samples "
+            f"missing), {faults['ldv_n_duplicate_blocks']} duplicate blocks; /hammer/force {faults['force_n_gaps']} gaps "
+            f"({faults['force_n_missing_samples']} samples missing), {faults['force_n_duplicate_blocks']} duplicate "
+            f"blocks; {faults['n_records_lost_to_gaps']} impact records lost to gaps"), stacklevel=2)
     if not frfs:
         raise BagError(f"bag path={str(bag_path)!r}: no impact found on {topics['force']} (no FRF)")
     if out_dir is not None:
@@ -104,6 +114,6 @@ def analyze_bag(bag_path: str | os.PathLike[str], out_dir: str | os.PathLike[str
         model = assemble_spindle(config)
         if plots:
             write_plots(out, config, model, frfs)
-        write_report(out, build_report(config, model, frfs, exit_status="ok",
+        write_report(out, build_report(config, model, frfs, exit_status="ok", stats={"stream_faults": faults},
                                        message=f"offline analysis of {bag_path}"))
     return frfs

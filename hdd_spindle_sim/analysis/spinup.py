@@ -73,14 +73,28 @@ class StepFrf:
     reasons: tuple[str, ...] = ()
 
 
+MAX_PENDING_BLOCKS = 4          # blocks waiting behind a hole before it is declared a gap
+MAX_GAP_FILL_SAMPLES = 1 << 20  # a larger jump restarts the stream instead of filling it with NaN
+
+
 class _Stream:
-    """A contiguous sample stream rebuilt from blocks; ``base`` is the index of ``data[0]``."""
+    """A contiguous sample stream rebuilt from blocks; ``base`` is the index of ``data[0]``.
+
+    Blocks are joined by ``first_sample_index``. A block whose samples are already there is a
+    duplicate (ignored, counted). A hole that ``MAX_PENDING_BLOCKS`` later blocks wait behind (or that
+    is still open at :meth:`close_gaps`) is a gap: its samples are filled with NaN (records over it
+    are dropped) and counted.
+    """
 
     def __init__(self) -> None:
         self.base = 0
         self.data = np.zeros(0)
         self.started = False
         self.pending: dict[int, np.ndarray] = {}
+        self.n_blocks = 0
+        self.n_duplicate_blocks = 0
+        self.n_gaps = 0
+        self.n_missing_samples = 0
 
     @property
     def end(self) -> int:
@@ -88,12 +102,41 @@ class _Stream:
 
     def add(self, first: int, values: npt.ArrayLike) -> None:
         values = np.asarray(values, dtype=np.float64)
+        self.n_blocks += 1
         if not self.started:
             self.base, self.data, self.started = first, values.copy(), True
+        elif first + values.size <= self.end or first in self.pending:
+            self.n_duplicate_blocks += 1
+            return
+        elif first < self.end:   # overlaps the end: keep only the new samples
+            self.n_duplicate_blocks += 1
+            self.pending[self.end] = values[self.end - first:]
         else:
             self.pending[first] = values
+        self._join()
+        if len(self.pending) > MAX_PENDING_BLOCKS:
+            self.close_gaps()
+
+    def _join(self) -> None:
         while self.end in self.pending:
             self.data = np.concatenate([self.data, self.pending.pop(self.end)])
+
+    def close_gaps(self) -> None:
+        """Declare every hole before the pending blocks a gap (NaN-filled, counted) and join them."""
+        while self.pending:
+            nxt = min(self.pending)
+            missing = nxt - self.end
+            self.n_gaps += 1
+            self.n_missing_samples += missing
+            if missing > MAX_GAP_FILL_SAMPLES:
+                self.base, self.data = nxt, self.pending.pop(nxt)
+            else:
+                self.data = np.concatenate([self.data, np.full(missing, np.nan)])
+            self._join()
+
+    def faults(self) -> dict[str, int]:
+        return {"n_blocks": self.n_blocks, "n_duplicate_blocks": self.n_duplicate_blocks,
+                "n_gaps": self.n_gaps, "n_missing_samples": self.n_missing_samples}
 
     def slice(self, start: int, stop: int) -> np.ndarray:
         return self.data[start - self.base:stop - self.base]
@@ -160,6 +203,7 @@ class SpinupAnalyzer:
         self._steps: dict[int, list[tuple[ImpactRecord, float]]] = {}
         self._emitted: set[int] = set()
         self.n_triggers = 0
+        self.n_records_lost_to_gaps = 0
 
     # -- inputs ----------------------------------------------------------------------------------
     @classmethod
@@ -218,9 +262,23 @@ class SpinupAnalyzer:
             return self.add_status(stamp_ns(msg), msg.step_index, msg.state)
         raise ConfigError(f"kind={kind!r}: must be one of {', '.join(TOPICS)}")
 
+    def stream_faults(self) -> dict[str, int]:
+        """Gaps and duplicates seen in the force and displacement blocks (by ``first_sample_index``).
+
+        ``{ldv,force}_{n_blocks,n_duplicate_blocks,n_gaps,n_missing_samples}`` and
+        ``n_records_lost_to_gaps`` (impact records dropped because a gap lies inside them).
+        """
+        out = {f"ldv_{k}": v for k, v in self._disp.faults().items()}
+        out.update({f"force_{k}": v for k, v in self._force.faults().items()})
+        out["n_records_lost_to_gaps"] = self.n_records_lost_to_gaps
+        return out
+
     def finish(self) -> list[StepFrf]:
         """Emit every step that still holds records (end of a run or of a bag)."""
         self._final = True
+        self._force.close_gaps()
+        self._disp.close_gaps()
+        self._scan_triggers()
         out = self._update()
         return out + [frf for step in sorted(self._steps) if (frf := self._emit(step)) is not None]
 
@@ -274,8 +332,11 @@ class SpinupAnalyzer:
 
     def _finalize(self, t: int) -> list[StepFrf]:
         start, stop = t - self.n_pretrigger, t - self.n_pretrigger + self.n_record
-        if start < self._disp.base:
-            return []  # displacement not recorded that far back
+        if start < self._disp.base or start < self._force.base:
+            return []  # not recorded that far back
+        if not (np.isfinite(self._force.slice(start, stop)).all() and np.isfinite(self._disp.slice(start, stop)).all()):
+            self.n_records_lost_to_gaps += 1
+            return []  # a gap (missing blocks) inside the record
         records = cut_impact_records(self._force.slice(start, stop), self._disp.slice(start, stop),
                                      trigger_level_n=self.trigger_level_n, rearm_level_n=self.rearm_level_n,
                                      n_record=self.n_record, n_pretrigger=self.n_pretrigger)

@@ -97,6 +97,31 @@ def qos_yaml(profiles: Iterable[Qos]) -> str:
     return yaml.safe_dump([p.as_dict() for p in profiles], sort_keys=False, default_flow_style=False)
 
 
+def _summary_trailer(writer: Any, data_end_offset: int) -> bytes:
+    """DataEnd + a summary of everything written so far (schemas, channels, statistics, chunk
+    indexes) + Footer + magic, for a checkpoint: indexed readers (rosbags' AnyReader, which refuses
+    an unindexed file whose messages are not in log-time order) then read a killed writer's file.
+
+    Built from the state of ``mcap.writer.Writer`` (mcap 1.x, name-mangled attributes) the way its
+    ``finish()`` builds the summary; no summary offsets (optional), CRCs 0 (= not computed).
+    """
+    from mcap.data_stream import RecordBuilder
+    from mcap.records import DataEnd, Footer
+
+    builder = RecordBuilder()
+    DataEnd(0).write(builder)
+    summary_start = data_end_offset + builder.count
+    for schema in writer._Writer__schemas.values():
+        schema.write(builder)
+    for channel in writer._Writer__channels.values():
+        channel.write(builder)
+    writer._Writer__statistics.write(builder)
+    for index in writer._Writer__chunk_indices:
+        index.write(builder)
+    Footer(summary_start=summary_start, summary_offset_start=0, summary_crc=0).write(builder)
+    return builder.end() + MCAP_MAGIC
+
+
 def _trailer() -> bytes:
     """DataEnd (crc 0) + Footer (no summary) + magic: the provisional end of a checkpointed file."""
     data_end = struct.pack("<BQI", 0x0F, 4, 0)
@@ -115,6 +140,7 @@ class _CheckpointStream:
         self._fd = fd
         self._committed = 0  # bytes of real data on disk (the trailer is not counted)
         self._pending = bytearray()
+        self._last_trailer = _trailer()
 
     def write(self, data: bytes) -> int:
         self._pending += data
@@ -131,16 +157,33 @@ class _CheckpointStream:
         return len(self._pending)
 
     def checkpoint(self, trailer: bytes = b"") -> None:
+        """Write the pending bytes + ``trailer`` and fsync; on failure (full disk) restore the last checkpoint.
+
+        The file is then cut back to the committed data and the (small) trailer is written again, so it
+        stays a valid MCAP file up to the last checkpoint; the OSError is re-raised.
+        """
         data = bytes(self._pending) + trailer
+        try:
+            self._pwrite_all(data, self._committed)
+            os.ftruncate(self._fd, self._committed + len(data))
+            os.fsync(self._fd)
+        except OSError:
+            try:
+                os.ftruncate(self._fd, self._committed)
+                self._pwrite_all(self._last_trailer if self._committed else b"", self._committed)
+                os.fsync(self._fd)
+            except OSError:
+                pass
+            raise
+        self._committed += len(self._pending)
+        self._pending.clear()
+        self._last_trailer = trailer
+
+    def _pwrite_all(self, data: bytes, offset: int) -> None:
         view = memoryview(data)
-        offset = self._committed
         while view:
             n = os.pwrite(self._fd, view, offset)
             view, offset = view[n:], offset + n
-        os.ftruncate(self._fd, self._committed + len(data))
-        os.fsync(self._fd)
-        self._committed += len(self._pending)
-        self._pending.clear()
 
 
 @dataclass
@@ -370,7 +413,15 @@ class BagWriter:
 
     def _checkpoint(self) -> None:
         self._writer.flush()  # closes the open chunk and its message indexes
-        self._stream.checkpoint(_trailer())
+        try:
+            try:
+                trailer = _summary_trailer(self._writer, self._stream.tell())
+            except (AttributeError, ImportError):   # another mcap version: the summary-less trailer
+                trailer = _trailer()
+            self._stream.checkpoint(trailer)
+        except OSError as err:
+            raise BagError(f"bag path={str(self.path)!r}: cannot write {self.mcap_path.name}: {err.strerror} "
+                           f"(kept up to the last checkpoint)") from None
         self._write_metadata()
 
     # -- metadata --------------------------------------------------------------------------------
@@ -424,6 +475,10 @@ class BagWriter:
                 os.fsync(f.fileno())
             os.replace(tmp, target)
         except OSError as err:
+            try:
+                tmp.unlink(missing_ok=True)   # no half-written metadata left beside the old one
+            except OSError:
+                pass
             raise BagError(f"bag path={str(self.path)!r}: cannot write {METADATA_FILE}: {err.strerror}") from None
 
     # -- closing ---------------------------------------------------------------------------------
@@ -438,7 +493,11 @@ class BagWriter:
         self._closed = True
         try:
             self._writer.finish()
-            self._stream.checkpoint()
+            try:
+                self._stream.checkpoint()
+            except OSError as err:
+                raise BagError(f"bag path={str(self.path)!r}: cannot finish {self.mcap_path.name}: {err.strerror} "
+                               f"(kept up to the last checkpoint)") from None
             self._write_metadata()
         finally:
             if self._fd is not None:

@@ -40,6 +40,7 @@ class AnalyzerNode(Node):
         self.analysis = SpinupAnalyzer.from_config(self.config, estimator=estimator, trigger_level_n=level)
         self.busy = BusyClock()
         self.n_frfs = 0
+        self._faults_seen: dict[str, tuple[int, int]] = {}
         self.pub_frf = self.create_publisher(Frf, "/frf", RESULTS)
         self.sub_ldv = self.create_subscription(LdvBlock, "/ldv", lambda m: self.on_block("ldv", m), SAMPLES)
         self.acks = BlockAcknowledger(self, ACK_TOPICS["analyzer"], self.sub_ldv,
@@ -50,6 +51,13 @@ class AnalyzerNode(Node):
 
     def on_block(self, kind: str, msg) -> None:
         self.feed(kind, msg)
+        faults = self.analysis.stream_faults()
+        seen = (faults[f"{kind}_n_gaps"], faults[f"{kind}_n_duplicate_blocks"])
+        if seen != self._faults_seen.get(kind, (0, 0)):
+            self._faults_seen[kind] = seen
+            self.get_logger().warning(f"/{'ldv' if kind == 'ldv' else 'hammer/force'} blocks: {seen[0]} gaps "
+                                      f"({faults[f'{kind}_n_missing_samples']} samples missing), {seen[1]} "
+                                      f"duplicates so far (by first_sample_index)")
         self.acks.consumed(kind, msg.first_sample_index + len(msg.force_n if kind == "force" else msg.displacement_m))
 
     def feed(self, kind: str, msg) -> None:
@@ -91,7 +99,8 @@ def main(args=None) -> None:
         raise SystemExit(2)
     finally:
         if node is not None:
-            node.busy.write(node.stats_file, n_frfs=node.n_frfs, n_triggers=node.analysis.n_triggers)
+            node.busy.write(node.stats_file, n_frfs=node.n_frfs, n_triggers=node.analysis.n_triggers,
+                            stream_faults=node.analysis.stream_faults())
             node.destroy_node()
         rclpy.try_shutdown()
 

@@ -9,6 +9,7 @@ closed properly before the process exits.
 
 from __future__ import annotations
 
+import os
 import struct
 
 import numpy as np
@@ -68,6 +69,32 @@ class _SampleBatch:
         return True
 
 
+class BlockCheck:
+    """Gaps and duplicates of one in-order block topic, by ``first_sample_index``."""
+
+    def __init__(self) -> None:
+        self.next_index: int | None = None
+        self.n_blocks = self.n_gaps = self.n_missing_samples = self.n_duplicate_blocks = 0
+
+    def add(self, first: int, n: int) -> str:
+        """Count one block; return '', 'gap' or 'duplicate'."""
+        self.n_blocks += 1
+        kind = ""
+        if self.next_index is not None and first < self.next_index:
+            self.n_duplicate_blocks += 1
+            return "duplicate"
+        if self.next_index is not None and first > self.next_index:
+            self.n_gaps += 1
+            self.n_missing_samples += first - self.next_index
+            kind = "gap"
+        self.next_index = first + n
+        return kind
+
+    def counts(self) -> dict[str, int]:
+        return {"n_blocks": self.n_blocks, "n_duplicate_blocks": self.n_duplicate_blocks, "n_gaps": self.n_gaps,
+                "n_missing_samples": self.n_missing_samples}
+
+
 class RecorderNode(Node):
     def __init__(self) -> None:
         super().__init__("recorder")
@@ -83,6 +110,7 @@ class RecorderNode(Node):
         cfg = self.config
         self.bag = BagWriter(bag_path, overwrite=True, flush_interval_s=self.flush_interval_s, custom_data={
             "config_name": cfg.name, "seed": cfg.seed, "config_text": yaml.safe_dump(config_to_dict(cfg))})
+        self.rrd_path = rrd_path
         self.rec = rerun_log.open_recording(rrd_path, handle_sigterm=False) if rrd_path else None
         self.busy = BusyClock()
         self.types = {topic: message_class(type_name) for topic, (type_name, _) in TOPICS.items()}
@@ -98,6 +126,7 @@ class RecorderNode(Node):
         # Rerun: blocks of samples are sent in batches (one send_columns per ~8 blocks, not per block)
         self.batches = {topic: _SampleBatch(8 * block) for topic in SAMPLE_TOPICS}
         self.create_timer(max(self.flush_interval_s, 0.05), self.flush, clock=WALL)
+        self.checks = {topic: BlockCheck() for topic in SAMPLE_TOPICS}
         self.closed = False
 
     def flush(self) -> None:
@@ -113,6 +142,12 @@ class RecorderNode(Node):
             if topic in SAMPLE_TOPICS:
                 values = msg.displacement_m if topic == "/ldv" else msg.force_n
                 self.acks.consumed(topic, msg.first_sample_index + len(values))
+                fault = self.checks[topic].add(msg.first_sample_index, len(values))
+                if fault:
+                    c = self.checks[topic]
+                    self.get_logger().warning(f"{topic}: {fault} at first_sample_index={msg.first_sample_index} "
+                                              f"({c.n_gaps} gaps, {c.n_missing_samples} samples missing, "
+                                              f"{c.n_duplicate_blocks} duplicates so far)")
             if self.rec is not None:
                 with self.busy("rerun"):
                     self.log_rerun(topic, msg, t_ns / 1e9)
@@ -141,6 +176,13 @@ class RecorderNode(Node):
                                   np.concatenate(batch.values))
         batch.clear()
 
+    def stream_stats(self) -> dict:
+        """``stream_faults``: gaps/duplicates per sample topic (``ldv_n_gaps``, ``force_n_duplicate_blocks`` ...)."""
+        out = {}
+        for topic, prefix in (("/ldv", "ldv"), ("/hammer/force", "force")):
+            out.update({f"{prefix}_{k}": v for k, v in self.checks[topic].counts().items()})
+        return {"stream_faults": out}
+
     def close(self) -> None:
         """Finish both files (idempotent): the waterfall into the .rrd, the bag's summary."""
         if self.closed:
@@ -156,10 +198,17 @@ class RecorderNode(Node):
                     rerun_log.log_waterfall(self.rec, "/waterfall", [r[0] for r in rows], rows[0][1],
                                             np.array([r[2] for r in rows]))
                 rerun_log.close_recording(self.rec)
-        except SpindleSimError as err:
-            self.get_logger().error(f"rrd: {err}")
+        except (SpindleSimError, RuntimeError, OSError) as err:   # rerun: "File-writer thread shut down" (disk full)
+            self.get_logger().error(f"rrd_path={self.rrd_path!r}: {err}; removed (no half-written .rrd)")
+            try:
+                os.unlink(self.rrd_path)
+            except OSError:
+                pass
         finally:
-            self.bag.close()
+            try:
+                self.bag.close()
+            except SpindleSimError as err:   # e.g. a full disk: the bag stays valid up to its last checkpoint
+                self.get_logger().error(f"bag: {err}")
 
 
 def main(args=None) -> None:
@@ -170,13 +219,19 @@ def main(args=None) -> None:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except ConfigError as err:
-        print(f"recorder: error: {err}", flush=True)
+    except SpindleSimError as err:   # bad parameter, unwritable bag path, full disk: one line, exit 2
+        try:
+            print(f"recorder: error: {err}", flush=True)
+        except OSError:   # the log is on the full disk too
+            pass
         raise SystemExit(2)
     finally:
         if node is not None:
             node.close()
-            node.busy.write(node.stats_file)
+            try:
+                node.busy.write(node.stats_file, **node.stream_stats())
+            except OSError:
+                pass
             node.destroy_node()
         rclpy.try_shutdown()
 

@@ -58,6 +58,7 @@ class SweepNode(Node):
         self.phase, self.step, self.impacts, self.t_mark = ("pending" if self.autostart else "idle"), 0, 0, 0.0
         self.n_started, self.impact_id, self.t_impact = 0, 0, None
         self.published = False
+        self.status_file_error = False
         self.t_now, self.last_state_wall, self.got_state = 0.0, time.monotonic(), False
 
     def on_run(self, request, response):
@@ -86,10 +87,15 @@ class SweepNode(Node):
         self.pub_status.publish(stamp(msg, self.t_now))
         if self.status_file and not heartbeat:
             tmp = f"{self.status_file}.tmp"
-            with open(tmp, "w", encoding="utf-8") as f:
-                json.dump({"state": state, "step_index": self.step, "n_steps": n, "progress": msg.progress,
-                           "message": message, "sim_time_s": self.t_now}, f)
-            os.replace(tmp, self.status_file)
+            try:
+                with open(tmp, "w", encoding="utf-8") as f:
+                    json.dump({"state": state, "step_index": self.step, "n_steps": n, "progress": msg.progress,
+                               "message": message, "sim_time_s": self.t_now}, f)
+                os.replace(tmp, self.status_file)
+            except OSError as err:   # e.g. a full disk: /sweep/status still goes out; keep sweeping
+                if not self.status_file_error:
+                    self.get_logger().error(f"status_file={self.status_file!r}: cannot write: {err.strerror}")
+                self.status_file_error = True
 
     def start_step(self) -> None:
         self.phase, self.impacts, self.t_impact = "ramping", 0, None

@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 import os
 import random
+import shutil
 import signal
 import subprocess
 import sys
@@ -22,7 +23,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 import yaml
@@ -57,7 +58,8 @@ class RunReport:
         return self.exit_status == "ok"
 
 
-def _params(config_path: str, overrides: Sequence[str], out: Path, stall_timeout_s: float, rrd: bool) -> Path:
+def _params(config_path: str, overrides: Sequence[str], out: Path, stall_timeout_s: float, rrd: bool,
+            node_params: Mapping[str, Mapping[str, Any]] | None = None) -> Path:
     common = {"config_file": str(Path(config_path).resolve()), "overrides": list(overrides) or [""],
               "use_sim_time": True}
     stats = {name: str(out / "logs" / f"{name}.stats.json") for name in NODES}
@@ -73,6 +75,10 @@ def _params(config_path: str, overrides: Sequence[str], out: Path, stall_timeout
         "recorder": {"ros__parameters": {"stats_file": stats["recorder"], "bag_path": str(out / "bag"),
                                          "rrd_path": str(out / "rig.rrd") if rrd else ""}},
     }
+    for node, extra in (node_params or {}).items():
+        if node not in params:
+            raise RigError(f"node_params key {node!r}: must be one of {', '.join(k for k in params if k != '/**')}")
+        params[node]["ros__parameters"].update(extra)
     path = out / "params.yaml"
     path.write_text(yaml.safe_dump(params, sort_keys=False), encoding="utf-8")
     return path
@@ -99,6 +105,61 @@ def _stop(procs: dict[str, subprocess.Popen], timeout_s: float) -> dict[str, int
     for p in procs.values():
         p.wait()
     return {name: p.returncode for name, p in procs.items()}
+
+
+# bytes per sample in the bag: displacement, velocity and force (float64, noise does not compress)
+BAG_BYTES_PER_SAMPLE = 24
+MIN_FREE_BYTES = 1 << 20
+
+
+def sweep_sim_time_s(config: Any) -> float:
+    """Sim time [s] the configured sweep needs: ramps, settling, records and command leads."""
+    sw, vib = config.sweep, config.vibrometer
+    lead_s = COMMAND_LEAD_BLOCKS * vib.block_size / vib.sample_rate_hz
+    speeds, t, w = sw.speeds_rad_s(), 0.0, 0.0
+    for speed in speeds:
+        t += abs(speed - w) / sw.ramp_rate_rad_s2 + sw.settle_time_s + 2 * lead_s
+        t += sw.impacts_per_step * (sw.record_length_s + lead_s)
+        w = speed
+    return t
+
+
+def _prepare_out(out: Path, config: Any) -> None:
+    """Check that ``out`` has room for the bag and is writable, then create ``out/logs`` (RigError if not)."""
+    existing = out.absolute()
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if existing.exists() and not existing.is_dir():
+        raise RigError(f"out_dir={str(out)!r}: not writable: {str(existing)!r} is not a directory")
+    if existing.exists() and not os.access(existing, os.W_OK | os.X_OK):
+        why = "Read-only file system" if os.statvfs(existing).f_flag & os.ST_RDONLY else "Permission denied"
+        raise RigError(f"out_dir={str(out)!r}: not writable: {why} ({str(existing)!r})")
+    need_s = sweep_sim_time_s(config)
+    need = int(need_s * config.vibrometer.sample_rate_hz * BAG_BYTES_PER_SAMPLE) + MIN_FREE_BYTES
+    free = shutil.disk_usage(existing).free
+    if free < need:
+        raise RigError(f"out_dir={str(out)!r}: {free / 1e6:.2f} MB free, the run needs about {need / 1e6:.2f} MB "
+                       f"(bag of a {need_s:.1f} s sweep at {config.vibrometer.sample_rate_hz:g} Hz)")
+    try:
+        (out / "logs").mkdir(parents=True, exist_ok=True)
+        probe = out / "logs" / ".write_probe"
+        probe.write_bytes(b"x")
+        probe.unlink()
+        for stale in (out / "logs").glob("*.json"):
+            stale.unlink()
+    except OSError as err:
+        raise RigError(f"out_dir={str(out)!r}: not writable: {err.strerror}") from None
+
+
+def _last_error_line(log: Path) -> str:
+    """The last line of a node log that says ``error`` (or '')."""
+    try:
+        lines = log.read_text(encoding="utf-8", errors="replace").splitlines()
+    except OSError:
+        return ""
+    mine = [ln.strip() for ln in lines if ": error: " in ln]   # the nodes' own one-line errors first
+    errors = mine or [ln.strip() for ln in lines if "error" in ln.lower() and not ln.startswith(" ")]
+    return errors[-1] if errors else ""
 
 
 def _read_json(path: Path) -> dict[str, Any]:
@@ -137,14 +198,23 @@ def _stats(out: Path, wall_s: float) -> dict[str, Any]:
             "busy_s": busy, "busy_share_of_wall": {k: v / wall_s for k, v in busy.items()} if wall_s else {},
             "process_cpu_s": cpu,
             "busy_share_of_cpu": {k: v / total_cpu for k, v in busy.items()} if total_cpu else {},
-            "n_blocks": stats["simulation"].get("n_blocks", 0)}
+            "n_blocks": stats["simulation"].get("n_blocks", 0),
+            "n_late_commands": stats["simulation"].get("n_late_commands", 0),
+            "seed": None,
+            # gaps / duplicates of the LDV and force blocks (by first_sample_index) as each consumer saw them
+            "stream_faults_analyzer": stats["analyzer"].get("stream_faults", {}),
+            "stream_faults_recorder": stats["recorder"].get("stream_faults", {})}
 
 
 def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str], *,
             overrides: Sequence[str] = (), progress: bool = True, timeout_s: float | None = None,
             stall_timeout_s: float = 10.0, stop_timeout_s: float = 10.0, rrd: bool = True,
-            interrupt_after_s: float | None = None) -> RunReport:
+            interrupt_after_s: float | None = None,
+            node_params: Mapping[str, Mapping[str, Any]] | None = None) -> RunReport:
     """Run the rig graph on ``config_path`` (+ ``overrides``) and leave the results in ``out_dir``.
+
+    ``node_params`` adds ROS parameters per node (``{"recorder": {"flush_interval_s": 0.25}}``).
+    An unwritable ``out_dir`` or one without room for the bag is refused before anything starts.
 
     Raises
     ------
@@ -156,10 +226,11 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     """
     config = load_config(config_path, list(overrides))
     out = Path(out_dir)
-    (out / "logs").mkdir(parents=True, exist_ok=True)
-    for stale in (out / "logs").glob("*.json"):
-        stale.unlink()
-    params = _params(str(config_path), overrides, out, stall_timeout_s, rrd)
+    _prepare_out(out, config)
+    try:
+        params = _params(str(config_path), overrides, out, stall_timeout_s, rrd, node_params)
+    except OSError as err:
+        raise RigError(f"out_dir={str(out)!r}: cannot write params.yaml: {err.strerror}") from None
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1",
                ROS_DOMAIN_ID=str(random.SystemRandom().randint(1, 100)))
     # Four node processes share the cores: a multi-threaded BLAS in each would spin its worker threads
@@ -194,6 +265,7 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
 
             bar = tqdm(total=len(config.sweep.speeds_rad_s()), unit="step", desc=config.name)
         t_first_status = None
+        died, t_dead = "", 0.0
         while True:
             st = _read_json(out / "logs" / "status.json")
             if st and t_first_status is None:
@@ -204,12 +276,22 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
             dead = [n for n, p in procs.items() if p.poll() is not None]
             if st.get("state") == "done":
                 break
+            if dead and not died:
+                # a dead node stalls the graph; the sweep reports the failed step within stall_timeout_s
+                name = dead[0]
+                died = f"node {name} exited with code {procs[name].returncode}"
+                line = _last_error_line(out / "logs" / f"{name}.log")
+                died += f" ({line})" if line else f" (see {out / 'logs' / (name + '.log')})"
+                free = shutil.disk_usage(out).free
+                if free < MIN_FREE_BYTES // 4:
+                    died += f" with out_dir full ({free} bytes free: No space left on device)"
+                t_dead = time.monotonic()
             if st.get("state") == "failed":
-                status, message = "failed", f"sweep failed: {st.get('message', '')}"
+                status, message = "failed", f"{died + '; ' if died else ''}sweep failed: {st.get('message', '')}"
                 break
-            if dead:
-                status, message = "failed", f"node {dead[0]} exited with code {procs[dead[0]].returncode} " \
-                                            f"(see {out / 'logs' / (dead[0] + '.log')})"
+            if died and ("sweep" in dead or time.monotonic() - t_dead > stall_timeout_s + 2.0):
+                status, message = "failed", f"{died}; during step_index={st.get('step_index', '?')} " \
+                                            f"(state {st.get('state', '?')!r})"
                 break
             if stop.is_set() or (interrupt_after_s is not None and time.monotonic() - t0 > interrupt_after_s):
                 status, message = "interrupted", f"run interrupted ({reason['signal'] or 'interrupt_after_s'})"
@@ -228,6 +310,7 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     t_end = time.monotonic()
     wall_s = t_end - t0
     stats = _stats(out, wall_s)
+    stats["seed"] = config.seed
     # the sweep itself, from its first status to the end, without process start-up and discovery
     stats["sweep_wall_s"] = t_end - t_first_status if t_first_status is not None else 0.0
     stats["startup_wall_s"] = (t_first_status - t0) if t_first_status is not None else wall_s
@@ -239,10 +322,16 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     except BagError as err:
         status, message = "failed", message or str(err)
     model = assemble_spindle(config)
-    if frfs:
-        write_plots(out, config, model, frfs)
     report = build_report(config, model, frfs, stats=stats, exit_status=status, message=message)
-    write_report(out, report)
+    try:
+        if frfs:
+            write_plots(out, config, model, frfs)
+        write_report(out, report)
+    except OSError as err:   # e.g. a full disk: no half-written report is left behind
+        for name in ("report.json", "report.md", "waterfall.png", "campbell.png"):
+            (out / name).unlink(missing_ok=True)
+        raise RigError(f"{message + '; ' if message else ''}out_dir={str(out)!r}: cannot write the report: "
+                       f"{err.strerror}") from None
     result = RunReport(out_dir=out, exit_status=status, message=message, report=report, frfs=frfs)
     if status != "ok":
         raise RigError(f"{message}; partial report in {out / 'report.md'}")

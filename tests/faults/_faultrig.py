@@ -1,0 +1,101 @@
+"""Helpers for the fault tests: a rig run in a thread, its node processes found by pid, status polling.
+
+The nodes of one run are the processes whose command line holds that run's ``params.yaml`` (each
+run has its own out dir), so a test can send a real signal to exactly one real node.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import threading
+import time
+from pathlib import Path
+
+from hdd_spindle_sim.rig.launcher import run_rig
+
+ROOT = Path(__file__).resolve().parents[2]
+CONFIG = ROOT / "config" / "paper_example1.yaml"
+RERUN = ROOT / ".venv" / "bin" / "rerun"
+TYPES = ["LdvBlock", "ForceBlock", "SpindleState", "SpeedCommand", "ImpactCommand", "Frf", "BearingLines",
+         "SweepStatus"]
+# a sweep of 0..11700 rpm in 8 steps, 50 ms records: ~5 s of sim time, 1-2 s of wall time
+SWEEP = ["sweep.stop_speed_rpm=11700", "sweep.step_speed_rpm=1462.5", "sweep.record_length_s=0.05"]
+
+
+class RigThread(threading.Thread):
+    """``run_rig(CONFIG, out, ...)`` in a thread; ``result`` or ``error`` when it ends."""
+
+    def __init__(self, out: Path, overrides=SWEEP, **kwargs) -> None:
+        super().__init__(daemon=True)
+        self.out, self.overrides, self.kwargs = Path(out), list(overrides), kwargs
+        self.result = self.error = None
+
+    def run(self) -> None:
+        try:
+            self.result = run_rig(CONFIG, self.out, overrides=self.overrides, progress=False, **self.kwargs)
+        except Exception as err:  # noqa: BLE001 - the test inspects it
+            self.error = err
+
+
+def node_pid(out: Path, node: str, timeout_s: float = 30.0) -> int:
+    """Pid of ``hdd_spindle_sim.nodes.<node>`` started for ``out`` (its params.yaml on the command line)."""
+    params = str(Path(out) / "params.yaml")
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        for pid in os.listdir("/proc"):
+            if not pid.isdigit():
+                continue
+            try:
+                argv = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
+            except OSError:
+                continue
+            if f"hdd_spindle_sim.nodes.{node}".encode() in argv and params.encode() in argv:
+                return int(pid)
+        time.sleep(0.05)
+    raise TimeoutError(f"no {node} process for {out}")
+
+
+def status(out: Path) -> dict:
+    try:
+        return json.loads((Path(out) / "logs" / "status.json").read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def wait_status(out: Path, predicate, timeout_s: float = 60.0, poll_s: float = 0.005) -> dict:
+    """Poll status.json until ``predicate(status)``; return that status."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        st = status(out)
+        if st and predicate(st):
+            return st
+        time.sleep(poll_s)
+    raise TimeoutError(f"status never matched; last {status(out)}")
+
+
+def typestore():
+    """A rosbags typestore with our message types registered from msg_defs/msg/*.msg."""
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    store = get_typestore(Stores.ROS2_KILTED) if hasattr(Stores, "ROS2_KILTED") else get_typestore(Stores.LATEST)
+    add = {}
+    for name in TYPES:
+        add.update(get_types_from_msg((ROOT / "msg_defs" / "msg" / f"{name}.msg").read_text(),
+                                      f"hdd_spindle_sim/msg/{name}"))
+    store.register(add)
+    return store
+
+
+def ldv_end_s(bag: Path) -> float:
+    """Sim time [s] one past the last LDV sample in ``bag`` (salvaging read)."""
+    import warnings
+
+    from hdd_spindle_sim.io.bag import BagWarning, read_bag
+
+    end = 0.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", BagWarning)
+        for _, _, msg in read_bag(bag, ["/ldv"]):
+            end = max(end, (msg.first_sample_index + len(msg.displacement_m)) / msg.sample_rate_hz)
+    return end

@@ -1,0 +1,194 @@
+"""Recorder faults, injected for real: SIGKILL / SIGINT / SIGTERM to the recorder process of a running
+rig, an unwritable output directory, a full disk (a small tmpfs, and one filled up during the run).
+
+References: the bag format's crash-safety contract (io/bag.py: valid up to the last checkpoint, every
+``flush_interval_s``); the independent reader ``rosbags`` (AnyReader, types from our .msg text);
+``rerun rrd verify``; STYLE.md (one-line errors, nothing half-written).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
+
+from _faultrig import CONFIG, RERUN, SWEEP, RigThread, ldv_end_s, node_pid, status, typestore, wait_status  # noqa: E402
+
+from hdd_spindle_sim.analysis.replay import analyze_bag  # noqa: E402
+from hdd_spindle_sim.errors import RigError  # noqa: E402
+from hdd_spindle_sim.io.bag import BagWarning, bag_summary  # noqa: E402
+from hdd_spindle_sim.rig.launcher import run_rig  # noqa: E402
+
+# 31 steps: long enough (~3 s wall) to kill the recorder more than one flush interval into the sweep
+LONG = ["sweep.stop_speed_rpm=11700", "sweep.step_speed_rpm=292.5", "sweep.record_length_s=0.05"]
+
+
+def _rosbags_count(bag: Path) -> dict[str, int]:
+    from rosbags.highlevel import AnyReader
+
+    counts: dict[str, int] = {}
+    with AnyReader([bag], default_typestore=typestore()) as reader:
+        for conn, _, raw in reader.messages():
+            reader.deserialize(raw, conn.msgtype)
+            counts[conn.topic] = counts.get(conn.topic, 0) + 1
+    return counts
+
+
+@pytest.mark.parametrize("flush_interval_s", [0.25, 0.5])
+def test_sigkill_of_the_recorder_costs_at_most_one_flush_interval(tmp_path, flush_interval_s):
+    """SIGKILL mid-sweep: rosbags and analyze_bag read the bag up to the last checkpoint.
+
+    Data lost = sim time the sweep had reached at the kill minus the end of the last LDV block in the
+    bag; bounded by flush_interval_s of wall time (times the measured real-time factor) + 0.3 s.
+    """
+    rig = RigThread(tmp_path, LONG, stall_timeout_s=3.0, stop_timeout_s=3.0,
+                    node_params={"recorder": {"flush_interval_s": flush_interval_s}})
+    rig.start()
+    first = wait_status(tmp_path, lambda s: True)
+    t_first = time.monotonic()
+    pid = node_pid(tmp_path, "recorder")
+    prev = first
+    while True:   # kill at a status transition after 1.5 flush intervals: its sim time is known
+        st = wait_status(tmp_path, lambda s: (s["state"], s["step_index"]) != (prev["state"], prev["step_index"]))
+        if time.monotonic() - t_first > 1.5 * flush_interval_s + 0.2 or st["step_index"] >= st["n_steps"] - 3:
+            break
+        prev = st
+    os.kill(pid, signal.SIGKILL)
+    t_kill = time.monotonic()
+    rig.join(60)
+    assert isinstance(rig.error, RigError) and "node recorder exited with code -9" in str(rig.error)
+    bag = tmp_path / "bag"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", BagWarning)   # the last checkpoint left a complete file
+        summary = bag_summary(bag)
+    assert not summary.truncated
+    counts = _rosbags_count(bag)
+    assert counts["/ldv"] == summary.topics["/ldv"].message_count > 10
+    rtf = st["sim_time_s"] / (t_kill - t_first)
+    lost_s = st["sim_time_s"] - ldv_end_s(bag)
+    print(f"\nflush_interval_s={flush_interval_s}: lost {lost_s:.3f} s of sim time "
+          f"({lost_s / rtf:.3f} s wall at {rtf:.1f}x real time)")
+    assert -0.2 <= lost_s <= (flush_interval_s + 0.3) * rtf
+    frfs = analyze_bag(bag, tmp_path / "offline", plots=False)
+    assert len(frfs) >= 1 and frfs[0].step_index == 0
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert report["exit_status"] == "failed" and "recorder" in report["message"]
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_sigint_sigterm_to_the_recorder_close_bag_and_rrd(tmp_path, sig):
+    """The recorder alone gets SIGINT/SIGTERM: the bag gets its summary, the .rrd verifies."""
+    from mcap.reader import make_reader
+
+    rig = RigThread(tmp_path, SWEEP, stall_timeout_s=3.0, stop_timeout_s=3.0)
+    rig.start()
+    wait_status(tmp_path, lambda s: s["step_index"] >= 4)
+    os.kill(node_pid(tmp_path, "recorder"), sig)
+    rig.join(60)
+    assert isinstance(rig.error, RigError) and "node recorder exited with code 0" in str(rig.error)
+    bag = tmp_path / "bag"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", BagWarning)
+        summary = bag_summary(bag)
+    with open(bag / "bag_0.mcap", "rb") as f:
+        mcap_summary = make_reader(f).get_summary()
+    assert mcap_summary is not None and mcap_summary.statistics.message_count == summary.message_count
+    assert summary.topics["/ldv"].message_count >= 1
+    assert _rosbags_count(bag)["/ldv"] == summary.topics["/ldv"].message_count
+    if RERUN.exists():
+        subprocess.run([str(RERUN), "rrd", "verify", str(tmp_path / "rig.rrd")], check=True, capture_output=True)
+
+
+def _one_line(err: Exception) -> str:
+    text = str(err)
+    assert "\n" not in text and "Traceback" not in text
+    return text
+
+
+def test_out_dir_under_a_regular_file_is_refused_at_start(tmp_path):
+    """As root chmod does not stop writes; a path below a regular file does (ENOTDIR). CLI: exit 2, one line."""
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(RigError, match=r"^out_dir='.*': not writable: .* is not a directory$"):
+        run_rig(CONFIG, blocker / "out", overrides=SWEEP, progress=False)
+    proc = subprocess.run([sys.executable, "-m", "hdd_spindle_sim", "run", str(CONFIG), "--out", str(blocker / "out"),
+                           "--no-progress"], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "not writable" in proc.stderr, proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
+
+
+def _mount_tmpfs(path: Path, options: str) -> None:
+    path.mkdir()
+    proc = subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(path)], capture_output=True, text=True)
+    if proc.returncode:
+        pytest.skip(f"cannot mount a tmpfs here ({proc.stderr.strip()}): needs root / CAP_SYS_ADMIN")
+
+
+@pytest.fixture
+def mounts():
+    made: list[Path] = []
+    yield lambda path, options: (_mount_tmpfs(path, options), made.append(path))
+    for path in made:
+        subprocess.run(["umount", "-l", str(path)], capture_output=True)
+
+
+def test_read_only_out_dir_is_refused_at_start(tmp_path, mounts):
+    """A read-only tmpfs (EROFS, which stops root too): one line, nothing written."""
+    ro = tmp_path / "ro"
+    mounts(ro, "ro,size=20m")
+    with pytest.raises(RigError) as err:
+        run_rig(CONFIG, ro / "out", overrides=SWEEP, progress=False)
+    assert "not writable: Read-only file system" in _one_line(err.value)
+    assert list(ro.iterdir()) == []
+
+
+def test_small_disk_is_refused_at_start(tmp_path, mounts):
+    """A 300 kB tmpfs cannot hold the bag of even the short sweep: refused before any node starts."""
+    small = tmp_path / "small"
+    mounts(small, "size=300k")
+    with pytest.raises(RigError) as err:
+        run_rig(CONFIG, small / "out", overrides=SWEEP, progress=False)
+    assert "MB free, the run needs about" in _one_line(err.value)
+    assert list(small.iterdir()) == []
+
+
+def test_disk_filling_up_mid_run_stops_the_recorder_with_one_line(tmp_path, mounts):
+    """The disk fills up during the sweep (a filler file takes the free space): the recorder stops at
+    its next checkpoint with one line, run_rig fails naming it, the bag stays valid to its last
+    checkpoint and no report is left half-written."""
+    disk = tmp_path / "disk"
+    mounts(disk, "size=12m")
+    out = disk / "out"
+    rig = RigThread(out, LONG, stall_timeout_s=3.0, stop_timeout_s=3.0,
+                    node_params={"recorder": {"flush_interval_s": 0.25}})
+    rig.start()
+    wait_status(out, lambda s: s["step_index"] >= 8)
+    with open(disk / "filler", "wb") as f:   # fill every free block
+        try:
+            while True:
+                f.write(b"\0" * 65536)
+                f.flush()
+        except OSError:
+            pass
+    rig.join(90)
+    text = _one_line(rig.error)
+    assert isinstance(rig.error, RigError) and "node recorder exited with code 2" in text
+    assert "No space left on device" in text
+    assert not (out / "rig.rrd").exists()   # rerun could not finish it: removed, not left half-written
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", BagWarning)
+        summary = bag_summary(out / "bag")
+    assert not summary.truncated and summary.topics["/ldv"].message_count > 0
+    assert not (out / "bag" / ".metadata.yaml.tmp").exists()
+    for name in ("report.json",):
+        if (out / name).exists():
+            json.loads((out / name).read_text())
