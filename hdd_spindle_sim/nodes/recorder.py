@@ -220,6 +220,8 @@ def main(args=None) -> None:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except SpindleSimError as err:   # bad parameter, unwritable bag path, full disk: one line, exit 2
+        if node is not None:
+            node.close()   # first: on a full disk removing the unfinished .rrd makes room for the line
         try:
             print(f"recorder: error: {err}", flush=True)
         except OSError:   # the log is on the full disk too
