@@ -19,7 +19,7 @@ CONFIG = ROOT / "config" / "paper_example1.yaml"
 RERUN = ROOT / ".venv" / "bin" / "rerun"
 TYPES = ["LdvBlock", "ForceBlock", "SpindleState", "SpeedCommand", "ImpactCommand", "Frf", "BearingLines",
          "SweepStatus"]
-# a sweep of 0..11700 rpm in 8 steps, 50 ms records: ~5 s of sim time, 1-2 s of wall time
+# a sweep of 0..11700 rpm in 9 steps, 50 ms records: ~5 s of sim time, 1-2 s of wall time
 SWEEP = ["sweep.stop_speed_rpm=11700", "sweep.step_speed_rpm=1462.5", "sweep.record_length_s=0.05"]
 
 
