@@ -1,0 +1,139 @@
+"""Truncated, corrupt and foreign bags given to ``hdd-spindle-rig analyze`` (the CLI as a subprocess).
+
+Reference: STYLE.md (one-line error naming the bag, exit code 2, no traceback) and the bag format's
+salvage contract (io/bag.py: a file cut at any byte is read up to its first unreadable record), so a
+truncated bag still gives the FRFs of its complete steps: they must equal those of the intact bag.
+The bag is written by BagWriter from SpindleSimulator blocks (tests/analysis/_offline_rig.py).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from analysis._offline_rig import offline_messages, short_config
+from hdd_spindle_sim.analysis.replay import analyze_bag
+from hdd_spindle_sim.analysis.spinup import TOPICS
+from hdd_spindle_sim.config import config_to_dict
+from hdd_spindle_sim.io.bag import BagWriter
+
+TYPES = {"/ldv": "LdvBlock", "/hammer/force": "ForceBlock", "/spindle/state": "SpindleState",
+         "/sweep/status": "SweepStatus"}
+
+
+@pytest.fixture(scope="module")
+def good_bag(tmp_path_factory):
+    """A 3-step sweep bag (0, 5850, 11700 rpm) and its FRFs; checkpoints every 0.5 MB of data."""
+    config = short_config()
+    path = tmp_path_factory.mktemp("bad_bags") / "bag"
+    with BagWriter(path, chunk_size=128 * 1024, custom_data={"config_name": config.name, "seed": config.seed,
+                                                             "config_text": yaml.safe_dump(config_to_dict(config))}) as bag:
+        for topic, name in TYPES.items():
+            bag.add_topic(topic, f"hdd_spindle_sim/msg/{name}")
+        for topic, t_s, msg in offline_messages(config):
+            bag.write_message(topic, msg, log_time_ns=int(round(t_s * 1e9)))
+    return path, analyze_bag(path, plots=False)
+
+
+def _analyze(bag: Path, out: Path) -> subprocess.CompletedProcess:
+    env = dict(os.environ, PYTHONWARNINGS="default")
+    return subprocess.run([sys.executable, "-m", "hdd_spindle_sim", "analyze", str(bag), "--out", str(out)],
+                          capture_output=True, text=True, timeout=120, env=env)
+
+
+def _assert_one_line_error(proc, *fragments):
+    assert proc.returncode == 2, (proc.returncode, proc.stderr)
+    assert "Traceback" not in proc.stderr and proc.stderr.count("\n") == 1, proc.stderr
+    assert proc.stderr.startswith("hdd-spindle-rig: error: bag ")
+    for text in fragments:
+        assert text in proc.stderr, proc.stderr
+
+
+def _copy(good: Path, dst: Path) -> Path:
+    shutil.copytree(good, dst)
+    return dst
+
+
+def test_truncated_bag_salvages_the_complete_steps(good_bag, tmp_path):
+    """Cut at 70 % of the file: one-line warning naming the damage, exit 0, report with the complete
+    steps, whose FRFs equal the intact bag's bit for bit."""
+    good, frfs = good_bag
+    bag = _copy(good, tmp_path / "bag")
+    mcap = bag / "bag_0.mcap"
+    data = mcap.read_bytes()
+    mcap.write_bytes(data[: int(0.7 * len(data))])
+    proc = _analyze(bag, tmp_path / "out")
+    print(proc.stdout, proc.stderr)
+    assert proc.returncode == 0 and "Traceback" not in proc.stderr
+    assert "truncated or corrupt after" in proc.stderr
+    report = json.loads((tmp_path / "out" / "report.json").read_text())
+    steps = [s["step_index"] for s in report["steps"]]
+    assert 1 <= len(steps) < len(frfs) + 1
+    salvaged = analyze_bag(bag, plots=False)
+    for frf in salvaged[:-1]:   # the last one may be cut short by the truncation
+        np.testing.assert_array_equal(frf.estimate.H, frfs[frf.step_index].estimate.H)
+
+
+def test_corrupt_bag_middle_bytes(good_bag, tmp_path):
+    """Garbage in the middle of the file: reading stops at the bad record (as a truncation)."""
+    good, frfs = good_bag
+    bag = _copy(good, tmp_path / "bag")
+    mcap = bag / "bag_0.mcap"
+    data = bytearray(mcap.read_bytes())
+    mid = len(data) // 2
+    data[mid:mid + 4096] = os.urandom(4096)
+    mcap.write_bytes(bytes(data))
+    proc = _analyze(bag, tmp_path / "out")
+    assert "Traceback" not in proc.stderr
+    if proc.returncode == 0:
+        assert "truncated or corrupt after" in proc.stderr
+    else:
+        _assert_one_line_error(proc)
+
+
+def test_zero_length_mcap(good_bag, tmp_path):
+    bag = _copy(good_bag[0], tmp_path / "bag")
+    (bag / "bag_0.mcap").write_bytes(b"")
+    _assert_one_line_error(_analyze(bag, tmp_path / "out"), "bag_0.mcap")
+    assert not (tmp_path / "out" / "report.json").exists()
+
+
+def test_broken_metadata_yaml(good_bag, tmp_path):
+    bag = _copy(good_bag[0], tmp_path / "bag")
+    (bag / "metadata.yaml").write_text("rosbag2_bagfile_information: {version: 9, [unclosed\n")
+    _assert_one_line_error(_analyze(bag, tmp_path / "out"), "metadata.yaml")
+    assert not (tmp_path / "out" / "report.json").exists()
+
+
+def test_foreign_mcap_without_our_topics(tmp_path):
+    """An MCAP of another program (a JSON /chatter channel, no metadata.yaml)."""
+    from mcap.writer import Writer
+
+    bag = tmp_path / "other"
+    bag.mkdir()
+    with open(bag / "other.mcap", "wb") as f:
+        w = Writer(f)
+        w.start()
+        sid = w.register_schema("chatter", "jsonschema", b"{}")
+        cid = w.register_channel("/chatter", "json", sid)
+        for i in range(10):
+            w.add_message(cid, log_time=i, publish_time=i, data=json.dumps({"i": i}).encode())
+        w.finish()
+    _assert_one_line_error(_analyze(bag, tmp_path / "out"))
+    _assert_one_line_error(_analyze(bag / "other.mcap", tmp_path / "out"))
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+def test_not_a_bag_at_all(tmp_path):
+    """A text file named .mcap, and a missing path."""
+    (tmp_path / "x.mcap").write_text("hello")
+    _assert_one_line_error(_analyze(tmp_path / "x.mcap", tmp_path / "out"))
+    _assert_one_line_error(_analyze(tmp_path / "missing", tmp_path / "out"), "does not exist")
