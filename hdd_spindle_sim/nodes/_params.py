@@ -17,12 +17,46 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
                                 SetParametersResult)
 
 from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
 
 from ..config import SpindleConfig, load_config
 from ..errors import ConfigError
 
 WALL = Clock(clock_type=ClockType.STEADY_TIME)   # timers that must run while sim time stands still
 Check = Callable[[Any], None]   # raises ConfigError for a bad value
+
+
+_TYPE_NAMES = {ParameterType.PARAMETER_BOOL: "a bool", ParameterType.PARAMETER_INTEGER: "an integer",
+               ParameterType.PARAMETER_DOUBLE: "a float", ParameterType.PARAMETER_STRING: "a string",
+               ParameterType.PARAMETER_STRING_ARRAY: "a list of strings"}
+
+
+def refusal(name: str, value: Any, descriptor: ParameterDescriptor, check_read_only: bool = True) -> str:
+    """The one-line text of a parameter value that ``descriptor`` refuses (field, value, what is allowed)."""
+    if check_read_only and descriptor.read_only:
+        return f"{name}={value!r}: read-only (set at start-up with --ros-args -p {name}:=...)"
+    allowed = _TYPE_NAMES.get(descriptor.type, f"type {descriptor.type}")
+    ranges = list(descriptor.floating_point_range) or list(descriptor.integer_range)
+    if ranges:
+        allowed += f" in [{ranges[0].from_value:g}, {ranges[0].to_value:g}]"
+    return f"{name}={value!r}: must be {allowed}"
+
+
+class RigNode(Node):
+    """A node whose refused parameter values get the one-line ConfigError-style text (STYLE.md).
+
+    rclpy checks types, ranges and read-only before the ``on_set`` callbacks with texts that do not
+    always name the field ("Wrong parameter type, expected '3' got '4'"); this rewrites them, for the
+    parameter services and in-process ``set_parameters`` alike, and logs each refusal.
+    """
+
+    def _apply_descriptor(self, parameter, descriptor=None, check_read_only=True):
+        result = super()._apply_descriptor(parameter, descriptor, check_read_only)
+        if not result.successful:
+            desc = descriptor if descriptor is not None else self.describe_parameter(parameter.name)
+            result.reason = self.last_refusal = refusal(parameter.name, parameter.value, desc, check_read_only)
+            self.get_logger().error(f"refused: {result.reason}")
+        return result
 
 
 def declare(node, name: str, default: Any, description: str, *, low: float | None = None,
@@ -38,7 +72,13 @@ def declare(node, name: str, default: Any, description: str, *, low: float | Non
     elif isinstance(default, list):   # string arrays; [""] so rclpy infers the type (no empty arrays)
         kwargs["type"] = ParameterType.PARAMETER_STRING_ARRAY
         default = list(default) or [""]
-    value = node.declare_parameter(name, default, ParameterDescriptor(**kwargs)).value
+    from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+
+    descriptor = ParameterDescriptor(**kwargs)
+    try:
+        value = node.declare_parameter(name, default, descriptor).value
+    except (InvalidParameterValueException, InvalidParameterTypeException):   # a bad --ros-args -p value
+        raise ConfigError(getattr(node, "last_refusal", "") or refusal(name, "?", descriptor, False)) from None
     return [v for v in value if v] if isinstance(default, list) else value
 
 

@@ -16,7 +16,7 @@ from hdd_spindle_sim.msg import Frf, ForceBlock, LdvBlock, SpindleState, SweepSt
 from ..analysis.frf_estimate import ESTIMATORS
 from ..analysis.spinup import SpinupAnalyzer, StepFrf, default_trigger_level_n
 from ..errors import ConfigError
-from ._params import WALL, BusyClock, declare, declare_config, declare_stats_file, on_set_checks
+from ._params import WALL, BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks
 from ._ack import BlockAcknowledger
 from ._qos import ACK_TOPICS, RESULTS, SAMPLES, STATE
 from ._msg import float_array, stamp
@@ -27,7 +27,7 @@ def _check_estimator(value: str) -> None:
         raise ConfigError(f"estimator={value!r}: must be one of {', '.join(ESTIMATORS)}")
 
 
-class AnalyzerNode(Node):
+class AnalyzerNode(RigNode):
     def __init__(self) -> None:
         super().__init__("analyzer")
         self.config = declare_config(self)

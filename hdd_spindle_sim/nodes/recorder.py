@@ -23,7 +23,7 @@ from ..config import config_to_dict
 from ..errors import ConfigError, SpindleSimError
 from ..io import rerun_log
 from ..io.bag import BagWriter
-from ._params import WALL, BusyClock, declare, declare_config, declare_stats_file, on_set_checks
+from ._params import WALL, BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks
 from ._ack import BlockAcknowledger
 from ._qos import ACK_TOPICS, TOPICS, bag_qos, message_class
 
@@ -95,7 +95,7 @@ class BlockCheck:
                 "n_missing_samples": self.n_missing_samples}
 
 
-class RecorderNode(Node):
+class RecorderNode(RigNode):
     def __init__(self) -> None:
         super().__init__("recorder")
         self.config = declare_config(self)

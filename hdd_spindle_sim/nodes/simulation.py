@@ -34,11 +34,11 @@ from hdd_spindle_sim.srv import TriggerImpact
 from ..errors import ConfigError
 from ..model.bearings import defect_frequencies
 from ..rig.simulator import SpindleSimulator
-from ._params import BusyClock, declare, declare_config, declare_stats_file, on_set_checks
+from ._params import BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks
 from ._msg import NS, float_array, stamp, stamp_s
 from ._qos import ACKS, EVENTS, LATCHED, SAMPLES, STATE
 
-class SimulationNode(Node):
+class SimulationNode(RigNode):
     def __init__(self, **node_kwargs) -> None:
         super().__init__("spindle_sim", **node_kwargs)
         config = declare_config(self)

@@ -24,7 +24,7 @@ from hdd_spindle_sim.srv import RunSweep
 
 from ..config import SweepConfig
 from ..errors import ConfigError
-from ._params import WALL, BusyClock, declare, declare_config, declare_stats_file, on_set_checks
+from ._params import WALL, BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks
 from ._qos import LATCHED, STATE
 from ._msg import stamp, stamp_s
 
@@ -32,9 +32,9 @@ from ._msg import stamp, stamp_s
 _STATES = ("idle", "ramping", "settling", "impacting", "done", "failed")
 
 
-class SweepNode(Node):
-    def __init__(self) -> None:
-        super().__init__("sweep")
+class SweepNode(RigNode):
+    def __init__(self, **node_kwargs) -> None:
+        super().__init__("sweep", **node_kwargs)
         self.config = declare_config(self)
         sw = self.config.sweep
         self.autostart = declare(self, "autostart", True, "start the configured sweep at once", read_only=True)
