@@ -290,6 +290,7 @@ class SpinupAnalyzer:
             if self._armed:
                 above = np.flatnonzero(x[i:] >= self.trigger_level_n)
                 if not above.size:
+                    i = x.size   # all scanned: a quiet stretch must not be kept (or rescanned) forever
                     break
                 i += int(above[0])
                 t = self._scan + i
@@ -301,6 +302,7 @@ class SpinupAnalyzer:
             else:
                 below = np.flatnonzero(x[i:] < self.rearm_level_n)
                 if not below.size:
+                    i = x.size
                     break
                 i += int(below[0])
                 self._armed = True

@@ -112,6 +112,21 @@ def on_set_checks(node, checks: dict[str, Check], apply: Callable[[str, Any], No
     node.add_on_set_parameters_callback(callback)
 
 
+def peak_rss_kb() -> int:
+    """Peak resident set size of this process [kB]: VmHWM of /proc/self/status (0 where absent).
+
+    Not ``ru_maxrss``: Linux keeps that across fork + exec, so a node would report its launcher's peak.
+    """
+    try:
+        with open("/proc/self/status", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1])
+    except OSError:
+        pass
+    return 0
+
+
 class BusyClock:
     """CPU seconds a node spends in its own work, by category (``with busy("analysis"): ...``).
 
@@ -138,6 +153,7 @@ class BusyClock:
         """Write ``{"wall_s", "busy_s", "counts", **extra}`` as JSON to ``path`` (nothing if empty)."""
         if path:
             data = {"wall_s": time.perf_counter() - self.start, "process_cpu_s": time.process_time(),
+                    "max_rss_kb": peak_rss_kb(),
                     "busy_s": self.busy_s, "counts": self.counts, **extra}
             with open(path, "w", encoding="utf-8") as f:
                 json.dump(data, f, indent=1)

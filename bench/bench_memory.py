@@ -1,0 +1,58 @@
+"""Peak RSS of each rig node process against run length (is the memory flat?).
+
+Runs the whole graph (run_rig) on paper_example1 at its default 16384 Hz with a 2-step sweep
+(0 and 11700 rpm) whose ``settle_time_s`` sets the length: a long dwell at constant speed, i.e.
+``2 * settle_time_s`` of simulated time. Each node writes its ``ru_maxrss`` at exit (logs/*.stats.json).
+Prints one row per run and the growth per simulated hour by a least-squares line through the rows
+(the rig runs ~10x real time, so an hour is extrapolated from runs of up to ``--max-sim-s``).
+
+    tools/env.sh python bench/bench_memory.py [--lengths 10 30 60 120] [--rrd]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from hdd_spindle_sim.rig.launcher import NODES, run_rig
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def measure(sim_s: float, rrd: bool) -> dict:
+    settle = sim_s / 2.0
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        run = run_rig(ROOT / "config" / "paper_example1.yaml", tmp, progress=False, rrd=rrd,
+                      overrides=["sweep.stop_speed_rpm=11700", "sweep.step_speed_rpm=11700",
+                                 f"sweep.settle_time_s={settle}", "sweep.record_length_s=0.1"])
+        wall = time.perf_counter() - t0
+        rss = {n: json.loads((Path(tmp) / "logs" / f"{n}.stats.json").read_text())["max_rss_kb"] / 1024 for n in NODES}
+        bag_mb = sum(p.stat().st_size for p in (Path(tmp) / "bag").iterdir()) / 1e6
+    return {"sim_s": run.report["stats"]["sim_time_s"], "wall_s": wall, "bag_mb": bag_mb, **rss}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--lengths", type=float, nargs="+", default=[10, 30, 60, 120], help="sim seconds per run")
+    parser.add_argument("--rrd", action="store_true", help="also write the Rerun .rrd (recorder memory)")
+    args = parser.parse_args()
+    rows = [measure(s, args.rrd) for s in args.lengths]
+    head = f"{'sim [s]':>8} {'wall [s]':>8} {'bag [MB]':>8} " + " ".join(f"{n + ' [MB]':>16}" for n in NODES)
+    print(head)
+    for r in rows:
+        print(f"{r['sim_s']:8.1f} {r['wall_s']:8.1f} {r['bag_mb']:8.1f} " + " ".join(f"{r[n]:16.1f}" for n in NODES))
+    sim = np.array([r["sim_s"] for r in rows])
+    print("growth per simulated hour (least-squares slope, extrapolated):")
+    for n in NODES:
+        slope = np.polyfit(sim, [r[n] for r in rows], 1)[0] if len(rows) > 1 else float("nan")
+        print(f"  {n:<12} {slope * 3600:8.1f} MB/h")
+
+
+if __name__ == "__main__":
+    main()
