@@ -213,7 +213,7 @@ class SpindleSimulator:
         m = HAMMER_SUBSTEPS
         frac = np.arange(1, (k1 - k0) * m + 1) / m
         t_fine = (index[k0] - 1 + frac) * self.dt
-        w_grid = np.vstack([self._stepper._u_last[1:], wav[k0:k1]])
+        w_grid = np.vstack([self._stepper.u_last[1:], wav[k0:k1]])
         w_fine = np.column_stack([np.interp(frac, np.arange(k1 - k0 + 1), w_grid[:, c]) for c in range(3)])
         return self._stepper.step(np.column_stack([self._contact_force(t_fine), w_fine]), substeps=m)
 

@@ -82,6 +82,14 @@ class ExactStepper:
         filter per mode (``scipy.signal.lfilter``), the same exact discretisation at a fraction of the cost.
     cache_size : int
         Number of speeds whose discretisation is kept.
+
+    Attributes
+    ----------
+    x : (2 n_dof,) ndarray
+        The state at the last sample stepped to.
+    u_last : (n_in,) ndarray
+        The input at that sample: the start of the next first-order-hold interval (zero initially;
+        set it when the record starts with a non-zero input).
     """
 
     MODAL_MIN_SAMPLES = 64
@@ -93,7 +101,7 @@ class ExactStepper:
         self.dt = 1.0 / sample_rate_hz
         self._b = input_matrix(model, np.asarray(force_directions, dtype=float))
         self.x = np.zeros(2 * model.n_dof) if x0 is None else np.array(x0, dtype=float)
-        self._u_last = np.zeros(self._b.shape[1])
+        self.u_last = np.zeros(self._b.shape[1])
         self._c = None if output_matrix is None else np.atleast_2d(np.asarray(output_matrix, dtype=float))
         self._cache: OrderedDict[tuple, tuple] = OrderedDict()
         self._cache_size = cache_size
@@ -148,7 +156,7 @@ class ExactStepper:
         if self._c is not None and substeps == 1 and len(u) >= self.MODAL_MIN_SAMPLES:
             return self._step_modal(u)
         phi, g_a, g_b = self._discretization(substeps)
-        u_prev = np.vstack([self._u_last[None, :], u[:-1]])
+        u_prev = np.vstack([self.u_last[None, :], u[:-1]])
         drive = u_prev @ g_a.T + u @ g_b.T
         out = np.empty((len(u) // substeps, len(self.x)))
         x = self.x
@@ -159,19 +167,19 @@ class ExactStepper:
                 out[(k + 1) // substeps - 1] = x
         self.x = x
         if len(u):
-            self._u_last = u[-1].copy()
+            self.u_last = u[-1].copy()
         return out if self._c is None else out @ self._c.T
 
     def _step_modal(self, u: FloatArray) -> FloatArray:
         lam_d, v, v_inv, g_a, g_b, cv = self._modal()
-        u_prev = np.vstack([self._u_last[None, :], u[:-1]])
+        u_prev = np.vstack([self.u_last[None, :], u[:-1]])
         drive = u_prev @ g_a.T + u @ g_b.T            # (n, n_modes) complex
         z_last = v_inv @ self.x
         z = np.empty_like(drive)
         for m, lam in enumerate(lam_d):
             z[:, m], _ = scipy.signal.lfilter([1.0], [1.0, -lam], drive[:, m], zi=[lam * z_last[m]])
         self.x = np.real(v @ z[-1])
-        self._u_last = u[-1].copy()
+        self.u_last = u[-1].copy()
         return np.real(z @ cv.T)
 
 
@@ -195,7 +203,7 @@ def simulate_exact(model: SpindleModel, speed_rad_s: float, force_directions: Fl
     u = np.asarray(u, dtype=float).reshape(len(u), -1)
     stepper = ExactStepper(model, force_directions, sample_rate_hz, x0=x0)
     stepper.set_speed(speed_rad_s)
-    stepper._u_last = u[0].copy()
+    stepper.u_last = u[0].copy()
     states = np.vstack([stepper.x[None, :], stepper.step(u[1:])])
     return _split(model, np.arange(len(u)) / sample_rate_hz, states)
 

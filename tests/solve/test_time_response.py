@@ -129,7 +129,7 @@ def test_speed_change_exact_blocks_match_bdf_with_the_same_schedule(model):
     u = half_sine_pulse(0.1, 2.5e-4, FS, n, start_s=1e-3)[:, None]
     edges, speeds = [0, n // 3, 2 * n // 3, n], [600.0, 900.0, 1200.0]
     stepper = ExactStepper(model, b[:, None], FS)
-    stepper._u_last = u[0].copy()
+    stepper.u_last = u[0].copy()
     states = [stepper.x.copy()]
     for (k0, k1), w in zip(zip(edges[:-1], edges[1:]), speeds):
         stepper.set_speed(w)
@@ -161,7 +161,7 @@ def test_waviness_steady_state_matches_the_harmonic_solution():
     t_fine = np.arange(1, len(t) * sub + 1) / (FS * sub)
     stepper = ExactStepper(m, np.eye(m.n_dof), FS)
     stepper.set_speed(speed)
-    stepper._u_last = waviness_force(m, speed, [0.0])[0]
+    stepper.u_last = waviness_force(m, speed, [0.0])[0]
     coarse = stepper.step(waviness_force(m, speed, t_fine), substeps=sub)
     c, _ = m.point_vector(3, 0.047, 0.0)
     y = coarse[:, : m.n_dof] @ c
