@@ -1,8 +1,8 @@
 """Peak RSS of each rig node process against run length (is the memory flat?).
 
-Runs the whole graph (run_rig) on paper_example1 at its default 16384 Hz with a 2-step sweep
-(0 and 11700 rpm) whose ``settle_time_s`` sets the length: a long dwell at constant speed, i.e.
-``2 * settle_time_s`` of simulated time. Each node writes its ``ru_maxrss`` at exit (logs/*.stats.json).
+Runs the whole graph (run_rig) on paper_example1 at its default 16384 Hz with a sweep of a few steps
+(0 to 11700 rpm) whose ``settle_time_s`` (<= 60 s) sets the length: long dwells at constant speed,
+``n_steps * settle_time_s`` of simulated time. Each node writes its ``ru_maxrss`` at exit (logs/*.stats.json).
 Prints one row per run and the growth per simulated hour by a least-squares line through the rows
 (the rig runs ~10x real time, so an hour is extrapolated from runs of up to ``--max-sim-s``).
 
@@ -25,11 +25,12 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def measure(sim_s: float, rrd: bool) -> dict:
-    settle = sim_s / 2.0
+    n_steps = max(2, int(np.ceil(sim_s / 50.0)))   # settle_time_s <= 60 s per step (config limit)
+    settle = sim_s / n_steps
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         run = run_rig(ROOT / "config" / "paper_example1.yaml", tmp, progress=False, rrd=rrd,
-                      overrides=["sweep.stop_speed_rpm=11700", "sweep.step_speed_rpm=11700",
+                      overrides=["sweep.stop_speed_rpm=11700", f"sweep.step_speed_rpm={11700 / (n_steps - 1)}",
                                  f"sweep.settle_time_s={settle}", "sweep.record_length_s=0.1"])
         wall = time.perf_counter() - t0
         rss = {n: json.loads((Path(tmp) / "logs" / f"{n}.stats.json").read_text())["max_rss_kb"] / 1024 for n in NODES}
