@@ -94,6 +94,9 @@ def main(args=None) -> None:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:   # RCLError "context is not valid": SIGINT/SIGTERM shut rclpy down mid-wait
+        if rclpy.ok():
+            raise
     except ConfigError as err:
         print(f"analyzer: error: {err}", flush=True)
         raise SystemExit(2)

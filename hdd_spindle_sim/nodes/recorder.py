@@ -219,6 +219,9 @@ def main(args=None) -> None:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:   # RCLError "context is not valid": SIGINT/SIGTERM shut rclpy down mid-wait
+        if rclpy.ok():
+            raise
     except SpindleSimError as err:   # bad parameter, unwritable bag path, full disk: one line, exit 2
         if node is not None:
             node.close()   # first: on a full disk removing the unfinished .rrd makes room for the line

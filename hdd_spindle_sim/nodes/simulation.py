@@ -249,6 +249,9 @@ def main(args=None) -> None:
                 node.step()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:   # RCLError "context is not valid": SIGINT/SIGTERM shut rclpy down mid-wait
+        if rclpy.ok():
+            raise
     except ConfigError as err:
         print(f"spindle_sim: error: {err}", flush=True)
         raise SystemExit(2)

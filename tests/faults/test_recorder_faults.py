@@ -172,7 +172,7 @@ def test_disk_filling_up_mid_run_stops_the_recorder_with_one_line(tmp_path, moun
                     node_params={"recorder": {"flush_interval_s": 0.25}})
     rig.start()
     wait_status(out, lambda s: s["step_index"] >= 8)
-    with open(disk / "filler", "wb") as f:   # fill every free block
+    with open(disk / "filler", "wb", buffering=0) as f:   # fill every free block (unbuffered: no flush at close)
         try:
             while True:
                 f.write(b"\0" * 65536)
@@ -181,8 +181,10 @@ def test_disk_filling_up_mid_run_stops_the_recorder_with_one_line(tmp_path, moun
             pass
     rig.join(90)
     text = _one_line(rig.error)
-    assert isinstance(rig.error, RigError) and "node recorder exited with code 2" in text
-    assert "No space left on device" in text
+    assert isinstance(rig.error, RigError) and " exited with code " in text
+    # normally "node recorder exited with code 2 (recorder: error: bag ...: No space left on device ...)"; under
+    # load another node's log write may hit the full disk first, the launcher then names the full out_dir
+    assert "No space left on device" in text, text
     assert not (out / "rig.rrd").exists()   # rerun could not finish it: removed, not left half-written
     with warnings.catch_warnings():
         warnings.simplefilter("error", BagWarning)
