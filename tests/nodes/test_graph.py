@@ -7,6 +7,7 @@ readers (rosbags AnyReader with our .msg text, and io.bag.read_bag); the offline
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -102,9 +103,17 @@ def test_interrupted_run_leaves_readable_bag_and_rrd(tmp_path, sig):
             f"run_rig({str(CONFIG)!r}, {str(tmp_path)!r}, progress=False, overrides=['sweep.record_length_s=0.05'])\n")
     proc = subprocess.Popen([sys.executable, "-c", code], env=os.environ.copy())
     deadline = time.monotonic() + 60
-    while not (tmp_path / "logs" / "status.json").exists() and time.monotonic() < deadline:
-        time.sleep(0.2)
-    time.sleep(1.0)
+    status = tmp_path / "logs" / "status.json"
+    # interrupt once data flows: the first impact has been fired (a loaded machine may take seconds)
+    while time.monotonic() < deadline:
+        try:
+            st = json.loads(status.read_text())
+        except (OSError, ValueError):
+            st = {}
+        if st.get("state") in ("impacting", "done") or st.get("step_index", 0) >= 1:
+            break
+        time.sleep(0.1)
+    time.sleep(0.5)
     proc.send_signal(sig)
     assert proc.wait(60) != 0
     n = sum(1 for _ in read_bag(tmp_path / "bag", ["/ldv"]))
