@@ -43,6 +43,9 @@ class SweepNode(RigNode):
         self.stats_file = declare_stats_file(self)
         self.n_subscribers = declare(self, "wait_for_subscribers", 0, "subscribers each command/status "
                                      "topic must have before the sweep starts", low=0, high=100, read_only=True)
+        self.n_status_subscribers = declare(self, "wait_for_status_subscribers", -1, "subscribers /sweep/status "
+                                            "must have before the sweep starts (-1: wait_for_subscribers; the "
+                                            "launcher's paced simulator is one)", low=-1, high=100, read_only=True)
         self.status_file = declare(self, "status_file", "", "JSON file mirroring /sweep/status (for a "
                                    "launcher without ROS; '' = none)", read_only=True)
         on_set_checks(self, {}, lambda name, v: setattr(self, name, v) if name == "stall_timeout_s" else None)
@@ -145,8 +148,10 @@ class SweepNode(RigNode):
                 self.publish_status("done", f"{len(self.speeds)} steps")
 
     def try_start(self) -> None:
-        pubs = (self.pub_speed, self.pub_impact, self.pub_status)
-        if all(p.get_subscription_count() >= self.n_subscribers for p in pubs):
+        n_status = self.n_subscribers if self.n_status_subscribers < 0 else self.n_status_subscribers
+        if self.pub_speed.get_subscription_count() >= self.n_subscribers \
+                and self.pub_impact.get_subscription_count() >= self.n_subscribers \
+                and self.pub_status.get_subscription_count() >= n_status:
             self.step = 0
             self.start_step()
 

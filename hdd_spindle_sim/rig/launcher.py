@@ -70,7 +70,7 @@ def _params(config_path: str, overrides: Sequence[str], out: Path, stall_timeout
                                             "ack_topics": ["/analyzer/ldv_ack", "/recorder/ldv_ack"]}},
         "sweep": {"ros__parameters": {"stats_file": stats["sweep"], "status_file": str(out / "logs" / "status.json"),
                                       "stall_timeout_s": float(stall_timeout_s),
-                                      "wait_for_subscribers": 2}},
+                                      "wait_for_subscribers": 2, "wait_for_status_subscribers": 3}},
         "analyzer": {"ros__parameters": {"stats_file": stats["analyzer"]}},
         "recorder": {"ros__parameters": {"stats_file": stats["recorder"], "bag_path": str(out / "bag"),
                                          "rrd_path": str(out / "rig.rrd") if rrd else ""}},
