@@ -20,6 +20,7 @@ import argparse
 import json
 import math
 import sys
+import warnings
 from typing import Any, Sequence
 
 import numpy as np
@@ -216,7 +217,7 @@ def _topics(pairs: list[str] | None) -> dict[str, str] | None:
 def cmd_analyze(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from .analysis.replay import analyze_bag
+    from .rig.replay import analyze_bag
     from .analysis.waterfall import build_waterfall
     from .io.export import write_frf_csv, write_waterfall_uff
 
@@ -300,9 +301,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``hdd-spindle-rig``; returns the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
+
+    def one_line_warning(message, category, filename, lineno, file=None, line=None):
+        print(f"{PROG}: warning: {message}", file=sys.stderr)
+
     try:
         _normalise(args)
-        status = args.func(args)
+        with warnings.catch_warnings():
+            warnings.showwarning = one_line_warning   # e.g. a salvaged, truncated bag: one line, no source
+            status = args.func(args)
     except SpindleSimError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2

@@ -1,7 +1,7 @@
 """analyzer: the streaming spin-up analysis (SpinupAnalyzer) on the live topics -> one /frf per step.
 
 Feeds /ldv, /hammer/force, /spindle/state and /sweep/status into the very
-:class:`~hdd_spindle_sim.analysis.spinup.SpinupAnalyzer` that :func:`~hdd_spindle_sim.analysis.replay.analyze_bag`
+:class:`~hdd_spindle_sim.analysis.spinup.SpinupAnalyzer` that :func:`~hdd_spindle_sim.rig.replay.analyze_bag`
 runs offline, and acknowledges consumed LDV samples on /analyzer/ldv_ack (the simulator's pacing).
 """
 

@@ -29,7 +29,7 @@ import numpy as np
 import yaml
 
 from ..analysis.frf_estimate import FrfEstimate
-from ..analysis.replay import live_frfs
+from .replay import live_frfs
 from ..analysis.spinup import StepFrf, stamp_ns
 from ..config import load_config
 from ..errors import BagError, RigError

@@ -1,4 +1,4 @@
-"""Tests of the offline bag replay (hdd_spindle_sim.analysis.replay.analyze_bag), without ROS.
+"""Tests of the offline bag replay (hdd_spindle_sim.rig.replay.analyze_bag), without ROS.
 
 Reference: a bag written with BagWriter.write_message from SpindleSimulator blocks (the topics and
 fields the nodes publish) must give exactly the FRFs that SpinupAnalyzer computes on the same
@@ -11,7 +11,7 @@ import yaml
 import numpy as np
 import pytest
 
-from hdd_spindle_sim.analysis.replay import analyze_bag
+from hdd_spindle_sim.rig.replay import analyze_bag
 from hdd_spindle_sim.analysis.spinup import TOPICS, SpinupAnalyzer
 from hdd_spindle_sim.config import config_to_dict
 from hdd_spindle_sim.errors import BagError

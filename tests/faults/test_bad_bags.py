@@ -20,7 +20,7 @@ import pytest
 import yaml
 
 from analysis._offline_rig import offline_messages, short_config
-from hdd_spindle_sim.analysis.replay import analyze_bag
+from hdd_spindle_sim.rig.replay import analyze_bag
 from hdd_spindle_sim.analysis.spinup import TOPICS
 from hdd_spindle_sim.config import config_to_dict
 from hdd_spindle_sim.io.bag import BagWriter
@@ -74,6 +74,8 @@ def test_truncated_bag_salvages_the_complete_steps(good_bag, tmp_path):
     print(proc.stdout, proc.stderr)
     assert proc.returncode == 0 and "Traceback" not in proc.stderr
     assert "truncated or corrupt after" in proc.stderr
+    warning = [ln for ln in proc.stderr.splitlines() if "truncated or corrupt after" in ln]
+    assert len(warning) == 1 and warning[0].startswith("hdd-spindle-rig: warning: "), proc.stderr
     report = json.loads((tmp_path / "out" / "report.json").read_text())
     steps = [s["step_index"] for s in report["steps"]]
     assert 1 <= len(steps) < len(frfs) + 1

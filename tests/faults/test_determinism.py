@@ -19,7 +19,7 @@ pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI
 
 from _faultrig import CONFIG, SWEEP  # noqa: E402
 
-from hdd_spindle_sim.analysis.replay import analyze_bag  # noqa: E402
+from hdd_spindle_sim.rig.replay import analyze_bag  # noqa: E402
 from hdd_spindle_sim.io.bag import BagWarning, BagWriter, Qos, bag_summary, read_bag  # noqa: E402
 from hdd_spindle_sim.rig.launcher import run_rig  # noqa: E402
 

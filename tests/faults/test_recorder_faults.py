@@ -23,7 +23,7 @@ pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI
 
 from _faultrig import CONFIG, RERUN, SWEEP, RigThread, ldv_end_s, node_pid, status, typestore, wait_status  # noqa: E402
 
-from hdd_spindle_sim.analysis.replay import analyze_bag  # noqa: E402
+from hdd_spindle_sim.rig.replay import analyze_bag  # noqa: E402
 from hdd_spindle_sim.errors import RigError  # noqa: E402
 from hdd_spindle_sim.io.bag import BagWarning, bag_summary  # noqa: E402
 from hdd_spindle_sim.rig.launcher import run_rig  # noqa: E402

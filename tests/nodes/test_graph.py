@@ -2,7 +2,7 @@
 
 References: the model's eigenfrequencies (solve.modal.modes) for the FRF peaks; independent bag
 readers (rosbags AnyReader with our .msg text, and io.bag.read_bag); the offline replay
-(analysis.replay.analyze_bag) for the live /frf messages; `rerun rrd verify` for the .rrd.
+(rig.replay.analyze_bag) for the live /frf messages; `rerun rrd verify` for the .rrd.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ import pytest
 
 pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
 
-from hdd_spindle_sim.analysis.replay import analyze_bag, live_frfs  # noqa: E402
+from hdd_spindle_sim.rig.replay import analyze_bag, live_frfs  # noqa: E402
 from hdd_spindle_sim.io.bag import read_bag  # noqa: E402
 from hdd_spindle_sim.rig.launcher import run_rig  # noqa: E402
 
