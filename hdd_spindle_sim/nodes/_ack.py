@@ -4,6 +4,11 @@ A consumer reports the first LDV sample index it has not yet consumed (the minim
 force streams). It sends at most one acknowledgement per ``every_samples`` of progress, plus a
 periodic one from a timer, so that pacing costs one small message per few blocks instead of two
 per block.
+
+A consumer that starts (or restarts) in the middle of a run has consumed nothing, and an
+acknowledgement of 0 would hold the simulator forever: it would wait for a consumer that gets no
+blocks because the simulator waits. Until its first block it therefore acknowledges the sample the
+latest spindle state stands at (:meth:`BlockAcknowledger.joined`): "I am with you from here".
 """
 
 from __future__ import annotations
@@ -24,10 +29,18 @@ class BlockAcknowledger:
         self._every = max(1, int(every_samples))
         self.ends = {name: 0 for name in streams}
         self._sent = -1
+        self._got_block = False
         node.create_timer(period_s, self.send, clock=WALL)
+
+    def joined(self, sample_index: int) -> None:
+        """Before the first block: the run is at ``sample_index`` (from a spindle state's stamp)."""
+        if not self._got_block and sample_index > min(self.ends.values()):
+            self.ends = {name: int(sample_index) for name in self.ends}
+            self.send()
 
     def consumed(self, stream: str, end: int) -> None:
         """Record that ``stream`` has been consumed up to sample ``end`` (exclusive)."""
+        self._got_block = True
         self.ends[stream] = max(self.ends[stream], int(end))
         if min(self.ends.values()) - self._sent >= self._every:
             self.send()

@@ -19,7 +19,7 @@ from ..errors import ConfigError
 from ._params import WALL, BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks
 from ._ack import BlockAcknowledger
 from ._qos import ACK_TOPICS, RESULTS, SAMPLES, STATE
-from ._msg import float_array, stamp
+from ._msg import float_array, stamp, stamp_s
 
 
 def _check_estimator(value: str) -> None:
@@ -46,7 +46,7 @@ class AnalyzerNode(RigNode):
         self.acks = BlockAcknowledger(self, ACK_TOPICS["analyzer"], self.sub_ldv,
                                       every_samples=2 * self.config.vibrometer.block_size)
         self.create_subscription(ForceBlock, "/hammer/force", lambda m: self.on_block("force", m), SAMPLES)
-        self.create_subscription(SpindleState, "/spindle/state", lambda m: self.feed("state", m), STATE)
+        self.create_subscription(SpindleState, "/spindle/state", self.on_state, STATE)
         self.create_subscription(SweepStatus, "/sweep/status", lambda m: self.feed("status", m), STATE)
 
     def on_block(self, kind: str, msg) -> None:
@@ -59,6 +59,10 @@ class AnalyzerNode(RigNode):
                                       f"({faults[f'{kind}_n_missing_samples']} samples missing), {seen[1]} "
                                       f"duplicates so far (by first_sample_index)")
         self.acks.consumed(kind, msg.first_sample_index + len(msg.force_n if kind == "force" else msg.displacement_m))
+
+    def on_state(self, msg) -> None:
+        self.acks.joined(round(stamp_s(msg) * self.config.vibrometer.sample_rate_hz))
+        self.feed("state", msg)
 
     def feed(self, kind: str, msg) -> None:
         with self.busy("analysis"):

@@ -137,6 +137,8 @@ class RecorderNode(RigNode):
         t_ns = header_time_ns(raw)
         with self.busy("recording"):
             self.bag.write(topic, raw, log_time_ns=t_ns)
+        if topic == "/spindle/state":
+            self.acks.joined(round(t_ns * self.config.vibrometer.sample_rate_hz / 1e9))
         if topic in SAMPLE_TOPICS or (self.rec is not None and topic in ("/spindle/state", "/frf")):
             msg = deserialize_message(raw, self.types[topic])
             if topic in SAMPLE_TOPICS:
