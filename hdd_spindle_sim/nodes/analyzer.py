@@ -7,15 +7,13 @@ runs offline, and acknowledges consumed LDV samples on /analyzer/ldv_ack (the si
 
 from __future__ import annotations
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
 
 from hdd_spindle_sim.msg import Frf, ForceBlock, LdvBlock, SpindleState, SweepStatus
 
 from ..analysis.frf_estimate import ESTIMATORS
 from ..analysis.spinup import SpinupAnalyzer, StepFrf, default_trigger_level_n
 from ..errors import ConfigError
+from ._main import run_node
 from ._params import WALL, BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks
 from ._ack import BlockAcknowledger
 from ._qos import ACK_TOPICS, RESULTS, SAMPLES, STATE
@@ -90,26 +88,13 @@ class AnalyzerNode(RigNode):
                                f"{est.n_averages} averages, {step.n_rejected} rejected")
 
 
+def _write_stats(node: AnalyzerNode) -> None:
+    node.busy.write(node.stats_file, n_frfs=node.n_frfs, n_triggers=node.analysis.n_triggers,
+                    stream_faults=node.analysis.stream_faults())
+
+
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = AnalyzerNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:   # RCLError "context is not valid": SIGINT/SIGTERM shut rclpy down mid-wait
-        if rclpy.ok():
-            raise
-    except ConfigError as err:
-        print(f"analyzer: error: {err}", flush=True)
-        raise SystemExit(2)
-    finally:
-        if node is not None:
-            node.busy.write(node.stats_file, n_frfs=node.n_frfs, n_triggers=node.analysis.n_triggers,
-                            stream_faults=node.analysis.stream_faults())
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run_node("analyzer", AnalyzerNode, args=args, finish=_write_stats)
 
 
 if __name__ == "__main__":

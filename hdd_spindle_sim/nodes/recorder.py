@@ -13,16 +13,14 @@ import os
 import struct
 
 import numpy as np
-import rclpy
 import yaml
-from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
 from ..config import config_to_dict
 from ..errors import ConfigError, SpindleSimError
 from ..io import rerun_log
 from ..io.bag import BagWriter
+from ._main import run_node
 from ._params import WALL, BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks
 from ._ack import BlockAcknowledger
 from ._qos import ACK_TOPICS, TOPICS, bag_qos, message_class
@@ -213,34 +211,19 @@ class RecorderNode(RigNode):
                 self.get_logger().error(f"bag: {err}")
 
 
-def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = None
+def _finish(node: RecorderNode) -> None:
+    node.close()
     try:
-        node = RecorderNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
+        node.busy.write(node.stats_file, **node.stream_stats())
+    except OSError:
         pass
-    except RuntimeError:   # RCLError "context is not valid": SIGINT/SIGTERM shut rclpy down mid-wait
-        if rclpy.ok():
-            raise
-    except SpindleSimError as err:   # bad parameter, unwritable bag path, full disk: one line, exit 2
-        if node is not None:
-            node.close()   # first: on a full disk removing the unfinished .rrd makes room for the line
-        try:
-            print(f"recorder: error: {err}", flush=True)
-        except OSError:   # the log is on the full disk too
-            pass
-        raise SystemExit(2)
-    finally:
-        if node is not None:
-            node.close()
-            try:
-                node.busy.write(node.stats_file, **node.stream_stats())
-            except OSError:
-                pass
-            node.destroy_node()
-        rclpy.try_shutdown()
+
+
+def main(args=None) -> None:
+    # bad parameter, unwritable bag path, full disk: one line, exit 2 -- closing first: on a full disk
+    # removing the unfinished .rrd makes room for the line
+    run_node("recorder", RecorderNode, args=args, errors=(SpindleSimError,), on_error=RecorderNode.close,
+             finish=_finish)
 
 
 if __name__ == "__main__":

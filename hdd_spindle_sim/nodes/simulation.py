@@ -23,8 +23,7 @@ import dataclasses
 import time
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.node import Node
+from rclpy.executors import SingleThreadedExecutor
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import UInt64
 
@@ -34,6 +33,7 @@ from hdd_spindle_sim.srv import TriggerImpact
 from ..errors import ConfigError
 from ..model.bearings import defect_frequencies
 from ..rig.simulator import SpindleSimulator
+from ._main import run_node
 from ._params import BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks
 from ._msg import NS, float_array, stamp, stamp_s
 from ._qos import ACKS, EVENTS, LATCHED, SAMPLES, STATE
@@ -231,36 +231,27 @@ def drain(executor, node, max_callbacks: int = 64) -> None:
             break
 
 
+def spin_paced(node: SimulationNode) -> None:
+    """Step while allowed (a few blocks between spins keep the executor overhead small), then serve
+    callbacks; when paced, block in the wait set until an acknowledgement or a status arrives."""
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    while rclpy.ok():
+        executor.spin_once(timeout_sec=0.0 if node.ready() else 0.02)
+        for _ in range(4):
+            drain(executor, node)
+            if not node.ready():
+                break
+            node.step()
+
+
+def _write_stats(node: SimulationNode) -> None:
+    node.busy.write(node.stats_file, sim_time_s=node.sim.time_s, n_blocks=node.busy.counts.get("simulation", 0),
+                    n_late_commands=node.n_late_commands)
+
+
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = SimulationNode()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while rclpy.ok():
-            # step while allowed (a few blocks between spins keep the executor overhead small), then
-            # serve callbacks; when paced, block in the wait set until an acknowledgement arrives
-            executor.spin_once(timeout_sec=0.0 if node.ready() else 0.02)
-            for _ in range(4):
-                drain(executor, node)
-                if not node.ready():
-                    break
-                node.step()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:   # RCLError "context is not valid": SIGINT/SIGTERM shut rclpy down mid-wait
-        if rclpy.ok():
-            raise
-    except ConfigError as err:
-        print(f"spindle_sim: error: {err}", flush=True)
-        raise SystemExit(2)
-    finally:
-        if node is not None:
-            node.busy.write(node.stats_file, sim_time_s=node.sim.time_s, n_blocks=node.busy.counts.get("simulation", 0),
-                            n_late_commands=node.n_late_commands)
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run_node("spindle_sim", SimulationNode, args=args, spin=spin_paced, finish=_write_stats)
 
 
 if __name__ == "__main__":

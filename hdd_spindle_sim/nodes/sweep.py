@@ -15,15 +15,13 @@ import json
 import os
 import time
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
 
 from hdd_spindle_sim.msg import ImpactCommand, SpeedCommand, SpindleState, SweepStatus
 from hdd_spindle_sim.srv import RunSweep
 
 from ..config import SweepConfig
 from ..errors import ConfigError
+from ._main import run_node
 from ._params import WALL, BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks
 from ._qos import LATCHED, STATE
 from ._msg import stamp, stamp_s
@@ -169,24 +167,7 @@ class SweepNode(RigNode):
 
 
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = SweepNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:   # RCLError "context is not valid": SIGINT/SIGTERM shut rclpy down mid-wait
-        if rclpy.ok():
-            raise
-    except ConfigError as err:
-        print(f"sweep: error: {err}", flush=True)
-        raise SystemExit(2)
-    finally:
-        if node is not None:
-            node.busy.write(node.stats_file, phase=node.phase)
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run_node("sweep", SweepNode, args=args, finish=lambda node: node.busy.write(node.stats_file, phase=node.phase))
 
 
 if __name__ == "__main__":

@@ -17,7 +17,8 @@ from hdd_spindle_sim.nodes._qos import LATCHED, RESULTS, STATE  # noqa: E402
 def test_late_subscriber_gets_latched_command_state_status_and_frfs(tmp_path, monkeypatch):
     from hdd_spindle_sim.msg import Frf, SpeedCommand, SpindleState, SweepStatus
 
-    rig = RigThread(tmp_path, overrides=["sweep.stop_speed_rpm=11700", "sweep.step_speed_rpm=975",
+    # 61 steps: the run outlasts the join and the wait below on a loaded machine
+    rig = RigThread(tmp_path, overrides=["sweep.stop_speed_rpm=11700", "sweep.step_speed_rpm=195",
                                          "sweep.record_length_s=0.05"])
     rig.start()
     # join once the rig is well into its sweep (a few FRFs published)
@@ -47,7 +48,8 @@ def test_late_subscriber_gets_latched_command_state_status_and_frfs(tmp_path, mo
         while time.monotonic() < deadline and not (got["cmd"] and got["state"] and got["status"]
                                                    and len(got["frf"]) >= 2):
             executor.spin_once(timeout_sec=0.05)
-        assert got["cmd"] and got["cmd"][0].target_speed_rad_s > 0, "latched speed command"
+        assert got["cmd"], f"no latched speed command (rig status at the end: {status(tmp_path)})"
+        assert got["cmd"][0].target_speed_rad_s > 0
         assert got["state"] and got["status"], "latched state and status"
         frf_steps = sorted({m.step_index for m in got["frf"]})
         # the FRF history from before the join arrived too: step 0 is there, although published long before

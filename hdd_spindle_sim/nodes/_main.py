@@ -1,0 +1,50 @@
+"""The one ``main`` of every node, in the style of ros2/demos: init, build, spin, shut down cleanly.
+
+SIGINT and SIGTERM end a node cleanly (also when rclpy's context is invalidated mid-wait, which
+rclpy reports as an RCLError). A user's mistake (``errors``) prints one line, ``<name>: error: ...``,
+and exits with status 2, no traceback.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+
+from ..errors import ConfigError
+
+
+def run_node(name: str, make_node: Callable[[], object], *, args=None, spin: Callable | None = None,
+             errors: tuple[type[BaseException], ...] = (ConfigError,), on_error: Callable | None = None,
+             finish: Callable | None = None) -> None:
+    """Run the node ``make_node()`` until shutdown.
+
+    ``spin(node)`` replaces ``rclpy.spin`` (the simulator's paced loop); ``on_error(node)`` runs before
+    the error line is printed (the recorder closes its files first); ``finish(node)`` runs at exit
+    (statistics files).
+    """
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = make_node()
+        (spin or rclpy.spin)(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except RuntimeError:   # RCLError "context is not valid": SIGINT/SIGTERM shut rclpy down mid-wait
+        if rclpy.ok():
+            raise
+    except errors as err:
+        if node is not None and on_error is not None:
+            on_error(node)
+        try:
+            print(f"{name}: error: {err}", flush=True)
+        except OSError:   # e.g. the log is on a full disk
+            pass
+        raise SystemExit(2)
+    finally:
+        if node is not None:
+            if finish is not None:
+                finish(node)
+            node.destroy_node()
+        rclpy.try_shutdown()
