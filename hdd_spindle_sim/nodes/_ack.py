@@ -7,8 +7,11 @@ per block.
 
 A consumer that starts (or restarts) in the middle of a run has consumed nothing, and an
 acknowledgement of 0 would hold the simulator forever: it would wait for a consumer that gets no
-blocks because the simulator waits. Until its first block it therefore acknowledges the sample the
-latest spindle state stands at (:meth:`BlockAcknowledger.joined`): "I am with you from here".
+blocks because the simulator waits. If the first spindle state it hears is already past sample 0
+(it joined a run in progress), it therefore acknowledges, until its first block, the sample the
+latest spindle state stands at (:meth:`BlockAcknowledger.joined`): "I am with you from here". A
+consumer present from the start hears the state of sample 0 first and acknowledges as usual, so
+the simulator waits for its sample subscriptions to match.
 """
 
 from __future__ import annotations
@@ -30,11 +33,14 @@ class BlockAcknowledger:
         self.ends = {name: 0 for name in streams}
         self._sent = -1
         self._got_block = False
+        self._first_state: int | None = None
         node.create_timer(period_s, self.send, clock=WALL)
 
     def joined(self, sample_index: int) -> None:
-        """Before the first block: the run is at ``sample_index`` (from a spindle state's stamp)."""
-        if not self._got_block and sample_index > min(self.ends.values()):
+        """A spindle state says the run is at ``sample_index``; used only by a consumer that joined late."""
+        if self._first_state is None:
+            self._first_state = int(sample_index)
+        if self._first_state > 0 and not self._got_block and sample_index > min(self.ends.values()):
             self.ends = {name: int(sample_index) for name in self.ends}
             self.send()
 
