@@ -12,13 +12,13 @@ import threading
 import time
 from pathlib import Path
 
+from rosbags_types import typestore  # noqa: F401  (re-exported for the fault tests)
+
 from hdd_spindle_sim.rig.launcher import run_rig
 
 ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / "config" / "paper_example1.yaml"
 RERUN = ROOT / ".venv" / "bin" / "rerun"
-TYPES = ["LdvBlock", "ForceBlock", "SpindleState", "SpeedCommand", "ImpactCommand", "Frf", "BearingLines",
-         "SweepStatus"]
 # a sweep of 0..11700 rpm in 9 steps, 50 ms records: ~5 s of sim time, 1-2 s of wall time
 SWEEP = ["sweep.stop_speed_rpm=11700", "sweep.step_speed_rpm=1462.5", "sweep.record_length_s=0.05"]
 
@@ -72,19 +72,6 @@ def wait_status(out: Path, predicate, timeout_s: float = 60.0, poll_s: float = 0
             return st
         time.sleep(poll_s)
     raise TimeoutError(f"status never matched; last {status(out)}")
-
-
-def typestore():
-    """A rosbags typestore with our message types registered from msg_defs/msg/*.msg."""
-    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-
-    store = get_typestore(Stores.ROS2_KILTED) if hasattr(Stores, "ROS2_KILTED") else get_typestore(Stores.LATEST)
-    add = {}
-    for name in TYPES:
-        add.update(get_types_from_msg((ROOT / "msg_defs" / "msg" / f"{name}.msg").read_text(),
-                                      f"hdd_spindle_sim/msg/{name}"))
-    store.register(add)
-    return store
 
 
 def ldv_end_s(bag: Path) -> float:

@@ -59,9 +59,10 @@ def test_sigkill_of_the_recorder_costs_at_most_one_flush_interval(tmp_path, flus
     prev = first
     while True:   # kill at a status transition after 1.5 flush intervals: its sim time is known
         st = wait_status(tmp_path, lambda s: (s["state"], s["step_index"]) != (prev["state"], prev["step_index"]))
-        # late enough that checkpoints have been written and >= 1.5 s of sim time (24 blocks) recorded,
+        # late enough that checkpoints have been written and >= 3 s of sim time (48 blocks; the recorder may
+        # trail the sweep by the 16-block pacing window) have passed,
         # however slowly a loaded machine started the graph
-        late = time.monotonic() - t_first > 1.5 * flush_interval_s + 0.2 and st["sim_time_s"] >= 1.5
+        late = time.monotonic() - t_first > 1.5 * flush_interval_s + 0.2 and st["sim_time_s"] >= 3.0
         if late or st["step_index"] >= st["n_steps"] - 3:
             break
         prev = st

@@ -27,8 +27,6 @@ from hdd_spindle_sim.rig.launcher import run_rig  # noqa: E402
 ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / "config" / "paper_example1.yaml"
 SHORT = ["sweep.stop_speed_rpm=11700", "sweep.step_speed_rpm=5850", "sweep.record_length_s=0.05"]
-TYPES = ["LdvBlock", "ForceBlock", "SpindleState", "SpeedCommand", "ImpactCommand", "Frf", "BearingLines",
-         "SweepStatus"]
 RERUN = ROOT / ".venv" / "bin" / "rerun"
 
 
@@ -51,14 +49,9 @@ def test_frf_peaks_lie_at_model_modes(run):
 def test_bag_reads_back_with_rosbags_and_read_bag(run):
     """AnyReader (types from our .msg text) decodes every message; stamps monotonic; LDV contiguous; QoS present."""
     from rosbags.highlevel import AnyReader
-    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+    from rosbags_types import typestore
 
-    store = get_typestore(Stores.ROS2_KILTED) if hasattr(Stores, "ROS2_KILTED") else get_typestore(Stores.LATEST)
-    add = {}
-    for name in TYPES:
-        add.update(get_types_from_msg((ROOT / "msg_defs" / "msg" / f"{name}.msg").read_text(),
-                                      f"hdd_spindle_sim/msg/{name}"))
-    store.register(add)
+    store = typestore()
     bag = run.out_dir / "bag"
     with AnyReader([bag], default_typestore=store) as reader:
         for conn in reader.connections:
