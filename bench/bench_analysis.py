@@ -33,7 +33,7 @@ from hdd_spindle_sim.analysis.mode_tracking import track_modes  # noqa: E402
 from hdd_spindle_sim.analysis.waterfall import build_waterfall  # noqa: E402
 from hdd_spindle_sim.config import load_config  # noqa: E402
 from hdd_spindle_sim.model.spindle import assemble_spindle  # noqa: E402
-from hdd_spindle_sim.rig.simulator import SpindleSimulator  # noqa: E402
+from hdd_spindle_sim.rig.simulator import impact_record  # noqa: E402
 from hdd_spindle_sim.units import rpm_to_rad_s  # noqa: E402
 
 
@@ -43,11 +43,7 @@ def make_records(step_rpm: float, record_s: float):
     speeds = rpm_to_rad_s(np.arange(0.0, 11700.0 + 1e-9, step_rpm))
     force, disp = [], []
     for s in speeds:
-        sim = SpindleSimulator(cfg, model=model)
-        sim.command_speed(float(s), ramp_rate_rad_s2=1e12)
-        sim.advance(32)
-        sim.trigger_impact()
-        blk = sim.advance(int(round(record_s * sim.sample_rate_hz)))
+        blk = impact_record(cfg, s, record_s, model=model)
         force.append(blk.force_n)
         disp.append(blk.displacement_m)
     return model, speeds, np.array(force), np.array(disp), cfg.vibrometer.sample_rate_hz

@@ -39,7 +39,7 @@ from hdd_spindle_sim.config import load_config  # noqa: E402
 from hdd_spindle_sim.io.plots import plot_waterfall  # noqa: E402
 from hdd_spindle_sim.model.bearings import defect_frequencies  # noqa: E402
 from hdd_spindle_sim.model.spindle import assemble_spindle  # noqa: E402
-from hdd_spindle_sim.rig.simulator import SpindleSimulator  # noqa: E402
+from hdd_spindle_sim.rig.simulator import SpindleSimulator, impact_record  # noqa: E402
 from hdd_spindle_sim.solve.modal import modes  # noqa: E402
 from hdd_spindle_sim.units import TWO_PI, rad_s_to_rpm, rpm_to_rad_s  # noqa: E402
 
@@ -70,12 +70,8 @@ def example1_records(cfg, model, speeds_rad_s):
     """One impact per speed, each on a fresh rig at that speed: ``[(speed, FrfEstimate), ...]``."""
     out = []
     for s in speeds_rad_s:
-        sim = SpindleSimulator(cfg, model=model)
-        sim.command_speed(float(s), ramp_rate_rad_s2=1e12)
-        sim.advance(32)
-        sim.trigger_impact()
-        blk = sim.advance(int(round(RECORD_S * sim.sample_rate_hz)))
-        out.append((float(s), estimate_frf(blk.force_n, blk.displacement_m, sim.sample_rate_hz)))
+        blk = impact_record(cfg, s, RECORD_S, model=model)
+        out.append((float(s), estimate_frf(blk.force_n, blk.displacement_m, blk.sample_rate_hz)))
     return out
 
 

@@ -243,3 +243,14 @@ class SpindleSimulator:
         return SimBlock(first_sample_index=first, t0_s=t0, sample_rate_hz=self.sample_rate_hz,
                         displacement_m=disp, velocity_m_s=vel, force_n=force, speed_rad_s=speeds,
                         spin_angle_rad=self.spin_angle_rad, n_impacts_started=self.n_impacts_started)
+
+
+def impact_record(config: SpindleConfig, speed_rad_s: float, record_s: float, *,
+                  model: SpindleModel | None = None) -> SimBlock:
+    """One hammer impact on a fresh rig already at ``speed_rad_s``: ``record_s`` of samples from the command
+    (the contact comes ``LEAD_SAMPLES`` later). The building block of offline waterfalls."""
+    sim = SpindleSimulator(config, model=model)
+    sim.command_speed(float(speed_rad_s), ramp_rate_rad_s2=1e12)
+    sim.advance(32)
+    sim.trigger_impact()
+    return sim.advance(int(round(record_s * sim.sample_rate_hz)))
