@@ -14,7 +14,7 @@ from ..analysis.frf_estimate import ESTIMATORS
 from ..analysis.spinup import SpinupAnalyzer, StepFrf, default_trigger_level_n
 from ..errors import ConfigError
 from ._main import run_node
-from ._params import WALL, BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks
+from ._params import BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks
 from ._ack import BlockAcknowledger
 from ._qos import ACK_TOPICS, RESULTS, SAMPLES, STATE
 from ._msg import float_array, stamp, stamp_s

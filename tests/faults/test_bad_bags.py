@@ -21,7 +21,6 @@ import yaml
 
 from analysis._offline_rig import offline_messages, short_config
 from hdd_spindle_sim.rig.replay import analyze_bag
-from hdd_spindle_sim.analysis.spinup import TOPICS
 from hdd_spindle_sim.config import config_to_dict
 from hdd_spindle_sim.io.bag import BagWriter
 

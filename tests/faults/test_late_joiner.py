@@ -2,7 +2,6 @@
 speed command in force, the spindle state, the sweep status and every FRF so far -- at once, from the
 publishers' transient-local history (no republishing needed)."""
 
-import os
 import time
 
 import pytest

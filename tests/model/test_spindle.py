@@ -7,7 +7,7 @@ import pytest
 import scipy.linalg
 from numpy.testing import assert_allclose
 
-from hdd_spindle_sim.config import BearingConfig, DiskConfig, SpindleConfig, StackConfig
+from hdd_spindle_sim.config import SpindleConfig, StackConfig
 from hdd_spindle_sim.model.disk import clamped_frequencies_rad_s
 from hdd_spindle_sim.model.spindle import assemble_spindle
 from hdd_spindle_sim.solve.modal import modes
