@@ -182,7 +182,8 @@ def cmd_bearing(args: argparse.Namespace) -> None:
 def cmd_run(args: argparse.Namespace) -> int:
     from .rig.launcher import run_rig
 
-    result = run_rig(args.config, args.out, overrides=list(args.set or []), progress=not args.no_progress)
+    result = run_rig(args.config, args.out, overrides=list(args.set or []), progress=not args.no_progress,
+                     ros_domain_id=args.ros_domain_id)
     _print_run_summary(result.out_dir, result.report)
     return 0
 
@@ -272,6 +273,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = with_config("run", "run the whole ROS 2 rig on a config: sweep, bag, .rrd, plots, report")
     p.add_argument("--out", required=True, metavar="DIR")
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--ros-domain-id", type=str, default=None, metavar="ID",
+                   help="ROS_DOMAIN_ID of the nodes, to watch the run with ROS tools (default: a free one)")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("analyze", help="replay a bag offline through the analysis",
@@ -295,6 +298,11 @@ def _normalise(args: argparse.Namespace) -> None:
         args.max_frequency_hz = _positive("--max-frequency-hz", args.max_frequency_hz)
     if getattr(args, "n_freq", None) is not None:
         args.n_freq = _positive("--n-freq", args.n_freq, int)
+    if getattr(args, "ros_domain_id", None) is not None:
+        text = args.ros_domain_id
+        if not (text.strip().isdigit() and int(text) <= 232):
+            raise ConfigError(f"--ros-domain-id={text!r}: must be a whole number in 0..232")
+        args.ros_domain_id = int(text)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -58,6 +58,10 @@ def test_set_overrides_a_field(capsys):
      "hdd-spindle-rig: error: bearings.contact_angle_deg=95: must be > 0 and < 90"),
     (["frf", EX1, "--rpm", "10", "--n-freq", "0"], "hdd-spindle-rig: error: --n-freq='0': must be > 0"),
     (["modes", "/nonexistent.yaml", "--rpm", "10"], "hdd-spindle-rig: error: config file '/nonexistent.yaml': not found"),
+    (["run", EX1, "--out", "/tmp/never-written", "--ros-domain-id", "300"],
+     "hdd-spindle-rig: error: --ros-domain-id='300': must be a whole number in 0..232"),
+    (["run", EX1, "--out", "/tmp/never-written", "--ros-domain-id", "x1"],
+     "hdd-spindle-rig: error: --ros-domain-id='x1': must be a whole number in 0..232"),
 ])
 def test_user_errors_are_one_line_without_traceback(argv, message):
     proc = subprocess.run([sys.executable, "-m", "hdd_spindle_sim", *argv], capture_output=True, text=True,

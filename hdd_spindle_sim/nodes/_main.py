@@ -3,16 +3,39 @@
 SIGINT and SIGTERM end a node cleanly (also when rclpy's context is invalidated mid-wait, which
 rclpy reports as an RCLError). A user's mistake (``errors``) prints one line, ``<name>: error: ...``,
 and exits with status 2, no traceback.
+
+A node started by the launcher (``LAUNCHER_PID_VARIABLE`` in its environment) stops cleanly by
+itself when the launcher is gone (killed, crashed): it was started in a session of its own, so
+nothing else would ever stop it, and the recorder must still close the bag.
 """
 
 from __future__ import annotations
 
+import os
 from typing import Callable
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
 
 from ..errors import ConfigError
+from ._params import WALL
+
+LAUNCHER_PID_VARIABLE = "HDD_SPINDLE_SIM_LAUNCHER_PID"
+
+
+def watch_launcher(node, period_s: float = 0.5) -> None:
+    """Shut rclpy down (the node ends as on SIGINT) once the launcher process is no longer the parent."""
+    text = os.environ.get(LAUNCHER_PID_VARIABLE, "")
+    if not text.isdigit():
+        return
+    launcher = int(text)
+
+    def check() -> None:
+        if os.getppid() != launcher:
+            node.get_logger().error(f"the launcher (pid {launcher}) is gone: stopping")
+            rclpy.try_shutdown()
+
+    node.create_timer(period_s, check, clock=WALL)
 
 
 def run_node(name: str, make_node: Callable[[], object], *, args=None, spin: Callable | None = None,
@@ -28,6 +51,7 @@ def run_node(name: str, make_node: Callable[[], object], *, args=None, spin: Cal
     node = None
     try:
         node = make_node()
+        watch_launcher(node)
         (spin or rclpy.spin)(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -2,7 +2,8 @@
 
 :func:`run_rig` starts ``recorder``, ``analyzer``, ``sweep`` and ``spindle_sim`` as
 ``python -m hdd_spindle_sim.nodes.<x> --ros-args --params-file <out>/params.yaml`` in an isolated ROS
-domain (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, a random ``ROS_DOMAIN_ID``), follows the sweep
+domain (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, a ``ROS_DOMAIN_ID`` no other run on this host holds,
+:mod:`.domain`), follows the sweep
 through the status file the sweep node mirrors /sweep/status into (no rclpy here: only
 :mod:`hdd_spindle_sim.nodes` imports it), and when the sweep is done or failed, a node dies, or
 SIGINT/SIGTERM arrives, stops the nodes (SIGINT, then SIGTERM, then SIGKILL after timeouts). It
@@ -14,7 +15,6 @@ from __future__ import annotations
 
 import json
 import os
-import random
 import shutil
 import signal
 import subprocess
@@ -34,6 +34,7 @@ from ..analysis.spinup import StepFrf, stamp_ns
 from ..config import load_config
 from ..errors import BagError, RigError
 from ..model.spindle import assemble_spindle
+from .domain import lease_domain
 from .report import build_report, write_plots, write_report
 
 NODES = ("recorder", "analyzer", "sweep", "simulation")   # start order; the simulator last
@@ -209,12 +210,14 @@ def _stats(out: Path, wall_s: float) -> dict[str, Any]:
 def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str], *,
             overrides: Sequence[str] = (), progress: bool = True, timeout_s: float | None = None,
             stall_timeout_s: float = 10.0, stop_timeout_s: float = 10.0, rrd: bool = True,
-            interrupt_after_s: float | None = None,
+            interrupt_after_s: float | None = None, ros_domain_id: int | None = None,
             node_params: Mapping[str, Mapping[str, Any]] | None = None) -> RunReport:
     """Run the rig graph on ``config_path`` (+ ``overrides``) and leave the results in ``out_dir``.
 
     ``node_params`` adds ROS parameters per node (``{"recorder": {"flush_interval_s": 0.25}}``).
     An unwritable ``out_dir`` or one without room for the bag is refused before anything starts.
+    ``ros_domain_id``: the nodes' ``ROS_DOMAIN_ID`` (to watch the run with ROS tools); default: a
+    free one, in ``report.json`` under ``stats.ros_domain_id``.
 
     Raises
     ------
@@ -231,8 +234,10 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
         params = _params(str(config_path), overrides, out, stall_timeout_s, rrd, node_params)
     except OSError as err:
         raise RigError(f"out_dir={str(out)!r}: cannot write params.yaml: {err.strerror}") from None
+    lease = lease_domain(ros_domain_id)
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1",
-               ROS_DOMAIN_ID=str(random.SystemRandom().randint(1, 100)))
+               ROS_DOMAIN_ID=str(lease.domain_id),
+               HDD_SPINDLE_SIM_LAUNCHER_PID=str(os.getpid()))   # nodes/_main.py: they stop if it dies
     # Four node processes share the cores: a multi-threaded BLAS in each would spin its worker threads
     # against the other nodes (measured: 4x the simulator's CPU). One BLAS thread per node, unless set.
     for var in BLAS_THREAD_VARIABLES:
@@ -258,12 +263,14 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
             log = open(out / "logs" / f"{name}.log", "w", encoding="utf-8")
             procs[name] = subprocess.Popen([sys.executable, "-m", f"hdd_spindle_sim.nodes.{name}", "--ros-args",
                                             "--params-file", str(params)], env=env, stdout=log,
-                                           stderr=subprocess.STDOUT, start_new_session=True)
+                                           stderr=subprocess.STDOUT, start_new_session=True,
+                                           pass_fds=(lease.fd,))
             log.close()
         if progress:
             from tqdm import tqdm
 
-            bar = tqdm(total=len(config.sweep.speeds_rad_s()), unit="step", desc=config.name)
+            bar = tqdm(total=len(config.sweep.speeds_rad_s()), unit="step",
+                       desc=f"{config.name} (ROS_DOMAIN_ID={lease.domain_id})")
         t_first_status = None
         died, t_dead = "", 0.0
         while True:
@@ -303,6 +310,7 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
         time.sleep(0.3 if status == "ok" else 0.0)   # let the last /frf reach the recorder
     finally:
         codes = _stop(procs, stop_timeout_s) if procs else {}
+        lease.release()
         if bar is not None:
             bar.close()
         for sig, handler in previous.items():
@@ -311,6 +319,7 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     wall_s = t_end - t0
     stats = _stats(out, wall_s)
     stats["seed"] = config.seed
+    stats["ros_domain_id"] = lease.domain_id
     # the sweep itself, from its first status to the end, without process start-up and discovery
     stats["sweep_wall_s"] = t_end - t_first_status if t_first_status is not None else 0.0
     stats["startup_wall_s"] = (t_first_status - t0) if t_first_status is not None else wall_s

@@ -74,6 +74,24 @@ def wait_status(out: Path, predicate, timeout_s: float = 60.0, poll_s: float = 0
     raise TimeoutError(f"status never matched; last {status(out)}")
 
 
+def closed_bag_summary(bag: Path):
+    """``bag_summary`` of a bag that was closed properly: no salvage warning, an MCAP summary section
+    whose statistics agree with it (a checkpoint alone would also read, but by salvage)."""
+    import warnings
+
+    from mcap.reader import make_reader
+
+    from hdd_spindle_sim.io.bag import BagWarning, bag_summary
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", BagWarning)
+        summary = bag_summary(bag)
+    with open(Path(bag) / "bag_0.mcap", "rb") as f:
+        mcap_summary = make_reader(f).get_summary()
+    assert mcap_summary is not None and mcap_summary.statistics.message_count == summary.message_count
+    return summary
+
+
 def ldv_end_s(bag: Path) -> float:
     """Sim time [s] one past the last LDV sample in ``bag`` (salvaging read)."""
     import warnings

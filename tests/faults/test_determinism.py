@@ -2,7 +2,9 @@
 
 References: two runs of one config and seed must record bit-identical LDV/force samples and FRFs (the
 simulator applies commands at a block fixed by their stamp, nodes/simulation.py); the seed is in the
-bag's custom_data and the report. A real bag rewritten with LDV blocks dropped and force blocks
+bag's custom_data and the report. The two runs go at the same time on this host: each holds a ROS
+domain id of its own (rig/domain.py), so neither hears the other (a shared domain mixes their
+sample streams, seen as duplicate blocks, and their commands). A real bag rewritten with LDV blocks dropped and force blocks
 duplicated must be reported by analyze_bag with the exact counts injected, and the steps the
 damage does not touch must keep their FRFs bit for bit.
 """
@@ -10,24 +12,39 @@ damage does not touch must keep their FRFs bit for bit.
 from __future__ import annotations
 
 import json
-import warnings
 
 import numpy as np
 import pytest
 
 pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
 
-from _faultrig import CONFIG, SWEEP  # noqa: E402
+from _faultrig import SWEEP, RigThread  # noqa: E402
 
 from hdd_spindle_sim.rig.replay import analyze_bag  # noqa: E402
 from hdd_spindle_sim.io.bag import BagWarning, BagWriter, Qos, bag_summary, read_bag  # noqa: E402
-from hdd_spindle_sim.rig.launcher import run_rig  # noqa: E402
 
 
 @pytest.fixture(scope="module")
 def two_runs(tmp_path_factory):
-    return [run_rig(CONFIG, tmp_path_factory.mktemp(f"det{i}"), overrides=SWEEP, progress=False, timeout_s=120)
-            for i in range(2)]
+    """Two runs of one config and seed, concurrently."""
+    rigs = [RigThread(tmp_path_factory.mktemp(f"det{i}"), SWEEP, timeout_s=120) for i in range(2)]
+    for rig in rigs:
+        rig.start()
+    for rig in rigs:
+        rig.join(180)
+    assert all(rig.error is None for rig in rigs), [str(rig.error) for rig in rigs]
+    return [rig.result for rig in rigs]
+
+
+def test_concurrent_runs_on_one_host_get_their_own_domain_and_hear_only_themselves(two_runs):
+    ids = [r.report["stats"]["ros_domain_id"] for r in two_runs]
+    assert ids[0] != ids[1] and all(1 <= d <= 101 for d in ids)
+    for r in two_runs:
+        for consumer in ("analyzer", "recorder"):
+            faults = r.report["stats"][f"stream_faults_{consumer}"]
+            assert faults["ldv_n_duplicate_blocks"] == faults["ldv_n_gaps"] == 0, (consumer, faults)
+            assert faults["force_n_duplicate_blocks"] == faults["force_n_gaps"] == 0, (consumer, faults)
+            assert faults["ldv_n_blocks"] > 50
 
 
 def _recorded(bag):
@@ -67,7 +84,7 @@ def test_same_config_and_seed_give_bit_identical_samples_and_frfs(two_runs):
 def _rewrite(src, dst, drop_ldv=(), dup_force=()):
     """Copy bag ``src`` to ``dst`` message by message (raw CDR), dropping/duplicating the listed blocks."""
     from mcap.stream_reader import StreamReader
-    from mcap.records import Channel, Message, Schema
+    from mcap.records import Channel, Message
 
     summary = bag_summary(src)
     meta = json.loads(json.dumps(summary.custom_data))

@@ -16,7 +16,7 @@ import pytest
 
 pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
 
-from _faultrig import RigThread, node_pid, status, wait_status  # noqa: E402
+from _faultrig import RigThread, node_pid, wait_status  # noqa: E402
 
 from hdd_spindle_sim.errors import RigError  # noqa: E402
 
@@ -49,3 +49,41 @@ def test_dead_or_stalled_simulation_fails_the_sweep_at_its_step(tmp_path, sig):
     assert f"step_index={k}" in (tmp_path / "report.md").read_text()
     print(f"\n{signal.Signals(sig).name}: sweep failed at step {k} after {t_noticed:.2f} s "
           f"(stall_timeout_s={STALL_S}); report has steps {list(range(k))}")
+
+
+def test_sigkill_of_the_launcher_stops_every_node_and_leaves_a_closed_bag(tmp_path):
+    """The launcher (here a ``python -c run_rig(...)`` process) is SIGKILLed mid-sweep. Its nodes run in
+    sessions of their own, so nothing kills them: each must notice (nodes/_main.py watch_launcher, 0.5 s
+    period) and stop as on SIGINT. Reference: no node process left after 5 s, the recorder's bag has
+    its MCAP summary (a clean close, not a checkpoint), the run's domain id is free again."""
+    import subprocess
+    import sys
+
+    from _faultrig import CONFIG, SWEEP, closed_bag_summary
+    from hdd_spindle_sim.rig.domain import lease_domain
+
+    code = ("import sys; from hdd_spindle_sim.rig.launcher import run_rig; "
+            "run_rig(sys.argv[1], sys.argv[2], overrides=sys.argv[3:], progress=False, ros_domain_id=101)")
+    sweep = SWEEP[:2] + ["sweep.record_length_s=1.0"]   # ~40 s of sim time: still going at the kill
+    launcher = subprocess.Popen([sys.executable, "-c", code, str(CONFIG), str(tmp_path), *sweep])
+    try:
+        wait_status(tmp_path, lambda s: s["step_index"] >= 2 or launcher.poll() is not None)
+        assert launcher.poll() is None, f"the launcher exited with {launcher.returncode} before the kill"
+        pids = {name: node_pid(tmp_path, name) for name in ("simulation", "sweep", "analyzer", "recorder")}
+    finally:
+        launcher.kill()
+        launcher.wait()
+    t_kill = time.monotonic()
+    alive = set(pids)
+    while alive and time.monotonic() - t_kill < 5.0:
+        alive = {name for name in alive if os.path.exists(f"/proc/{pids[name]}")
+                 and open(f"/proc/{pids[name]}/stat").read().split()[2] != "Z"}
+        time.sleep(0.05)
+    assert not alive, f"still running 5 s after the launcher died: {sorted(alive)}"
+    print(f"\nlauncher SIGKILLed: all nodes gone after {time.monotonic() - t_kill:.2f} s")
+    summary = closed_bag_summary(tmp_path / "bag")
+    assert summary.topics["/ldv"].message_count > 10
+    for name in ("recorder", "sweep"):
+        assert "the launcher (pid" in (tmp_path / "logs" / f"{name}.log").read_text()
+    with lease_domain(101) as lease:   # the nodes held it; they are gone
+        assert lease.domain_id == 101

@@ -21,7 +21,7 @@ import pytest
 
 pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
 
-from _faultrig import CONFIG, RERUN, SWEEP, RigThread, ldv_end_s, node_pid, status, typestore, wait_status  # noqa: E402
+from _faultrig import CONFIG, RERUN, SWEEP, RigThread, closed_bag_summary, ldv_end_s, node_pid, typestore, wait_status  # noqa: E402
 
 from hdd_spindle_sim.rig.replay import analyze_bag  # noqa: E402
 from hdd_spindle_sim.errors import RigError  # noqa: E402
@@ -91,7 +91,6 @@ def test_sigkill_of_the_recorder_costs_at_most_one_flush_interval(tmp_path, flus
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_sigint_sigterm_to_the_recorder_close_bag_and_rrd(tmp_path, sig):
     """The recorder alone gets SIGINT/SIGTERM: the bag gets its summary, the .rrd verifies."""
-    from mcap.reader import make_reader
 
     rig = RigThread(tmp_path, SWEEP, stall_timeout_s=3.0, stop_timeout_s=3.0)
     rig.start()
@@ -100,12 +99,7 @@ def test_sigint_sigterm_to_the_recorder_close_bag_and_rrd(tmp_path, sig):
     rig.join(60)
     assert isinstance(rig.error, RigError) and "node recorder exited with code 0" in str(rig.error)
     bag = tmp_path / "bag"
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", BagWarning)
-        summary = bag_summary(bag)
-    with open(bag / "bag_0.mcap", "rb") as f:
-        mcap_summary = make_reader(f).get_summary()
-    assert mcap_summary is not None and mcap_summary.statistics.message_count == summary.message_count
+    summary = closed_bag_summary(bag)
     assert summary.topics["/ldv"].message_count >= 1
     assert _rosbags_count(bag)["/ldv"] == summary.topics["/ldv"].message_count
     if RERUN.exists():

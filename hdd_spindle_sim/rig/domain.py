@@ -1,0 +1,86 @@
+"""A ROS domain id of its own for each rig run on this machine.
+
+Two graphs in one domain mix: each node hears the other run's samples, states and latched commands
+(seen: a simulator took another run's impact id 1 and dropped its own as a repeat, and the sweep
+waited forever). The launcher's nodes discover on this host only (``ROS_AUTOMATIC_DISCOVERY_RANGE=
+LOCALHOST``), so a domain id no other run on this host holds is enough. A run holds an exclusive
+``flock`` on ``<tmp>/hdd_spindle_sim-ros-domain-<id>.lock``; the node processes inherit the locked
+descriptor, so the id stays taken while any of them lives (also when the launcher itself was
+killed), and the kernel frees it when the last one exits.
+
+Ids come from 1..101, the range that is safe on Linux for every RMW (ROS 2 docs, "The ROS_DOMAIN_ID"),
+without the id of the environment the launcher runs in (other ROS software of the user).
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import random
+import tempfile
+from pathlib import Path
+
+from ..errors import RigError
+
+DOMAIN_IDS = range(1, 102)
+
+
+def _lock_path(domain_id: int) -> Path:
+    return Path(tempfile.gettempdir()) / f"hdd_spindle_sim-ros-domain-{domain_id}.lock"
+
+
+def _try_lock(domain_id: int) -> int | None:
+    """The descriptor of the locked lock file of ``domain_id``, or None if another run holds it."""
+    path = _lock_path(domain_id)
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    except OSError as err:
+        raise RigError(f"ROS domain lock {str(path)!r}: cannot open: {err.strerror}") from None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(fd)
+        return None
+    return fd
+
+
+class DomainLease:
+    """A domain id held for one run: ``domain_id`` and ``fd`` (pass it to the node processes)."""
+
+    def __init__(self, domain_id: int, fd: int) -> None:
+        self.domain_id, self.fd = domain_id, fd
+
+    def release(self) -> None:
+        if self.fd >= 0:
+            os.close(self.fd)
+            self.fd = -1
+
+    def __enter__(self) -> "DomainLease":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.release()
+
+
+def lease_domain(domain_id: int | None = None, *, environment_id: str | None = None) -> DomainLease:
+    """Take ``domain_id`` (RigError if another run holds it) or, with None, a free id at random.
+
+    ``environment_id``: the caller's ``ROS_DOMAIN_ID`` (default: this process's), never chosen.
+    """
+    if domain_id is not None:
+        if not (0 <= domain_id <= 232):
+            raise RigError(f"ros_domain_id={domain_id}: must be an integer in 0..232")
+        fd = _try_lock(domain_id)
+        if fd is None:
+            raise RigError(f"ros_domain_id={domain_id}: taken by another rig run on this host "
+                           f"(lock {_lock_path(domain_id)}); leave it unset to get a free one")
+        return DomainLease(domain_id, fd)
+    env = os.environ.get("ROS_DOMAIN_ID", "") if environment_id is None else environment_id
+    candidates = [d for d in DOMAIN_IDS if str(d) != env.strip()]
+    random.SystemRandom().shuffle(candidates)
+    for candidate in candidates:
+        fd = _try_lock(candidate)
+        if fd is not None:
+            return DomainLease(candidate, fd)
+    raise RigError(f"no free ROS domain id in {DOMAIN_IDS.start}..{DOMAIN_IDS.stop - 1}: "
+                   f"{len(candidates)} rig runs on this host hold them all")
