@@ -1,7 +1,13 @@
 """The one ``main`` of every node, in the style of ros2/demos: init, build, spin, shut down cleanly.
 
 SIGINT and SIGTERM end a node cleanly (also when rclpy's context is invalidated mid-wait, which
-rclpy reports as an RCLError). A user's mistake (``errors``) prints one line, ``<name>: error: ...``,
+rclpy reports as an RCLError). Both go the same way: rclpy's own handler shuts the context down and
+the spin loop ends. Python's SIGINT handler is replaced by one that does nothing, because rclpy
+chains to it, and a KeyboardInterrupt raised at whatever bytecode runs then is not always
+catchable: inside a message's ``__init__`` called from rclpy's C++ (deserialize, take) it
+surfaces as pybind11's "TypeError: Unable to convert function return value to a Python type!"
+(reproduced 8 of 8 times with a deserialize loop; seen as the recorder exiting 1 on SIGINT). An
+inherited "ignore SIGINT" (a job started in the background by a shell) is overridden the same way. A user's mistake (``errors``) prints one line, ``<name>: error: ...``,
 and exits with status 2, no traceback.
 
 A node started by the launcher (``LAUNCHER_PID_VARIABLE`` in its environment) stops cleanly by
@@ -12,6 +18,8 @@ nothing else would ever stop it, and the recorder must still close the bag.
 from __future__ import annotations
 
 import os
+import signal
+import threading
 from typing import Callable
 
 import rclpy
@@ -38,6 +46,10 @@ def watch_launcher(node, period_s: float = 0.5) -> None:
     node.create_timer(period_s, check, clock=WALL)
 
 
+def _leave_sigint_to_rclpy(signum, frame) -> None:
+    """Python's SIGINT handler in a node: nothing (rclpy's handler, which calls it, shuts down)."""
+
+
 def run_node(name: str, make_node: Callable[[], object], *, args=None, spin: Callable | None = None,
              errors: tuple[type[BaseException], ...] = (ConfigError,), on_error: Callable | None = None,
              finish: Callable | None = None) -> None:
@@ -47,6 +59,8 @@ def run_node(name: str, make_node: Callable[[], object], *, args=None, spin: Cal
     the error line is printed (the recorder closes its files first); ``finish(node)`` runs at exit
     (statistics files).
     """
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, _leave_sigint_to_rclpy)   # before init: rclpy chains to it
     rclpy.init(args=args)
     node = None
     try:
