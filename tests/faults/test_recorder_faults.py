@@ -53,7 +53,9 @@ def test_sigkill_of_the_recorder_costs_at_most_one_flush_interval(tmp_path, flus
     rig = RigThread(tmp_path, LONG, stall_timeout_s=3.0, stop_timeout_s=3.0,
                     node_params={"recorder": {"flush_interval_s": flush_interval_s}})
     rig.start()
-    first = wait_status(tmp_path, lambda s: True)
+    # from the first status past sim time 0: the sweep's first status can come long before the simulator
+    # starts (it waits for every consumer), and then seconds of sim time may pass in one flush interval
+    first = wait_status(tmp_path, lambda s: s["sim_time_s"] > 0)
     t_first = time.monotonic()
     pid = node_pid(tmp_path, "recorder")
     prev = first
