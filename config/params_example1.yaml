@@ -25,3 +25,4 @@ recorder:
     bag_path: rig_example1/bag
     rrd_path: rig_example1/rig.rrd
     flush_interval_s: 1.0
+    chunk_size_bytes: 1048576

@@ -25,3 +25,4 @@ recorder:
     bag_path: rig_example2/bag
     rrd_path: rig_example2/rig.rrd
     flush_interval_s: 1.0
+    chunk_size_bytes: 1048576

@@ -36,9 +36,12 @@ def refusal(name: str, value: Any, descriptor: ParameterDescriptor, check_read_o
     if check_read_only and descriptor.read_only:
         return f"{name}={value!r}: read-only (set at start-up with --ros-args -p {name}:=...)"
     allowed = _TYPE_NAMES.get(descriptor.type, f"type {descriptor.type}")
-    ranges = list(descriptor.floating_point_range) or list(descriptor.integer_range)
-    if ranges:
-        allowed += f" in [{ranges[0].from_value:g}, {ranges[0].to_value:g}]"
+    if descriptor.floating_point_range:
+        r = descriptor.floating_point_range[0]
+        allowed += f" in [{r.from_value:g}, {r.to_value:g}]"
+    elif descriptor.integer_range:
+        r = descriptor.integer_range[0]
+        allowed += f" in [{r.from_value}, {r.to_value}]"
     return f"{name}={value!r}: must be {allowed}"
 
 

@@ -2,7 +2,7 @@
 
 Raw subscriptions (``raw=True``) with the QoS each topic is offered; log time = publish time = the
 message's header stamp (sim time; /clock: its value), read from the CDR bytes. The bag is
-checkpointed every ``flush_interval_s``. The .rrd gets the LDV displacement and hammer force on sim
+checkpointed every ``flush_interval_s`` (MCAP chunks of ``chunk_size_bytes``). The .rrd gets the LDV displacement and hammer force on sim
 time, the speed, each FRF, and at the end the waterfall of all FRFs. SIGINT/SIGTERM: both files are
 closed properly before the process exits.
 """
@@ -101,12 +101,15 @@ class RecorderNode(RigNode):
         rrd_path = declare(self, "rrd_path", "", "Rerun .rrd file to write ('' = none)", read_only=True)
         self.flush_interval_s = declare(self, "flush_interval_s", 1.0, "bag checkpoint interval [s]",
                                         low=0.0, high=60.0, read_only=True)
+        self.chunk_size_bytes = declare(self, "chunk_size_bytes", 1 << 20, "MCAP chunk size [bytes] (a chunk "
+                                        "is also closed at each checkpoint)", low=4096, high=1 << 30, read_only=True)
         self.stats_file = declare_stats_file(self)
         on_set_checks(self, {})
         if not bag_path:
             raise ConfigError("bag_path='': must name the bag directory to write")
         cfg = self.config
-        self.bag = BagWriter(bag_path, overwrite=True, flush_interval_s=self.flush_interval_s, custom_data={
+        self.bag = BagWriter(bag_path, overwrite=True, flush_interval_s=self.flush_interval_s,
+                             chunk_size=self.chunk_size_bytes, custom_data={
             "config_name": cfg.name, "seed": cfg.seed, "config_text": yaml.safe_dump(config_to_dict(cfg))})
         self.rrd_path = rrd_path
         self.rec = rerun_log.open_recording(rrd_path, handle_sigterm=False) if rrd_path else None

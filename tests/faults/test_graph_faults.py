@@ -27,7 +27,8 @@ STALL_S = 3.0
 def test_dead_or_stalled_simulation_fails_the_sweep_at_its_step(tmp_path, sig):
     """The sweep reports "failed" with step_index=K within stall_timeout_s (+0.5 s for polling);
     run_rig raises RigError; report.json/.md hold the steps before K (all, or all but K-1 whose FRF may be in flight)."""
-    rig = RigThread(tmp_path, stall_timeout_s=STALL_S, stop_timeout_s=1.0)
+    # real_time: the sweep lasts its ~6 s of sim time in wall time, so the fault lands mid-sweep on any machine
+    rig = RigThread(tmp_path, stall_timeout_s=STALL_S, stop_timeout_s=1.0, node_params={"spindle_sim": {"real_time": True}})
     rig.start()
     st = wait_status(tmp_path, lambda s: s["step_index"] >= 2 and s["state"] == "settling")
     pid = node_pid(tmp_path, "simulation")

@@ -16,9 +16,11 @@ from hdd_spindle_sim.nodes._qos import LATCHED, RESULTS, STATE  # noqa: E402
 def test_late_subscriber_gets_latched_command_state_status_and_frfs(tmp_path, monkeypatch):
     from hdd_spindle_sim.msg import Frf, SpeedCommand, SpindleState, SweepStatus
 
-    # 61 steps: the run outlasts the join and the wait below on a loaded machine
-    rig = RigThread(tmp_path, overrides=["sweep.stop_speed_rpm=11700", "sweep.step_speed_rpm=195",
-                                         "sweep.record_length_s=0.05"])
+    # the simulator paced by the wall clock (real_time): ~12 s of sweep, however fast the machine, so the
+    # run outlasts the join at step 4 and the wait below (at ~10x it was over before the joiner matched)
+    rig = RigThread(tmp_path, overrides=["sweep.stop_speed_rpm=11700", "sweep.step_speed_rpm=585",
+                                         "sweep.record_length_s=0.05"],
+                    node_params={"spindle_sim": {"real_time": True}})
     rig.start()
     # join once the rig is well into its sweep (a few FRFs published)
     wait_status(tmp_path, lambda st: st.get("step_index", 0) >= 4, timeout_s=90)

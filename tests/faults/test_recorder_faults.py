@@ -94,7 +94,10 @@ def test_sigkill_of_the_recorder_costs_at_most_one_flush_interval(tmp_path, flus
 def test_sigint_sigterm_to_the_recorder_close_bag_and_rrd(tmp_path, sig):
     """The recorder alone gets SIGINT/SIGTERM: the bag gets its summary, the .rrd verifies."""
 
-    rig = RigThread(tmp_path, SWEEP, stall_timeout_s=3.0, stop_timeout_s=3.0)
+    chunk = 65536   # small chunks (chunk_size_bytes): many per checkpoint interval
+    # real_time: the ~6 s sweep takes ~6 s of wall time, so the signal at step 4 lands mid-sweep on any machine
+    rig = RigThread(tmp_path, SWEEP, stall_timeout_s=3.0, stop_timeout_s=3.0,
+                    node_params={"recorder": {"chunk_size_bytes": chunk}, "spindle_sim": {"real_time": True}})
     rig.start()
     wait_status(tmp_path, lambda s: s["step_index"] >= 4)
     os.kill(node_pid(tmp_path, "recorder"), sig)
@@ -103,6 +106,13 @@ def test_sigint_sigterm_to_the_recorder_close_bag_and_rrd(tmp_path, sig):
     bag = tmp_path / "bag"
     summary = closed_bag_summary(bag)
     assert summary.topics["/ldv"].message_count >= 1
+    from mcap.reader import make_reader
+
+    with open(bag / "bag_0.mcap", "rb") as f:
+        chunks = make_reader(f).get_summary().chunk_indexes
+    # a chunk closes once it holds chunk_size_bytes (or at a checkpoint): none much bigger, most near it
+    sizes = [c.uncompressed_size for c in chunks]
+    assert max(sizes) < chunk + 40_000 and sum(sizes) / len(chunks) > chunk / 4 and len(chunks) >= 4, sizes
     assert _rosbags_count(bag)["/ldv"] == summary.topics["/ldv"].message_count
     if RERUN.exists():
         subprocess.run([str(RERUN), "rrd", "verify", str(tmp_path / "rig.rrd")], check=True, capture_output=True)
