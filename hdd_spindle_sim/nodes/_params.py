@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import time
+from pathlib import Path
 from contextlib import contextmanager
 from typing import Any, Callable, Iterator
 
@@ -85,13 +86,32 @@ def declare(node, name: str, default: Any, description: str, *, low: float | Non
     return [v for v in value if v] if isinstance(default, list) else value
 
 
+def installed_path(path: str) -> str:
+    """``path`` if it exists or is absolute; else the same relative path in this package's installed
+    share directory (``ros2 launch``/``ros2 run`` from any directory find ``config/paper_example1.yaml``),
+    if that exists; else ``path`` (load_config then names it in its error)."""
+    candidate = Path(path)
+    if candidate.is_absolute() or candidate.exists():
+        return path
+    try:
+        from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+    except ImportError:
+        return path
+    try:
+        shared = Path(get_package_share_directory("hdd_spindle_sim")) / candidate
+    except PackageNotFoundError:
+        return path
+    return str(shared) if shared.is_file() else path
+
+
 def declare_config(node) -> SpindleConfig:
-    """Declare ``config_file`` and ``overrides`` (both read-only) and load the config they name."""
+    """Declare ``config_file`` and ``overrides`` (both read-only) and load the config they name
+    (a relative path: from the working directory, else from the installed package, :func:`installed_path`)."""
     path = declare(node, "config_file", "", "rig config YAML (config/paper_example1.yaml)", read_only=True)
     overrides = declare(node, "overrides", [], "section.key=value overrides of the config", read_only=True)
     if not path:
         raise ConfigError("config_file='': must name a rig config YAML file")
-    return load_config(path, overrides)
+    return load_config(installed_path(path), overrides)
 
 
 def on_set_checks(node, checks: dict[str, Check], apply: Callable[[str, Any], None] | None = None) -> None:

@@ -81,3 +81,25 @@ def test_bad_impact_request_is_refused_in_the_service_response(sim):
     future = cli.call_async(TriggerImpact.Request(peak_force_n=0.1, duration_s=0.00025))
     executor.spin_until_future_complete(future, timeout_sec=5.0)
     assert future.result().accepted
+
+
+def test_a_relative_config_file_is_found_in_the_installed_package_from_any_directory(rclpy_context, tmp_path,
+                                                                                    monkeypatch):
+    """``ros2 launch``'s default parameter file says ``config_file: config/paper_example1.yaml``; from a
+    directory without that file the node takes the installed copy (share/hdd_spindle_sim/config, put
+    there by the colcon build), and a name that is nowhere still gets the one-line error."""
+    from hdd_spindle_sim.config import load_config
+    from hdd_spindle_sim.errors import ConfigError
+    from hdd_spindle_sim.nodes._params import installed_path
+    from hdd_spindle_sim.nodes.sweep import SweepNode
+
+    monkeypatch.chdir(tmp_path)
+    found = installed_path("config/paper_example2.yaml")
+    assert found.endswith("share/hdd_spindle_sim/config/paper_example2.yaml") and Path(found).is_file()
+    node = SweepNode(context=rclpy_context, cli_args=["--ros-args", "-p", "config_file:=config/paper_example2.yaml"])
+    try:
+        assert node.config == load_config(CONFIG.parent / "paper_example2.yaml")
+    finally:
+        node.destroy_node()
+    with pytest.raises(ConfigError, match=r"^config file 'config/nowhere\.yaml': not found"):
+        SweepNode(context=rclpy_context, cli_args=["--ros-args", "-p", "config_file:=config/nowhere.yaml"])
