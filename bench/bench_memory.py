@@ -3,8 +3,9 @@
 Runs the whole graph (run_rig) on paper_example1 at its default 16384 Hz with a sweep of a few steps
 (0 to 11700 rpm) whose ``settle_time_s`` (<= 60 s) sets the length: long dwells at constant speed,
 ``n_steps * settle_time_s`` of simulated time. Each node writes its ``ru_maxrss`` at exit (logs/*.stats.json).
-Prints one row per run and the growth per simulated hour by a least-squares line through the rows
-(the rig runs ~10x real time, so an hour is extrapolated from runs of up to ``--max-sim-s``).
+Prints one row per run and the growth per simulated hour by a least-squares line through the rows.
+The rig runs ~8x real time: a simulated hour (``--lengths 60 600 3600``, the BENCHMARKS.md table)
+takes about 8 minutes and a 1 GB bag in the temporary directory.
 
     tools/env.sh python bench/bench_memory.py [--lengths 10 30 60 120] [--rrd]
 """
