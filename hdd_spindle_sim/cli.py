@@ -183,7 +183,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .rig.launcher import run_rig
 
     result = run_rig(args.config, args.out, overrides=list(args.set or []), progress=not args.no_progress,
-                     ros_domain_id=args.ros_domain_id)
+                     ros_domain_id=args.ros_domain_id, respawn=("analyzer",) if args.respawn_analyzer else ())
     _print_run_summary(result.out_dir, result.report)
     return 0
 
@@ -273,6 +273,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = with_config("run", "run the whole ROS 2 rig on a config: sweep, bag, .rrd, plots, report")
     p.add_argument("--out", required=True, metavar="DIR")
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--respawn-analyzer", action="store_true",
+                   help="restart the analyzer if it dies (up to 3 times); it rejoins the run in progress")
     p.add_argument("--ros-domain-id", type=str, default=None, metavar="ID",
                    help="ROS_DOMAIN_ID of the nodes, to watch the run with ROS tools (default: a free one)")
     p.set_defaults(func=cmd_run)

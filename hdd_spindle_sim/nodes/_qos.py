@@ -1,7 +1,9 @@
 """QoS profiles and the topic table of the rig graph (/work/shared/design/ROS.md, node conventions).
 
-Sample blocks: reliable, volatile, keep-last ``SAMPLE_DEPTH`` (the simulator is paced by the
-subscribers' acknowledgements, so the depth is never reached). Commands and latched state:
+Sample blocks: reliable, transient_local, keep-last ``SAMPLE_DEPTH`` (the simulator is paced by the
+subscribers' acknowledgements, so the depth is never reached; transient_local so that a consumer
+that joins a run in progress gets the blocks published between its joining acknowledgement and
+the moment the simulator's writer matched it, nodes/_ack.py). Commands and latched state:
 reliable + transient_local, depth 1, on both sides -- except /spindle/state and /sweep/status,
 which the analysis needs complete: transient_local with depth ``SAMPLE_DEPTH`` (``STATE``), and the
 per-step results on /frf, latched for a whole sweep (``RESULTS``).
@@ -15,7 +17,7 @@ from ..io.bag import Qos
 
 SAMPLE_DEPTH = 64
 SAMPLES = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=SAMPLE_DEPTH,
-                     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+                     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                      reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # /spindle/state and /sweep/status: latched, but deep enough that the analysis and the recorder see

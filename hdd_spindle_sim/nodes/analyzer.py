@@ -42,7 +42,7 @@ class AnalyzerNode(RigNode):
         self.pub_frf = self.create_publisher(Frf, "/frf", RESULTS)
         self.sub_ldv = self.create_subscription(LdvBlock, "/ldv", lambda m: self.on_block("ldv", m), SAMPLES)
         self.acks = BlockAcknowledger(self, ACK_TOPICS["analyzer"], self.sub_ldv,
-                                      every_samples=2 * self.config.vibrometer.block_size)
+                                      block_size=self.config.vibrometer.block_size)
         self.create_subscription(ForceBlock, "/hammer/force", lambda m: self.on_block("force", m), SAMPLES)
         self.create_subscription(SpindleState, "/spindle/state", self.on_state, STATE)
         self.create_subscription(SweepStatus, "/sweep/status", lambda m: self.feed("status", m), STATE)

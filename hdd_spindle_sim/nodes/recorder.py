@@ -122,7 +122,7 @@ class RecorderNode(RigNode):
             self.subs[topic] = self.create_subscription(self.types[topic], topic,
                                                         lambda raw, t=topic: self.on_raw(t, raw), qos, raw=True)
         block = cfg.vibrometer.block_size
-        self.acks = BlockAcknowledger(self, ACK_TOPICS["recorder"], self.subs["/ldv"], every_samples=2 * block,
+        self.acks = BlockAcknowledger(self, ACK_TOPICS["recorder"], self.subs["/ldv"], block_size=block,
                                       streams=SAMPLE_TOPICS)
         # Rerun: blocks of samples are sent in batches (one send_columns per ~8 blocks, not per block)
         self.batches = {topic: _SampleBatch(8 * block) for topic in SAMPLE_TOPICS}

@@ -33,6 +33,7 @@ from hdd_spindle_sim.srv import TriggerImpact
 from ..errors import ConfigError
 from ..model.bearings import defect_frequencies
 from ..rig.simulator import SpindleSimulator
+from ._ack import PACING_WINDOW_BLOCKS
 from ._main import run_node
 from ._params import BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks
 from ._msg import NS, float_array, stamp, stamp_s
@@ -49,7 +50,7 @@ class SimulationNode(RigNode):
         self.publish_clock = declare(self, "publish_clock", True, "publish /clock (sim time)", read_only=True)
         rate = declare(self, "sample_rate_hz", vib.sample_rate_hz, "LDV sample rate [Hz] (start-up only; "
                        "0 reaches the check)", low=0.0, high=1e6)
-        self.max_ahead = declare(self, "max_blocks_ahead", 16, "blocks the simulator may run ahead of "
+        self.max_ahead = declare(self, "max_blocks_ahead", PACING_WINDOW_BLOCKS, "blocks the simulator may run ahead of "
                                  "the acknowledging subscribers", low=1, high=10000, read_only=True)
         self.waiting = declare(self, "wait_for_command", False, "hold sim time at 0 until the first speed "
                                "command arrives", read_only=True)

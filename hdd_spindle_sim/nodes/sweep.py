@@ -6,7 +6,11 @@ status in force at the trigger and must know that no later status is in flight).
 wait for a settled state plus ``settle_time_s``, fire ``impacts_per_step`` impacts, each one a full
 ``record_length_s`` after the previous impact actually started (seen as ``n_impacts_started`` rising
 on /spindle/state), then the next step; at the end publish "done". No state for ``stall_timeout_s``
-wall seconds: "failed".
+wall seconds: "failed". With ``wait_for_last_frf_s`` > 0 the sweep ends in "analyzing" until the
+analyzer's /frf of the last step arrives (or that many wall seconds pass), so a run does not stop
+under a consumer that is still catching up (a restarted analyzer). It answers no spindle state in
+the meantime, which holds the simulator within ``command_lead_blocks`` of the last answered one:
+the end of the run stays at a fixed sim time.
 """
 
 from __future__ import annotations
@@ -16,18 +20,18 @@ import os
 import time
 
 
-from hdd_spindle_sim.msg import ImpactCommand, SpeedCommand, SpindleState, SweepStatus
+from hdd_spindle_sim.msg import Frf, ImpactCommand, SpeedCommand, SpindleState, SweepStatus
 from hdd_spindle_sim.srv import RunSweep
 
 from ..config import SweepConfig
 from ..errors import ConfigError
 from ._main import run_node
 from ._params import WALL, BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks
-from ._qos import LATCHED, STATE
+from ._qos import LATCHED, RESULTS, STATE
 from ._msg import stamp, stamp_s
 
 
-_STATES = ("idle", "ramping", "settling", "impacting", "done", "failed")
+_STATES = ("idle", "ramping", "settling", "impacting", "analyzing", "done", "failed")
 
 
 class SweepNode(RigNode):
@@ -44,6 +48,9 @@ class SweepNode(RigNode):
         self.n_status_subscribers = declare(self, "wait_for_status_subscribers", -1, "subscribers /sweep/status "
                                             "must have before the sweep starts (-1: wait_for_subscribers; the "
                                             "launcher's paced simulator is one)", low=-1, high=100, read_only=True)
+        self.wait_frf_s = declare(self, "wait_for_last_frf_s", 0.0, "wall seconds to wait after the last step "
+                                  "for the analyzer's FRF of that step before 'done' (0 = no wait)", low=0.0,
+                                  high=3600.0, read_only=True)
         self.status_file = declare(self, "status_file", "", "JSON file mirroring /sweep/status (for a "
                                    "launcher without ROS; '' = none)", read_only=True)
         on_set_checks(self, {}, lambda name, v: setattr(self, name, v) if name == "stall_timeout_s" else None)
@@ -52,6 +59,9 @@ class SweepNode(RigNode):
         self.pub_impact = self.create_publisher(ImpactCommand, "/hammer/impact_command", LATCHED)
         self.pub_status = self.create_publisher(SweepStatus, "/sweep/status", STATE)
         self.create_subscription(SpindleState, "/spindle/state", self.on_state, STATE)
+        self.frf_steps: set[int] = set()
+        if self.wait_frf_s > 0:
+            self.create_subscription(Frf, "/frf", self.on_frf, RESULTS)
         self.create_service(RunSweep, "/sweep/run", self.on_run)
         self.create_timer(0.1, self.check_stall, clock=WALL)
         self.speeds: list[float] = sw.speeds_rad_s() if self.autostart else []
@@ -61,6 +71,7 @@ class SweepNode(RigNode):
         self.published = False
         self.status_file_error = False
         self.t_now, self.last_state_wall, self.got_state = 0.0, time.monotonic(), False
+        self.t_analyzing_wall = 0.0
 
     def on_run(self, request, response):
         if self.phase not in ("idle", "done", "failed"):
@@ -75,6 +86,7 @@ class SweepNode(RigNode):
             response.accepted, response.message = False, str(err)
             return response
         self.impacts_per_step, self.phase = sw.impacts_per_step, "pending"
+        self.frf_steps.clear()
         response.accepted, response.n_steps = True, len(self.speeds)
         return response
 
@@ -113,7 +125,18 @@ class SweepNode(RigNode):
                                                      impact_id=self.impact_id), self.t_now))
         self.publish_status("impacting")
 
+    def on_frf(self, msg) -> None:
+        self.frf_steps.add(int(msg.step_index))
+        if self.phase == "analyzing" and len(self.speeds) - 1 in self.frf_steps:
+            self.finish()
+
+    def finish(self, note: str = "") -> None:
+        self.phase = "done"
+        self.publish_status("done", f"{len(self.speeds)} steps{note}")
+
     def on_state(self, msg) -> None:
+        if self.phase == "analyzing":   # hold the simulator (see the module docstring)
+            return
         with self.busy("sweep"):
             self.t_now, self.last_state_wall, self.got_state = stamp_s(msg), time.monotonic(), True
             self.published = False
@@ -141,9 +164,11 @@ class SweepNode(RigNode):
             elif self.step + 1 < len(self.speeds):
                 self.step += 1
                 self.start_step()
+            elif self.wait_frf_s > 0 and len(self.speeds) - 1 not in self.frf_steps:
+                self.phase, self.t_analyzing_wall = "analyzing", time.monotonic()
+                self.publish_status("analyzing")
             else:
-                self.phase = "done"
-                self.publish_status("done", f"{len(self.speeds)} steps")
+                self.finish()
 
     def try_start(self) -> None:
         n_status = self.n_subscribers if self.n_status_subscribers < 0 else self.n_status_subscribers
@@ -156,7 +181,10 @@ class SweepNode(RigNode):
     def check_stall(self) -> None:
         if self.phase == "pending" and self.got_state:
             self.try_start()
-        if self.phase in ("idle", "done", "failed", "pending"):
+        if self.phase == "analyzing" and time.monotonic() - self.t_analyzing_wall > self.wait_frf_s:
+            self.finish(f"; no /frf of step {len(self.speeds) - 1} within wait_for_last_frf_s={self.wait_frf_s:g} s")
+            self.get_logger().warning(f"no /frf of the last step within wait_for_last_frf_s={self.wait_frf_s:g} s")
+        if self.phase in ("idle", "done", "failed", "pending", "analyzing"):
             self.last_state_wall = time.monotonic()
             return
         if time.monotonic() - self.last_state_wall > self.stall_timeout_s:

@@ -42,6 +42,8 @@ STOP_ORDER = ("sweep", "simulation", "analyzer", "recorder")
 # commands act 2 blocks after their stamp and the simulator is paced by /sweep/status: deterministic
 # runs (nodes/simulation.py); 2 blocks let the simulator compute one block while the sweep answers
 COMMAND_LEAD_BLOCKS = 2
+RESPAWNABLE = ("analyzer",)   # a new recorder would start a new bag; the sweep and simulator hold the run
+MAX_RESTARTS = 3
 
 
 @dataclass
@@ -71,6 +73,7 @@ def _params(config_path: str, overrides: Sequence[str], out: Path, stall_timeout
                                             "ack_topics": ["/analyzer/ldv_ack", "/recorder/ldv_ack"]}},
         "sweep": {"ros__parameters": {"stats_file": stats["sweep"], "status_file": str(out / "logs" / "status.json"),
                                       "stall_timeout_s": float(stall_timeout_s),
+                                      "wait_for_last_frf_s": float(stall_timeout_s),
                                       "wait_for_subscribers": 2, "wait_for_status_subscribers": 3}},
         "analyzer": {"ros__parameters": {"stats_file": stats["analyzer"]}},
         "recorder": {"ros__parameters": {"stats_file": stats["recorder"], "bag_path": str(out / "bag"),
@@ -211,11 +214,14 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
             overrides: Sequence[str] = (), progress: bool = True, timeout_s: float | None = None,
             stall_timeout_s: float = 10.0, stop_timeout_s: float = 10.0, rrd: bool = True,
             interrupt_after_s: float | None = None, ros_domain_id: int | None = None,
-            node_params: Mapping[str, Mapping[str, Any]] | None = None) -> RunReport:
+            respawn: Sequence[str] = (), node_params: Mapping[str, Mapping[str, Any]] | None = None) -> RunReport:
     """Run the rig graph on ``config_path`` (+ ``overrides``) and leave the results in ``out_dir``.
 
     ``node_params`` adds ROS parameters per node (``{"recorder": {"flush_interval_s": 0.25}}``).
     An unwritable ``out_dir`` or one without room for the bag is refused before anything starts.
+    ``respawn``: nodes (only ``analyzer``) restarted when they die, up to ``MAX_RESTARTS``
+    times each, as ``respawn`` in ros2 launch; the exit codes are in ``stats.restarts``. The new
+    process joins the run in progress (latched state, status and commands; nodes/_ack.py).
     ``ros_domain_id``: the nodes' ``ROS_DOMAIN_ID`` (to watch the run with ROS tools); default: a
     free one, in ``report.json`` under ``stats.ros_domain_id``.
 
@@ -228,6 +234,10 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
         report is written first.
     """
     config = load_config(config_path, list(overrides))
+    for name in respawn:
+        if name not in RESPAWNABLE:
+            raise RigError(f"respawn={name!r}: must be one of {', '.join(RESPAWNABLE)} (the recorder, sweep and "
+                           f"simulator hold the run's data and state)")
     out = Path(out_dir)
     _prepare_out(out, config)
     try:
@@ -254,18 +264,22 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
         for sig in (signal.SIGINT, signal.SIGTERM):
             previous[sig] = signal.signal(sig, on_signal)
     procs: dict[str, subprocess.Popen] = {}
+    restarts: dict[str, list[int]] = {name: [] for name in respawn}
     t_first_status = None
     bar = None
     t0 = time.monotonic()
     status, message = "ok", ""
-    try:
-        for name in NODES:
-            log = open(out / "logs" / f"{name}.log", "w", encoding="utf-8")
+
+    def start(name: str, mode: str = "w") -> None:
+        with open(out / "logs" / f"{name}.log", mode, encoding="utf-8") as log:
             procs[name] = subprocess.Popen([sys.executable, "-m", f"hdd_spindle_sim.nodes.{name}", "--ros-args",
                                             "--params-file", str(params)], env=env, stdout=log,
                                            stderr=subprocess.STDOUT, start_new_session=True,
                                            pass_fds=(lease.fd,))
-            log.close()
+
+    try:
+        for name in NODES:
+            start(name)
         if progress:
             from tqdm import tqdm
 
@@ -283,6 +297,13 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
             dead = [n for n, p in procs.items() if p.poll() is not None]
             if st.get("state") == "done":
                 break
+            for name in [n for n in dead if n in respawn and len(restarts[n]) < MAX_RESTARTS]:
+                restarts[name].append(procs[name].returncode)
+                with open(out / "logs" / f"{name}.log", "a", encoding="utf-8") as log:
+                    log.write(f"[launcher] {name} exited with code {procs[name].returncode} at step_index="
+                              f"{st.get('step_index', '?')}: restart {len(restarts[name])} of {MAX_RESTARTS}\n")
+                start(name, "a")
+                dead.remove(name)
             if dead and not died:
                 # a dead node stalls the graph; the sweep reports the failed step within stall_timeout_s
                 name = dead[0]
@@ -320,6 +341,7 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     stats = _stats(out, wall_s)
     stats["seed"] = config.seed
     stats["ros_domain_id"] = lease.domain_id
+    stats["restarts"] = {name: codes_ for name, codes_ in restarts.items() if codes_}
     # the sweep itself, from its first status to the end, without process start-up and discovery
     stats["sweep_wall_s"] = t_end - t_first_status if t_first_status is not None else 0.0
     stats["startup_wall_s"] = (t_first_status - t0) if t_first_status is not None else wall_s
@@ -327,7 +349,10 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     stats["exit_codes"] = codes
     frfs: list[StepFrf] = []
     try:
-        frfs = sorted((frf_from_message(m) for m in live_frfs(out / "bag")), key=lambda s: s.step_index)
+        first: dict[int, Any] = {}
+        for m in live_frfs(out / "bag"):   # a restarted analyzer may publish a step again: the first one counts
+            first.setdefault(m.step_index, m)
+        frfs = [frf_from_message(first[k]) for k in sorted(first)]
     except BagError as err:
         status, message = "failed", message or str(err)
     model = assemble_spindle(config)

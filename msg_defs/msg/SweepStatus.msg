@@ -12,7 +12,8 @@ float64 target_speed_rad_s
 uint32 impacts_done
 # Impacts to do per step.
 uint32 impacts_per_step
-# One of "idle", "ramping", "settling", "impacting", "done", "failed".
+# One of "idle", "ramping", "settling", "impacting", "analyzing" (after the last step, waiting for
+# its FRF), "done", "failed".
 string state
 # Human-readable detail (error text when state is "failed").
 string message

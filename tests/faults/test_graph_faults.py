@@ -12,6 +12,7 @@ import os
 import signal
 import time
 
+import numpy as np
 import pytest
 
 pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
@@ -88,3 +89,35 @@ def test_sigkill_of_the_launcher_stops_every_node_and_leaves_a_closed_bag(tmp_pa
         assert "the launcher (pid" in (tmp_path / "logs" / f"{name}.log").read_text()
     with lease_domain(101) as lease:   # the nodes held it; they are gone
         assert lease.domain_id == 101
+
+
+def test_a_killed_analyzer_is_restarted_and_rejoins_the_run(tmp_path):
+    """run_rig(respawn=("analyzer",)): SIGKILL of the analyzer at step 3. The new process joins the run in
+    progress: its first spindle state is past sample 0, so it acknowledges from there (nodes/_ack.py) and
+    the simulator, paced by it, goes on. Reference: the run ends "ok" with the restart and its exit code
+    in the stats; the recorder never stopped, so the bag is complete (no gap), and every FRF the new
+    analyzer published equals the one an offline replay of that bag computes (the same analysis on the
+    same samples), the last step included."""
+    from hdd_spindle_sim.rig.replay import analyze_bag
+
+    rig = RigThread(tmp_path, node_params={"spindle_sim": {"real_time": True}}, respawn=("analyzer",))
+    rig.start()
+    killed_at = wait_status(tmp_path, lambda s: s["step_index"] >= 3)["step_index"]
+    os.kill(node_pid(tmp_path, "analyzer"), signal.SIGKILL)
+    rig.join(120)
+    assert rig.error is None, str(rig.error)
+    report = rig.result.report
+    assert report["exit_status"] == "ok" and report["stats"]["restarts"] == {"analyzer": [-9]}
+    faults = report["stats"]["stream_faults_recorder"]
+    assert faults["ldv_n_gaps"] == faults["ldv_n_duplicate_blocks"] == 0 and faults["ldv_n_blocks"] > 50
+    live = {f.step_index: f for f in rig.result.frfs}
+    assert len(live) == len(rig.result.frfs) == len(report["steps"])   # one FRF per step, also when re-published
+    n_steps = report["n_steps_planned"]
+    after = [k for k in live if k > killed_at + 1]   # steps the new process analyzed from start to end
+    assert sorted(after) == list(range(killed_at + 2, n_steps)), sorted(live)
+    offline = {f.step_index: f for f in analyze_bag(tmp_path / "bag", tmp_path / "offline", plots=False)}
+    for k in after:
+        assert np.allclose(live[k].estimate.H, offline[k].estimate.H, rtol=1e-9, atol=0), k
+    assert "restart 1 of 3" in (tmp_path / "logs" / "analyzer.log").read_text()
+    print(f"\nanalyzer SIGKILLed at step {killed_at}; restarted; steps {after[0]}..{after[-1]} analyzed by the "
+          f"new process; live FRFs in the report: {sorted(live)}")
