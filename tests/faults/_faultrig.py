@@ -56,6 +56,18 @@ def node_pid(out: Path, node: str, timeout_s: float = 30.0) -> int:
     raise TimeoutError(f"no {node} process for {out}")
 
 
+def run_domain_id(out: Path, timeout_s: float = 5.0) -> str:
+    """The ROS_DOMAIN_ID the launcher gave the run in ``out`` (from its sweep process's environment)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        env = Path(f"/proc/{node_pid(out, 'sweep')}/environ").read_bytes().split(b"\0")
+        domain = next((e.split(b"=", 1)[1].decode() for e in env if e.startswith(b"ROS_DOMAIN_ID=")), "")
+        if domain:
+            return domain
+        time.sleep(0.05)
+    raise TimeoutError(f"no ROS_DOMAIN_ID in the environment of the sweep of {out}")
+
+
 def status(out: Path) -> dict:
     try:
         return json.loads((Path(out) / "logs" / "status.json").read_text())

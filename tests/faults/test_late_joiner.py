@@ -8,7 +8,7 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
 
-from _faultrig import RigThread, status, wait_status  # noqa: E402
+from _faultrig import RigThread, run_domain_id, status, wait_status  # noqa: E402
 
 from hdd_spindle_sim.nodes._qos import LATCHED, RESULTS, STATE  # noqa: E402
 
@@ -24,13 +24,7 @@ def test_late_subscriber_gets_latched_command_state_status_and_frfs(tmp_path, mo
     rig.start()
     # join once the rig is well into its sweep (a few FRFs published)
     wait_status(tmp_path, lambda st: st.get("step_index", 0) >= 4, timeout_s=90)
-    domain = None
-    for _ in range(100):   # the launcher's domain id, from the sweep's parameter file environment
-        env = open(f"/proc/{_pid_of(tmp_path)}/environ", "rb").read().split(b"\0")
-        domain = next((e.split(b"=", 1)[1].decode() for e in env if e.startswith(b"ROS_DOMAIN_ID=")), None)
-        if domain:
-            break
-        time.sleep(0.05)
+    domain = run_domain_id(tmp_path)
     monkeypatch.setenv("ROS_DOMAIN_ID", domain)
     monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     context = rclpy.Context()
@@ -61,8 +55,3 @@ def test_late_subscriber_gets_latched_command_state_status_and_frfs(tmp_path, mo
         rig.join(120)
     assert rig.error is None, rig.error
 
-
-def _pid_of(out):
-    from _faultrig import node_pid
-
-    return node_pid(out, "sweep")
