@@ -7,8 +7,11 @@ chains to it, and a KeyboardInterrupt raised at whatever bytecode runs then is n
 catchable: inside a message's ``__init__`` called from rclpy's C++ (deserialize, take) it
 surfaces as pybind11's "TypeError: Unable to convert function return value to a Python type!"
 (reproduced 8 of 8 times with a deserialize loop; seen as the recorder exiting 1 on SIGINT). An
-inherited "ignore SIGINT" (a job started in the background by a shell) is overridden the same way. A user's mistake (``errors``) prints one line, ``<name>: error: ...``,
-and exits with status 2, no traceback.
+inherited "ignore SIGINT" (a job started in the background by a shell) is overridden the same way.
+A second SIGINT while the recorder closes its files does not interrupt it.
+
+A user's mistake (``errors``) prints one line, ``<name>: error: ...``, and exits with status 2, no
+traceback.
 
 A node started by the launcher (``LAUNCHER_PID_VARIABLE`` in its environment) stops cleanly by
 itself when the launcher is gone (killed, crashed): it was started in a session of its own, so
