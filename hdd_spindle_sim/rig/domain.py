@@ -1,8 +1,8 @@
 """A ROS domain id of its own for each rig run on this machine.
 
 Two graphs in one domain mix: each node hears the other run's samples, states and latched commands
-(seen: a simulator took another run's impact id 1 and dropped its own as a repeat, and the sweep
-waited forever). The launcher's nodes discover on this host only (``ROS_AUTOMATIC_DISCOVERY_RANGE=
+(seen: two interleaved LDV streams in one run's recorder and analyzer, and that run's sweep waiting
+forever at its first impact). The launcher's nodes discover on this host only (``ROS_AUTOMATIC_DISCOVERY_RANGE=
 LOCALHOST``), so a domain id no other run on this host holds is enough. A run holds an exclusive
 ``flock`` on ``<tmp>/hdd_spindle_sim-ros-domain-<id>.lock``; the node processes inherit the locked
 descriptor, so the id stays taken while any of them lives (also when the launcher itself was
