@@ -68,6 +68,27 @@ def run_domain_id(out: Path, timeout_s: float = 5.0) -> str:
     raise TimeoutError(f"no ROS_DOMAIN_ID in the environment of the sweep of {out}")
 
 
+# a sweep of 21 steps with the simulator paced by the wall clock (real_time): ~12 s of wall time however
+# fast the machine, so a test node can join it (a new participant took 1.7 s to be matched here)
+WALL_PACED = ["sweep.stop_speed_rpm=11700", "sweep.step_speed_rpm=585", "sweep.record_length_s=0.05"]
+
+
+def join_running_rig(out: Path, monkeypatch, at_step: int):
+    """Start a WALL_PACED rig in ``out``; once it reaches ``at_step``, an rclpy context in its domain.
+
+    Returns ``(rig, context)``; the caller shuts the context down and joins the rig."""
+    import rclpy
+
+    rig = RigThread(out, WALL_PACED, node_params={"spindle_sim": {"real_time": True}})
+    rig.start()
+    wait_status(out, lambda st: st.get("step_index", 0) >= at_step, timeout_s=90)
+    monkeypatch.setenv("ROS_DOMAIN_ID", run_domain_id(out))
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    return rig, context
+
+
 def status(out: Path) -> dict:
     try:
         return json.loads((Path(out) / "logs" / "status.json").read_text())

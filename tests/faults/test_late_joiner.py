@@ -8,7 +8,7 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
 
-from _faultrig import RigThread, run_domain_id, status, wait_status  # noqa: E402
+from _faultrig import join_running_rig, status  # noqa: E402
 
 from hdd_spindle_sim.nodes._qos import LATCHED, RESULTS, STATE  # noqa: E402
 
@@ -16,19 +16,8 @@ from hdd_spindle_sim.nodes._qos import LATCHED, RESULTS, STATE  # noqa: E402
 def test_late_subscriber_gets_latched_command_state_status_and_frfs(tmp_path, monkeypatch):
     from hdd_spindle_sim.msg import Frf, SpeedCommand, SpindleState, SweepStatus
 
-    # the simulator paced by the wall clock (real_time): ~12 s of sweep, however fast the machine, so the
-    # run outlasts the join at step 4 and the wait below (at ~10x it was over before the joiner matched)
-    rig = RigThread(tmp_path, overrides=["sweep.stop_speed_rpm=11700", "sweep.step_speed_rpm=585",
-                                         "sweep.record_length_s=0.05"],
-                    node_params={"spindle_sim": {"real_time": True}})
-    rig.start()
     # join once the rig is well into its sweep (a few FRFs published)
-    wait_status(tmp_path, lambda st: st.get("step_index", 0) >= 4, timeout_s=90)
-    domain = run_domain_id(tmp_path)
-    monkeypatch.setenv("ROS_DOMAIN_ID", domain)
-    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    context = rclpy.Context()
-    rclpy.init(context=context)
+    rig, context = join_running_rig(tmp_path, monkeypatch, at_step=4)
     got = {"cmd": [], "state": [], "status": [], "frf": []}
     try:
         node = rclpy.create_node("late_joiner", context=context)

@@ -13,7 +13,7 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
 
-from _faultrig import RigThread, run_domain_id, status, wait_status  # noqa: E402
+from _faultrig import join_running_rig, status  # noqa: E402
 
 from hdd_spindle_sim.io.bag import BagWarning  # noqa: E402
 from hdd_spindle_sim.nodes._qos import SAMPLES  # noqa: E402
@@ -25,17 +25,7 @@ N_LDV, N_FORCE = 2, 1
 def test_duplicate_blocks_published_live_are_counted_by_analyzer_recorder_and_replay(tmp_path, monkeypatch):
     from hdd_spindle_sim.msg import ForceBlock, LdvBlock
 
-    # real_time: the ~12 s sweep lasts ~12 s of wall time, however fast the machine; a new participant
-    # takes ~2 s to be matched (measured 1.7 s)
-    rig = RigThread(tmp_path, overrides=["sweep.stop_speed_rpm=11700", "sweep.step_speed_rpm=585",
-                                         "sweep.record_length_s=0.05"],
-                    node_params={"spindle_sim": {"real_time": True}})
-    rig.start()
-    wait_status(tmp_path, lambda st: st.get("step_index", 0) >= 2, timeout_s=90)
-    monkeypatch.setenv("ROS_DOMAIN_ID", run_domain_id(tmp_path))
-    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    context = rclpy.Context()
-    rclpy.init(context=context)
+    rig, context = join_running_rig(tmp_path, monkeypatch, at_step=2)
     got = {"ldv": [], "force": []}
     sent = {"ldv": 0, "force": 0}
     try:
