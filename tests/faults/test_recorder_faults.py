@@ -151,24 +151,18 @@ def mounts():
         subprocess.run(["umount", "-l", str(path)], capture_output=True)
 
 
-def test_read_only_out_dir_is_refused_at_start(tmp_path, mounts):
-    """A read-only tmpfs (EROFS, which stops root too): one line, nothing written."""
-    ro = tmp_path / "ro"
-    mounts(ro, "ro,size=20m")
+@pytest.mark.parametrize("options,expect", [
+    ("ro,size=20m", "not writable: Read-only file system"),   # EROFS stops root too
+    ("size=300k", "MB free, the run needs about"),             # cannot hold the bag of even the short sweep
+])
+def test_read_only_or_small_out_dir_is_refused_at_start(tmp_path, mounts, options, expect):
+    """A read-only or a 300 kB tmpfs as the output: refused before any node starts, one line, nothing written."""
+    where = tmp_path / "mnt"
+    mounts(where, options)
     with pytest.raises(RigError) as err:
-        run_rig(CONFIG, ro / "out", overrides=SWEEP, progress=False)
-    assert "not writable: Read-only file system" in _one_line(err.value)
-    assert list(ro.iterdir()) == []
-
-
-def test_small_disk_is_refused_at_start(tmp_path, mounts):
-    """A 300 kB tmpfs cannot hold the bag of even the short sweep: refused before any node starts."""
-    small = tmp_path / "small"
-    mounts(small, "size=300k")
-    with pytest.raises(RigError) as err:
-        run_rig(CONFIG, small / "out", overrides=SWEEP, progress=False)
-    assert "MB free, the run needs about" in _one_line(err.value)
-    assert list(small.iterdir()) == []
+        run_rig(CONFIG, where / "out", overrides=SWEEP, progress=False)
+    assert expect in _one_line(err.value)
+    assert list(where.iterdir()) == []
 
 
 def test_disk_filling_up_mid_run_stops_the_recorder_with_one_line(tmp_path, mounts):
