@@ -2,9 +2,9 @@
 
 Raw subscriptions (``raw=True``) with the QoS each topic is offered; log time = publish time = the
 message's header stamp (sim time; /clock: its value), read from the CDR bytes. The bag is
-checkpointed every ``flush_interval_s`` (MCAP chunks of ``chunk_size_bytes``). The .rrd gets the LDV displacement and hammer force on sim
-time, the speed, each FRF, and at the end the waterfall of all FRFs. SIGINT/SIGTERM: both files are
-closed properly before the process exits.
+checkpointed every ``flush_interval_s`` (MCAP chunks of ``chunk_size_bytes``). The .rrd gets the
+LDV displacement and hammer force on sim time, the speed, each FRF, and at the end the waterfall
+of all FRFs. SIGINT/SIGTERM: both files are closed properly before the process exits.
 """
 
 from __future__ import annotations
