@@ -285,7 +285,6 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
 
             bar = tqdm(total=len(config.sweep.speeds_rad_s()), unit="step",
                        desc=f"{config.name} (ROS_DOMAIN_ID={lease.domain_id})")
-        t_first_status = None
         died, t_dead = "", 0.0
         while True:
             st = _read_json(out / "logs" / "status.json")
@@ -349,10 +348,7 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     stats["exit_codes"] = codes
     frfs: list[StepFrf] = []
     try:
-        first: dict[int, Any] = {}
-        for m in live_frfs(out / "bag"):   # a restarted analyzer may publish a step again: the first one counts
-            first.setdefault(m.step_index, m)
-        frfs = [frf_from_message(first[k]) for k in sorted(first)]
+        frfs = sorted((frf_from_message(m) for m in live_frfs(out / "bag")), key=lambda s: s.step_index)
     except BagError as err:
         status, message = "failed", message or str(err)
     model = assemble_spindle(config)

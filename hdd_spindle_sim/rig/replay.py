@@ -39,13 +39,18 @@ def bag_config(bag_path: str | os.PathLike[str]) -> Any:
 
 
 def live_frfs(bag_path: str | os.PathLike[str], topic: str = "/frf") -> list[Any]:
-    """Return the decoded ``Frf`` messages the live analyzer published (empty if none were recorded)."""
+    """Return the decoded ``Frf`` messages the live analyzer published, one per step in the order
+    published (empty if none were recorded). A step published again, by an analyzer restarted in the
+    run that re-analyzed it from the sample history, keeps its first message."""
     from hdd_spindle_sim.io.bag import read_bag
 
+    first: dict[int, Any] = {}
     try:
-        return [msg for _, _, msg in read_bag(bag_path, [topic])]
+        for _, _, msg in read_bag(bag_path, [topic]):
+            first.setdefault(msg.step_index, msg)
     except BagError:
         return []
+    return list(first.values())
 
 
 def analyze_bag(bag_path: str | os.PathLike[str], out_dir: str | os.PathLike[str] | None = None, *,
