@@ -9,6 +9,7 @@ spindle_sim:
   ros__parameters:
     use_sim_time: false             # the simulator publishes /clock
     real_time: false                # as fast as the subscribers allow
+    idle_real_time: true            # no sweep running (before it, after it): paced by the wall clock
     wait_for_command: true
     max_blocks_ahead: 8
     ack_topics: ["/analyzer/ldv_ack", "/recorder/ldv_ack"]

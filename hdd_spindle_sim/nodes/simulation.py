@@ -5,6 +5,14 @@ most ``max_blocks_ahead`` blocks ahead of every acknowledging subscriber (``ack_
 LDV sample index + 1 each has consumed; nothing is published before each has acknowledged once), and
 with ``real_time`` also by the wall clock. Bad commands are refused with the ConfigError text.
 
+While no sweep is running (``idle_real_time``, on by default) the simulator is paced by the wall clock
+too, as a real rig runs on between tests: before any /sweep/status, and after one that says "idle",
+"done" or "failed". A graph started node by node (``ros2 run``) then records at the real-time rate
+once its sweep is done, instead of filling the disk as fast as the consumers can take it. Sim time
+runs on from where it is when the pacing starts; a sweep status of any other state ("ramping",
+"settling", "impacting", "analyzing") lets the simulator run as fast as its consumers again. Pacing
+decides only when a block is computed, never what it holds, so it does not touch determinism.
+
 Determinism (``command_lead_blocks`` > 0, as the launcher runs it): a speed or impact command
 stamped ``t`` takes effect at the first block boundary at or after sample ``round(t * fs) + lead``
 (``lead = command_lead_blocks * block_size``), not when it happens to arrive, and the simulator
@@ -39,12 +47,17 @@ from ._params import BusyClock, RigNode, declare, declare_config, declare_stats_
 from ._msg import NS, float_array, stamp, stamp_s
 from ._qos import ACKS, EVENTS, LATCHED, SAMPLES, STATE
 
+IDLE_SWEEP_STATES = ("idle", "done", "failed")   # /sweep/status states in which no sweep is running
+
+
 class SimulationNode(RigNode):
     def __init__(self, **node_kwargs) -> None:
         super().__init__("spindle_sim", **node_kwargs)
         config = declare_config(self)
         vib = config.vibrometer
         self.real_time = declare(self, "real_time", False, "pace the simulation by the wall clock")
+        self.idle_real_time = declare(self, "idle_real_time", True, "pace the simulation by the wall clock "
+                                      "while no sweep is running (no /sweep/status yet, or idle/done/failed)")
         noise = declare(self, "noise_floor_m", vib.noise_floor_m, "rms LDV noise [m]", low=0.0, high=1e-3)
         waviness = declare(self, "waviness_on", config.waviness.enabled, "bearing waviness excitation on")
         self.publish_clock = declare(self, "publish_clock", True, "publish /clock (sim time)", read_only=True)
@@ -67,7 +80,9 @@ class SimulationNode(RigNode):
         self._seen_impacts: set[int] = set()
         self._lines_speed: float | None = None
         self._acks: dict[str, int | None] = {t: None for t in ack_topics if t}
-        self._t_start = time.monotonic()
+        self._t_start = time.monotonic()   # wall-clock pacing: sim time t is due at wall time _t_start + t
+        self._sweep_running = False
+        self._wall_paced = self.real_time or self.idle_real_time
         self._lead = self.lead_blocks * vib.block_size
         self._commands: list[tuple[int, int, int, object]] = []   # (sample index, kind, arrival, msg)
         self._n_arrivals = 0
@@ -82,8 +97,7 @@ class SimulationNode(RigNode):
         from hdd_spindle_sim.msg import ImpactCommand, SpeedCommand
         self.create_subscription(SpeedCommand, "/spindle/speed_command", self._counted(self.on_speed), LATCHED)
         self.create_subscription(ImpactCommand, "/hammer/impact_command", self._counted(self.on_impact), LATCHED)
-        if self._lead:
-            self.create_subscription(SweepStatus, "/sweep/status", self._counted(self.on_status), STATE)
+        self.create_subscription(SweepStatus, "/sweep/status", self._counted(self.on_status), STATE)
         for topic in self._acks:
             self.create_subscription(UInt64, topic, self._counted(lambda m, t=topic: self._acks.__setitem__(t, m.data)),
                                      ACKS)
@@ -107,7 +121,9 @@ class SimulationNode(RigNode):
         elif name == "waviness_on":
             self.sim.waviness_on = bool(value)
         elif name == "real_time":
-            self.real_time, self._t_start = bool(value), time.monotonic() - self.sim.time_s
+            self.real_time = bool(value)
+        elif name == "idle_real_time":
+            self.idle_real_time = bool(value)
 
     def _refuse(self, err: Exception) -> str:
         self.last_error = str(err)
@@ -151,7 +167,8 @@ class SimulationNode(RigNode):
             self._run_command(kind, msg)
 
     def on_speed(self, msg) -> None:
-        self.waiting = False
+        if self.waiting:   # sim time held at 0 until now: the wall clock starts here, not at start-up
+            self.waiting, self._t_start = False, time.monotonic() - self.sim.time_s
         self._schedule(0, msg)
 
     def on_impact(self, msg) -> None:
@@ -161,8 +178,10 @@ class SimulationNode(RigNode):
         self._schedule(1, msg)
 
     def on_status(self, msg) -> None:
-        index = int(round(stamp_s(msg) * self.sim.sample_rate_hz))
-        self._status_index = index if self._status_index is None else max(self._status_index, index)
+        self._sweep_running = msg.state not in IDLE_SWEEP_STATES
+        if self._lead:
+            index = int(round(stamp_s(msg) * self.sim.sample_rate_hz))
+            self._status_index = index if self._status_index is None else max(self._status_index, index)
 
     def on_trigger(self, request, response):
         try:
@@ -180,10 +199,18 @@ class SimulationNode(RigNode):
                                                    n_impacts_started=sim.n_impacts_started), sim.time_s))
 
     # -- the loop --------------------------------------------------------------------------------
+    @property
+    def wall_paced(self) -> bool:
+        """Whether the wall clock paces the simulation now (``real_time``, or idle with ``idle_real_time``)."""
+        return self.real_time or (self.idle_real_time and not self._sweep_running)
+
     def ready(self) -> bool:
         if self.waiting:
             return False
-        if self.real_time and self.sim.time_s > time.monotonic() - self._t_start:
+        paced = self.wall_paced
+        if paced != self._wall_paced:   # pacing starts from the sim time it finds, not from 0
+            self._wall_paced, self._t_start = paced, time.monotonic() - self.sim.time_s
+        if paced and self.sim.time_s > time.monotonic() - self._t_start:
             return False
         if self._lead and (self._status_index is None or self.sim.sample_index > self._status_index + self._lead):
             return False

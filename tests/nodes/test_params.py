@@ -10,8 +10,7 @@ from pathlib import Path
 
 import pytest
 
-rclpy = pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
 from rclpy.parameter import Parameter  # noqa: E402
 
 from hdd_spindle_sim.msg import SpeedCommand  # noqa: E402
@@ -21,20 +20,11 @@ CONFIG = Path(__file__).resolve().parents[2] / "config" / "paper_example1.yaml"
 
 
 @pytest.fixture
-def sim(rclpy_context):
+def sim(sim_and_client):
     from hdd_spindle_sim.nodes._qos import LATCHED
-    from hdd_spindle_sim.nodes.simulation import SimulationNode
 
-    node = SimulationNode(context=rclpy_context, cli_args=["--ros-args", "-p", f"config_file:={CONFIG}"])
-    client = rclpy.create_node("client", context=rclpy_context)
-    pub = client.create_publisher(SpeedCommand, "/spindle/speed_command", LATCHED)
-    executor = SingleThreadedExecutor(context=rclpy_context)
-    executor.add_node(node)
-    executor.add_node(client)
-    yield node, client, pub, executor
-    executor.shutdown()
-    node.destroy_node()
-    client.destroy_node()
+    node, client, executor = sim_and_client
+    return node, client, client.create_publisher(SpeedCommand, "/spindle/speed_command", LATCHED), executor
 
 
 def _spin(executor, node, n=20):
