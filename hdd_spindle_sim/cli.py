@@ -28,8 +28,10 @@ import numpy as np
 from . import units
 from .config import SpindleConfig, load_config
 from .errors import ConfigError, SpindleSimError
+from .io.atomic import check_output_dir, check_output_file
 
 PROG = "hdd-spindle-rig"
+MAX_POINTS = 100000   # speeds of --rpm START:STOP:STEP, lines of --n-freq: beyond this a run takes minutes
 
 
 def _rpm(text: str) -> float:
@@ -49,19 +51,23 @@ def _rpm_range(text: str) -> np.ndarray:
     start, stop, step = (_rpm(p) for p in parts)
     if step <= 0 or stop < start:
         raise ConfigError(f"--rpm={text!r}: must have STEP > 0 and STOP >= START")
-    n = int(math.floor((stop - start) / step + 1e-9)) + 1
-    if n > 100000:
-        raise ConfigError(f"--rpm={text!r}: gives {n} speeds; at most 100000 are allowed")
+    n_steps = (stop - start) / step   # inf when STOP/STEP overflows a float
+    if not n_steps < MAX_POINTS:
+        shown = f"{n_steps + 1:.3g}" if math.isfinite(n_steps) else "too many"
+        raise ConfigError(f"--rpm={text!r}: gives {shown} speeds; at most {MAX_POINTS} are allowed")
+    n = int(math.floor(n_steps + 1e-9)) + 1
     return start + step * np.arange(n)
 
 
-def _positive(name: str, text: str, kind=float) -> Any:
+def _positive(name: str, text: str, kind=float, high: float | None = None) -> Any:
     try:
         value = kind(text)
     except ValueError:
         raise ConfigError(f"{name}={text!r}: must be a {'whole ' if kind is int else ''}number > 0") from None
     if not (value > 0 and math.isfinite(value)):
         raise ConfigError(f"{name}={text!r}: must be > 0")
+    if high is not None and value > high:
+        raise ConfigError(f"{name}={text!r}: must be > 0 and <= {high:g}")
     return value
 
 
@@ -299,12 +305,16 @@ def _normalise(args: argparse.Namespace) -> None:
     if getattr(args, "max_frequency_hz", None) is not None:
         args.max_frequency_hz = _positive("--max-frequency-hz", args.max_frequency_hz)
     if getattr(args, "n_freq", None) is not None:
-        args.n_freq = _positive("--n-freq", args.n_freq, int)
+        args.n_freq = _positive("--n-freq", args.n_freq, int, high=MAX_POINTS)
     if getattr(args, "ros_domain_id", None) is not None:
         text = args.ros_domain_id
         if not (text.strip().isdigit() and int(text) <= 232):
             raise ConfigError(f"--ros-domain-id={text!r}: must be a whole number in 0..232")
         args.ros_domain_id = int(text)
+    if getattr(args, "png", None):   # refuse a bad output path before computing anything
+        check_output_file(args.png, "--png")
+    if getattr(args, "out", None):
+        check_output_dir(args.out, "--out")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -322,6 +332,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             status = args.func(args)
     except SpindleSimError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:   # an output the early checks could not foresee (disk full, removed directory)
+        where = f"{exc.filename!r}: " if exc.filename else ""
+        print(f"{PROG}: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)

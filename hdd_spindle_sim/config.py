@@ -356,7 +356,9 @@ def config_from_dict(data: Mapping[str, Any]) -> SpindleConfig:
     kwargs: dict[str, Any] = {}
     for key, value in data.items():
         if key == "name":
-            kwargs["name"] = str(value)
+            if not isinstance(value, str):
+                raise ConfigError(f"name={value!r}: must be a text (quote it in YAML: name: \"...\")")
+            kwargs["name"] = value
         elif key == "seed":
             if isinstance(value, bool) or not isinstance(value, int) or value < 0:
                 raise ConfigError(f"seed={value!r}: must be a whole number >= 0")
@@ -408,8 +410,12 @@ def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any
         if len(path) != 2 or path[0] not in _SECTION_CLASSES:
             raise ConfigError(f"--set {text!r}: KEY must be SECTION.FIELD with SECTION one of "
                               + ", ".join(_SECTION_CLASSES))
-        section = data.setdefault(path[0], {}) or {}
-        data[path[0]] = section
+        section = data.get(path[0])
+        if section is None:
+            section = data[path[0]] = {}
+        if not isinstance(section, dict):
+            raise ConfigError(f"{path[0]}={section!r}: must be a mapping of keys to values (--set {text!r} "
+                              f"sets a key in it)")
         section[path[1]] = value
     return data
 
@@ -420,11 +426,14 @@ def load_config(path: str | Path | None = None, overrides: list[str] | None = No
     if path is not None:
         p = Path(path)
         try:
-            text = p.read_text()
+            text = p.read_text(encoding="utf-8")
         except FileNotFoundError:
             raise ConfigError(f"config file {str(p)!r}: not found") from None
         except OSError as exc:
             raise ConfigError(f"config file {str(p)!r}: cannot be read ({exc.strerror})") from None
+        except UnicodeDecodeError as exc:
+            raise ConfigError(f"config file {str(p)!r}: not a text file (byte {exc.start} is not UTF-8); "
+                              f"must be a YAML file") from None
         try:
             loaded = parse_yaml(text)
         except yaml.YAMLError as exc:
@@ -432,7 +441,8 @@ def load_config(path: str | Path | None = None, overrides: list[str] | None = No
             where = f" at line {mark.line + 1}" if mark is not None else ""
             raise ConfigError(f"config file {str(p)!r}: not valid YAML{where}") from None
         if loaded is None:
-            loaded = {}
+            raise ConfigError(f"config file {str(p)!r}: is empty; must be a YAML mapping of sections "
+                              f"(e.g. 'name: my_spindle'; every field left out takes its default)")
         if not isinstance(loaded, dict):
             raise ConfigError(f"config file {str(p)!r}: the top level must be a mapping of sections")
         data = loaded

@@ -18,3 +18,8 @@ class BagError(SpindleSimError):
 
 class RigError(SpindleSimError):
     """The rig (ROS graph) failed: a node died or stalled, or a step could not be completed."""
+
+
+class OutputError(SpindleSimError):
+    """An output file or directory cannot be created or written (missing parent, a file in the way,
+    read-only or full file system)."""

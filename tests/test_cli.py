@@ -69,3 +69,46 @@ def test_user_errors_are_one_line_without_traceback(argv, message):
     assert proc.returncode == 2
     assert proc.stderr.strip().startswith(message)
     assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def _files(tmp_path):
+    """Inputs of the cases below: a binary file as CONFIG, an empty YAML, a section that is a number,
+    and a regular file where an output directory should be."""
+    (tmp_path / "binary.yaml").write_bytes(bytes(range(256)) * 4)
+    (tmp_path / "empty.yaml").write_text("# only a comment\n")
+    (tmp_path / "stack3.yaml").write_text("stack: 3\n")
+    (tmp_path / "file").write_text("x")
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["modes", "{t}/binary.yaml", "--rpm", "10"],
+     "config file '{t}/binary.yaml': not a text file (byte 128 is not UTF-8); must be a YAML file"),
+    (["modes", "{t}/empty.yaml", "--rpm", "10"], "config file '{t}/empty.yaml': is empty; must be a YAML mapping"),
+    (["modes", "{t}/stack3.yaml", "--rpm", "10", "--set", "stack.n_disks=2"],
+     "stack=3: must be a mapping of keys to values (--set 'stack.n_disks=2' sets a key in it)"),
+    (["modes", EX1, "--rpm", "10", "--set", "name=[1,2]"], "name=[1, 2]: must be a text"),
+    (["frf", EX1, "--rpm", "10", "--png", "/proc/nope/f.png"], "--png='/proc/nope/f.png': not writable: "),
+    (["frf", EX1, "--rpm", "10", "--png", "{t}/file/f.png"],
+     "--png='{t}/file/f.png': not writable: '{t}/file' is not a directory"),
+    (["frf", EX1, "--rpm", "10", "--png", "{t}"], "--png='{t}': is a directory; must name a file"),
+    (["campbell", EX1, "--rpm", "0:1e300:1e-300"], "--rpm='0:1e300:1e-300': gives too many speeds; at most 100000"),
+    (["campbell", EX1, "--rpm", "0:1e6:1"], "--rpm='0:1e6:1': gives 1e+06 speeds; at most 100000"),
+    (["frf", EX1, "--rpm", "10", "--n-freq", "100000000"], "--n-freq='100000000': must be > 0 and <= 100000"),
+    (["analyze", "{t}/no_bag", "--out", "{t}/file/out"],
+     "--out='{t}/file/out': not writable: '{t}/file' is not a directory"),
+    (["run", EX1, "--out", "/proc/nope"], "--out='/proc/nope': not writable: "),
+])
+def test_more_user_errors_are_one_line_and_write_nothing(tmp_path, argv, message):
+    """Each case of issue 10 item 1 used to give a traceback (UnicodeDecodeError, TypeError, FileNotFoundError,
+    OverflowError, NotADirectoryError), ran for minutes (--n-freq), said "0.00 MB free" (/proc) or was
+    accepted (empty YAML, a list as name). Reference: the README's promise, one line naming the field, the
+    value and what is allowed, exit 2; and the output tree is left as it was."""
+    _files(tmp_path)
+    before = sorted(p.name for p in tmp_path.rglob("*"))
+    argv = [a.replace("{t}", str(tmp_path)) for a in argv]
+    proc = subprocess.run([sys.executable, "-m", "hdd_spindle_sim", *argv], capture_output=True, text=True,
+                          cwd=ROOT, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.startswith("hdd-spindle-rig: error: " + message.replace("{t}", str(tmp_path))), proc.stderr
+    assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    assert sorted(p.name for p in tmp_path.rglob("*")) == before

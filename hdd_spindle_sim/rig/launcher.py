@@ -32,7 +32,7 @@ from ..analysis.frf_estimate import FrfEstimate
 from .replay import live_frfs
 from ..analysis.spinup import StepFrf, stamp_ns
 from ..config import load_config
-from ..errors import BagError, RigError
+from ..errors import BagError, OutputError, RigError
 from ..model.spindle import assemble_spindle
 from .domain import lease_domain
 from .report import build_report, write_plots, write_report
@@ -130,14 +130,14 @@ def sweep_sim_time_s(config: Any) -> float:
 
 def _prepare_out(out: Path, config: Any) -> None:
     """Check that ``out`` has room for the bag and is writable, then create ``out/logs`` (RigError if not)."""
+    from ..io.atomic import unwritable_dir_reason
+
     existing = out.absolute()
     while not existing.exists() and existing != existing.parent:
         existing = existing.parent
-    if existing.exists() and not existing.is_dir():
-        raise RigError(f"out_dir={str(out)!r}: not writable: {str(existing)!r} is not a directory")
-    if existing.exists() and not os.access(existing, os.W_OK | os.X_OK):
-        why = "Read-only file system" if os.statvfs(existing).f_flag & os.ST_RDONLY else "Permission denied"
-        raise RigError(f"out_dir={str(out)!r}: not writable: {why} ({str(existing)!r})")
+    reason = unwritable_dir_reason(out)   # a real probe file: /proc passes os.access for root
+    if reason is not None:
+        raise RigError(f"out_dir={str(out)!r}: not writable: {reason}")
     need_s = sweep_sim_time_s(config)
     need = int(need_s * config.vibrometer.sample_rate_hz * BAG_BYTES_PER_SAMPLE) + MIN_FREE_BYTES
     free = shutil.disk_usage(existing).free
@@ -357,11 +357,12 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
         if frfs:
             write_plots(out, config, model, frfs)
         write_report(out, report)
-    except OSError as err:   # e.g. a full disk: no half-written report is left behind
+    except (OSError, OutputError) as err:   # e.g. a full disk: no half-written report is left behind
         for name in ("report.json", "report.md", "waterfall.png", "campbell.png"):
             (out / name).unlink(missing_ok=True)
+        why = err.strerror if isinstance(err, OSError) else str(err)
         raise RigError(f"{message + '; ' if message else ''}out_dir={str(out)!r}: cannot write the report: "
-                       f"{err.strerror}") from None
+                       f"{why}") from None
     result = RunReport(out_dir=out, exit_status=status, message=message, report=report, frfs=frfs)
     if status != "ok":
         raise RigError(f"{message}; partial report in {out / 'report.md'}")

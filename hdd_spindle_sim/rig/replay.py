@@ -81,9 +81,14 @@ def analyze_bag(bag_path: str | os.PathLike[str], out_dir: str | os.PathLike[str
     ------
     BagError
         Missing, corrupt or foreign bag (one line).
+    OutputError
+        ``out_dir`` cannot be written (checked before the bag is read).
     """
+    from hdd_spindle_sim.io.atomic import check_output_dir
     from hdd_spindle_sim.io.bag import read_bag
 
+    if out_dir is not None:
+        check_output_dir(out_dir, "out_dir")
     topics = dict(TOPICS if topics is None else topics)
     config = bag_config(bag_path)
     if estimator is None:

@@ -19,6 +19,7 @@ import scipy.signal
 
 from ..analysis.spinup import StepFrf
 from ..config import SpindleConfig
+from ..io.atomic import atomic_path
 from ..model.bearings import defect_frequencies
 from ..model.spindle import SpindleModel
 from ..solve.campbell import campbell
@@ -138,12 +139,12 @@ def build_report(config: SpindleConfig, model: SpindleModel, frfs: Sequence[Step
 
 
 def write_report(out_dir: str | os.PathLike[str], report: dict[str, Any]) -> tuple[Path, Path]:
-    """Write ``report.json`` and ``report.md`` into ``out_dir``; return their paths."""
+    """Write ``report.json`` and ``report.md`` into ``out_dir``, each atomically; return their paths."""
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     json_path, md_path = out / "report.json", out / "report.md"
-    json_path.write_text(json.dumps(report, indent=2, default=float) + "\n", encoding="utf-8")
-    md_path.write_text(_markdown(report), encoding="utf-8")
+    for path, text in ((json_path, json.dumps(report, indent=2, default=float) + "\n"), (md_path, _markdown(report))):
+        with atomic_path(path) as tmp:   # never a half-written report (OutputError on a full disk)
+            tmp.write_text(text, encoding="utf-8")
     return json_path, md_path
 
 
