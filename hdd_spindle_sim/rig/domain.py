@@ -6,7 +6,9 @@ forever at its first impact). The launcher's nodes discover on this host only (`
 LOCALHOST``), so a domain id no other run on this host holds is enough. A run holds an exclusive
 ``flock`` on ``<tmp>/hdd_spindle_sim-ros-domain-<id>.lock``; the node processes inherit the locked
 descriptor, so the id stays taken while any of them lives (also when the launcher itself was
-killed), and the kernel frees it when the last one exits.
+killed), and the kernel frees it when the last one exits. The lock files are mode 0666 whatever the
+umask, so the users of a shared host lease from one pool; a lock file this user cannot open counts
+as taken and the automatic pick tries the next id.
 
 Ids come from 1..101, the range that is safe on Linux for every RMW (ROS 2 docs, "The ROS_DOMAIN_ID"),
 without the id of the environment the launcher runs in (other ROS software of the user).
@@ -29,13 +31,44 @@ def _lock_path(domain_id: int) -> Path:
     return Path(tempfile.gettempdir()) / f"hdd_spindle_sim-ros-domain-{domain_id}.lock"
 
 
+def _open_lock_file(path: Path) -> int | None:
+    """A descriptor of the lock file at ``path``, creating it mode 0666 whatever the umask; None if
+    this user cannot open it (EACCES/EPERM: another user's file whose mode does not let us in).
+
+    flock needs no write access, so a file another user made is opened read-only if read-write is
+    refused. An existing file is never opened with O_CREAT: Linux's ``fs.protected_regular`` refuses
+    that for another user's file in a sticky directory such as /tmp, even with mode 0666.
+    """
+    while True:
+        for flags in (os.O_RDWR, os.O_RDONLY):
+            try:
+                return os.open(path, flags)
+            except FileNotFoundError:
+                break
+            except PermissionError:
+                continue
+        else:
+            return None   # exists, but neither read-write nor read-only for this user
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_EXCL, 0o666)
+        except FileExistsError:
+            continue   # another run created it between our two opens: open the existing file
+        except PermissionError:
+            return None
+        os.fchmod(fd, 0o666)   # the umask (0022: 0644) would keep the other users of the host out
+        return fd
+
+
 def _try_lock(domain_id: int) -> int | None:
-    """The descriptor of the locked lock file of ``domain_id``, or None if another run holds it."""
+    """The descriptor of the locked lock file of ``domain_id``, or None if another run holds it (or
+    another user's lock file cannot be opened by this user: then that id counts as taken)."""
     path = _lock_path(domain_id)
     try:
-        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+        fd = _open_lock_file(path)
     except OSError as err:
         raise RigError(f"ROS domain lock {str(path)!r}: cannot open: {err.strerror}") from None
+    if fd is None:
+        return None
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:
