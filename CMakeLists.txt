@@ -1,6 +1,6 @@
 # One ament_cmake package for the whole rig: the ROS 2 interfaces in msg_defs/ and the Python
 # package hdd_spindle_sim/ with its node launchers (the ROS docs' "single package that defines
-# and uses interfaces" pattern; turtlesim is built the same way). See /work/shared/design/ROS.md.
+# and uses interfaces" pattern; turtlesim is built the same way). See docs/ros_notes.md.
 #
 # Python layout after install (one directory, so `import hdd_spindle_sim.msg` and
 # `import hdd_spindle_sim.model` see the same package):

@@ -21,13 +21,26 @@
 
   <exec_depend>rosidl_default_runtime</exec_depend>
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <!-- rosdep's key for the pip package mcap-ros2-support, which brings the pip package mcap with it -->
+  <exec_depend>mcap-ros2-support</exec_depend>
+  <!-- No rosdep key exists for these; install them with pip (versions as in setup.py):
+       mcap (pip: mcap, comes with mcap-ros2-support), rerun (pip: rerun-sdk), pyuff (pip: pyuff) -->
 
   <test_depend>ament_cmake_pytest</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
+  <test_depend>python3-rosbags-pip</test_depend>
+  <!-- No rosdep key exists for these test dependencies; install them with pip: pyFRF -->
 
   <member_of_group>rosidl_interface_packages</member_of_group>
 

@@ -18,11 +18,13 @@ setup(
     version="0.1.0",
     description="ROS 2 virtual spindle test rig for hard-disk-drive spindle systems (Yang & Chen 2002)",
     packages=find_packages(include=["hdd_spindle_sim", "hdd_spindle_sim.*"]),
-    package_data={"hdd_spindle_sim": ["data/*.yaml"]},
     python_requires=">=3.10",
     install_requires=["numpy>=1.24", "scipy>=1.10", "PyYAML>=6", "matplotlib>=3.6"],
     extras_require={
-        "io": ["mcap>=1.2", "mcap-ros2-support>=0.5", "rerun-sdk>=0.41", "tqdm>=4", "pyuff>=2.4"],
+        # Pinned to the tested versions (tools/setup.sh pins the same; tests/test_packaging.py fails on
+        # another): mcap-ros2-support because io/bag.py uses its private CDR encoder (_dynamic), rerun-sdk
+        # for the .rrd layout, mcap for Writer.flush() and its record classes.
+        "io": ["mcap>=1.6,<2", "mcap-ros2-support==0.6.*", "rerun-sdk==0.41.*", "tqdm>=4", "pyuff>=2.4"],
         "test": ["pytest>=7", "hypothesis>=6", "rosbags>=0.10", "pyuff>=2.4", "pyFRF>=1.5"],
     },
     entry_points={

@@ -364,7 +364,7 @@ def main(argv=None) -> int:
                       f"{sp[j] / ref:.3f} |")
         else:
             md.append(f"| {pair}1/{pair}2 | {n} | - | not tracked | - | - |")
-    md += ["", "The balanced and n >= 2 pairs split by exactly 2 n f_r (MODEL.md invariant; the ratio differs "
+    md += ["", "The balanced and n >= 2 pairs split by exactly 2 n f_r (docs/design.md invariant; the ratio differs "
            "from 1 only by peak-picking error); the unbalanced (0,1) pair A1/A2 is coupled to the hub's "
            "gyroscopic rocking, so its split is close to, not exactly, 2 f_r.", "",
            "## Example 2: waterfall with bearing lines (Fig. 9/10)", "",

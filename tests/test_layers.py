@@ -1,4 +1,4 @@
-"""Package layering (STYLE.md): imports only point downward, and only nodes/ imports rclpy.
+"""Package layering (docs/design.md): imports only point downward, and only nodes/ imports rclpy.
 
 ``nodes -> rig -> io, analysis -> solve -> model -> config/units/errors``; ``cli`` sits on top. Checked
 statically on every module's imports, and dynamically by importing every non-node module with rclpy

@@ -19,7 +19,7 @@ off their Fig. 9/10 (Example 2). Here the window is computed, not read:
   excitable when ``e_k >= excitability_threshold``. For the paper's examples the balanced modes
   and every ``n >= 2`` mode have ``e_k ~ 1e-15`` (they exert no force or moment on the hub), the
   unbalanced (0,0)/(0,1) modes ``e_k ~ 1e-2`` and the rigid-body modes ``e_k ~ 0.7-1``: which
-  modes count is decided by the physics (MODEL.md), never by the label text.
+  modes count is decided by the physics (docs/design.md, selectivity), never by the label text.
 * **Interaction**: line ``i`` and excitable mode ``k`` interact at speed ``Omega`` when
   ``|f_i(Omega) - f_k(Omega)| <= margin``, with ``margin = margin_hz`` or
   ``margin_fraction * f_k``. The window is the set of grid speeds with no interaction (boundaries

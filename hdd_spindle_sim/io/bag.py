@@ -88,7 +88,7 @@ class Qos:
 
 #: Sample blocks, FRFs, status: reliable, volatile, depth 10.
 QOS_DEFAULT = Qos()
-#: Commands and latched state: reliable, transient_local, depth 1 (ROS.md).
+#: Commands and latched state: reliable, transient_local, depth 1 (docs/ros_notes.md).
 QOS_LATCHED = Qos(durability="transient_local", depth=1)
 
 

@@ -47,7 +47,7 @@ def refusal(name: str, value: Any, descriptor: ParameterDescriptor, check_read_o
 
 
 class RigNode(Node):
-    """A node whose refused parameter values get the one-line ConfigError-style text (STYLE.md).
+    """A node whose refused parameter values get the one-line ConfigError-style text (docs/design.md, errors).
 
     rclpy checks types, ranges and read-only before the ``on_set`` callbacks with texts that do not
     always name the field ("Wrong parameter type, expected '3' got '4'"); this rewrites them, for the

@@ -1,4 +1,4 @@
-"""QoS profiles and the topic table of the rig graph (/work/shared/design/ROS.md, node conventions).
+"""QoS profiles and the topic table of the rig graph (docs/ros_notes.md, node conventions).
 
 Sample blocks: reliable, transient_local, keep-last ``SAMPLE_DEPTH`` (the simulator is paced by the
 subscribers' acknowledgements, so the depth is never reached; transient_local so that a consumer

@@ -326,7 +326,7 @@ def test_single_record_estimators_all_equal_y_over_x():
     ],
 )
 def test_input_validation_messages(kwargs, match):
-    """Reference: STYLE.md error convention (field=value: allowed range, one line)."""
+    """Reference: the error convention of docs/design.md (field=value: allowed range, one line)."""
     args = dict(x=np.ones((2, 64)), y=np.ones((2, 64)), sample_rate_hz=1000.0)
     args.update(kwargs)
     x, y, fs = args.pop("x"), args.pop("y"), args.pop("sample_rate_hz")
@@ -336,7 +336,7 @@ def test_input_validation_messages(kwargs, match):
 
 
 def test_nan_records_are_rejected():
-    """Reference: STYLE.md error convention."""
+    """Reference: the error convention of docs/design.md."""
     x = np.ones(16)
     x[3] = np.nan
     with pytest.raises(ConfigError, match=r"contain NaN or inf; must be finite"):

@@ -119,7 +119,7 @@ def test_overload_and_clipping_are_flagged():
     ],
 )
 def test_cut_errors(kwargs, match):
-    """Reference: STYLE.md error convention (field=value: allowed range, one line)."""
+    """Reference: the error convention of docs/design.md (field=value: allowed range, one line)."""
     x = stream([100], [10.0])
     args = dict(force=x, response=x, trigger_level_n=2.0, n_record=N_REC, n_pretrigger=N_PRE)
     args.update(kwargs)
@@ -128,6 +128,6 @@ def test_cut_errors(kwargs, match):
 
 
 def test_no_accepted_record_error():
-    """Reference: STYLE.md error convention."""
+    """Reference: the error convention of docs/design.md."""
     with pytest.raises(ConfigError, match=r"records: 0 of 0 accepted; need at least 1"):
         accepted_records([])

@@ -2,7 +2,7 @@
 
 References: exact modal sums ``sum r / (i w - lambda) + c.c.`` with known poles (peak picking and
 tracking); the model's damped eigenvalues from ``solve.modal.modes`` (labels and model frequencies
-on a model waterfall); MODEL.md's selectivity invariant (bearing forces see no balanced or n >= 2
+on a model waterfall); the selectivity invariant (docs/design.md) (bearing forces see no balanced or n >= 2
 mode, an impact on one disk does).
 """
 

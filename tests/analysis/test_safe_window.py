@@ -4,7 +4,7 @@ References: (1) a hand calculation -- rigid disks (E x 1e5) on soft axial bearin
 mode a damped 1-DOF oscillator ``f_d = sqrt(2 k_z / m - (2 c_z / 2 m)^2) / 2 pi`` that no spin
 changes, and the forward outer-race line is ``(Z/2 (1 - gamma) + 1) f_r`` (eq. 26), so the line
 meets it at ``rpm = f_d / (line Hz per rpm)`` and the band ``+-margin`` maps to
-``(f_d -+ margin) / (line Hz per rpm)``; (2) MODEL.md's selectivity invariant (bearing forces excite
+``(f_d -+ margin) / (line Hz per rpm)``; (2) the selectivity invariant (docs/design.md) (bearing forces excite
 only the unbalanced (0,0)/(0,1) and rigid-body modes).
 """
 

@@ -87,6 +87,6 @@ def test_damping_correction_first_order_vs_exact_pole_shift():
     ],
 )
 def test_window_errors(call, match):
-    """Reference: STYLE.md error convention (field=value: allowed range, one line)."""
+    """Reference: the error convention of docs/design.md (field=value: allowed range, one line)."""
     with pytest.raises(ConfigError, match=match):
         call()

@@ -3,7 +3,7 @@ rig, an unwritable output directory, a full disk (a small tmpfs, and one filled 
 
 References: the bag format's crash-safety contract (io/bag.py: valid up to the last checkpoint, every
 ``flush_interval_s``); the independent reader ``rosbags`` (AnyReader, types from our .msg text);
-``rerun rrd verify``; STYLE.md (one-line errors, nothing half-written).
+``rerun rrd verify``; docs/design.md (one-line errors, nothing half-written).
 """
 
 from __future__ import annotations

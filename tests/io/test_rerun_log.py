@@ -1,6 +1,6 @@
 """Tests of hdd_spindle_sim.io.rerun_log.
 
-Reference: ``rerun rrd verify`` (rerun-sdk's CLI) accepts only an .rrd with its footer (ROS.md).
+Reference: ``rerun rrd verify`` (rerun-sdk's CLI) accepts only an .rrd with its footer (docs/ros_notes.md).
 """
 
 from __future__ import annotations

@@ -48,8 +48,8 @@ def test_constraint_modes_of_a_free_chain_are_rigid_motions():
 
 
 def test_disk_constraint_modes_are_rigid_translation_and_tilt():
-    """MODEL.md: for a rigid rim the constraint modes driven by the hub are the disk's rigid motions,
-    W(r) = 1 (axial translation, n = 0) and W(r) = r (tilt, n = 1)."""
+    """docs/design.md (constraint modes): for a rigid rim the constraint modes driven by the hub are the
+    disk's rigid motions, W(r) = 1 (axial translation, n = 0) and W(r) = r (tilt, n = 1)."""
     disk = DiskConfig()
     comp = assemble_disk(disk)
     r = np.linspace(disk.inner_radius_m, disk.outer_radius_m, 17)

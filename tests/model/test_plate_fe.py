@@ -74,7 +74,7 @@ def test_spin_stiffening_of_reduced_disk_matches_full_fe():
     """Reference: the full ring-element eigenproblem (K + Omega^2 K_sigma) with every radial DOF, against
     the Craig-Bampton disk with the paper's one mode per family: within 0.5 % at 11.7 krpm (the CMS
     truncation error), and within 0.01 % with two modes per family. Frequencies rise with speed and
-    follow Southwell's form f^2 = f0^2 + lambda f_spin^2 to within 1 % (MODEL.md)."""
+    follow Southwell's form f^2 = f0^2 + lambda f_spin^2 to within 1 % (docs/design.md)."""
     import scipy.linalg
 
     from hdd_spindle_sim.model.plate_fe import assemble_ring

@@ -1,4 +1,4 @@
-"""Invariants of the assembled ground-frame spindle model (MODEL.md, 'Invariants every implementation must pass')."""
+"""Invariants of the assembled ground-frame spindle model (docs/design.md, 'Model invariants')."""
 
 import dataclasses
 

@@ -5,7 +5,7 @@ independent CDR implementation, ``rosbags.typesys``, which parses the same .msg 
 correct here when rclpy (Fast DDS typesupport) round-trips it and rosbags decodes rclpy's bytes to
 the same values, with arrays filled, empty, or some of each. That needs care with float64[]: Fast
 CDR aligns to 8 bytes after the length word of an EMPTY float64[] and rosbags does not, so a message
-ending in an empty float64[] gets 4 bytes of padding that rosbags rejects (/work/shared/design/ROS.md),
+ending in an empty float64[] gets 4 bytes of padding that rosbags rejects (docs/ros_notes.md),
 and one with an empty float64[] followed by a field aligned to less than 8 bytes decodes wrongly.
 The .msg files therefore place each float64[] after a small scalar (see their "Layout" comment).
 """

@@ -1,6 +1,6 @@
 """Mode labels of the paper's Example 1 at three speeds (issue 4: 'the mode labels of Example 1 at three speeds').
 
-Expected multiplicities follow from the model's structure (MODEL.md): four identical disks give
+Expected multiplicities follow from the model's structure (docs/design.md): four identical disks give
 three balanced and one unbalanced group for n = 0 (one each) and n = 1 (cos/sin pairs), four-fold
 n = 2, 3 modes in each direction, and the five rigid-body modes of the hub on its bearings.
 """

@@ -1,5 +1,5 @@
 """Time integration: exact discretisation vs BDF, exactness on a scalar ODE, energy conservation,
-and which modes bearing and impact forces excite (MODEL.md invariants)."""
+and which modes bearing and impact forces excite (docs/design.md invariants)."""
 
 import dataclasses
 
@@ -98,8 +98,8 @@ def _participation(model, speed, force_direction):
 
 @pytest.mark.parametrize("speed_rpm", [0.0, 7000.0])
 def test_bearing_forces_excite_only_unbalanced_and_rigid_modes(speed_rpm):
-    """MODEL.md: forces at a bearing reach only the hub and, through it, the unbalanced (0,0)/(0,1) modes;
-    balanced modes and n >= 2 modes get exactly nothing (to round-off)."""
+    """docs/design.md (selectivity): forces at a bearing reach only the hub and, through it, the
+    unbalanced (0,0)/(0,1) modes; balanced modes and n >= 2 modes get exactly nothing (to round-off)."""
     model = assemble_spindle(SpindleConfig(waviness=WavinessConfig(enabled=True)))
     dirs = waviness_directions(model)
     part, labels = _participation(model, rpm_to_rad_s(speed_rpm), dirs @ np.array([1.0, 0.7, 0.3]))
@@ -111,7 +111,7 @@ def test_bearing_forces_excite_only_unbalanced_and_rigid_modes(speed_rpm):
 
 
 def test_an_impact_on_one_disk_excites_balanced_and_n_ge_2_modes_too():
-    """MODEL.md: an impact on one disk excites the balanced and n >= 2 modes as well."""
+    """docs/design.md (selectivity): an impact on one disk excites the balanced and n >= 2 modes as well."""
     model = assemble_spindle(SpindleConfig(stack=StackConfig(n_disks=3)))
     hp = hammer_point(model)
     b, _ = model.point_vector(hp.disk_index, hp.radius_m, 0.3)
