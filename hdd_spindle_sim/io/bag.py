@@ -7,11 +7,13 @@ A bag is a directory ``<dir>/`` holding ``<name>_0.mcap`` (profile ``ros2``; sch
 Crash safety
 ------------
 :class:`BagWriter` keeps the file valid at every checkpoint: every ``flush_interval_s`` it closes
-the open chunk, writes the new chunks followed by a provisional ``DataEnd`` + ``Footer`` (no
-summary) + magic in one ``pwrite``, ``fsync``s, and replaces ``metadata.yaml`` atomically with the
-counts so far. The next checkpoint overwrites that provisional trailer; :meth:`BagWriter.close`
-writes the real summary. A writer killed at any moment therefore leaves a bag that ``rosbags`` and
-the ``mcap`` readers open, holding everything up to the last checkpoint. :func:`read_bag` also
+the open chunk, writes the new chunks followed by a provisional ``DataEnd`` + summary (schemas,
+channels, statistics, chunk indexes, built from the writer's own bookkeeping) + ``Footer`` + magic
+in one ``pwrite``, ``fsync``s, and replaces ``metadata.yaml`` atomically with the counts so far.
+The next checkpoint overwrites that provisional trailer; :meth:`BagWriter.close` writes mcap's own
+summary. A writer killed at any moment therefore leaves a bag that ``rosbags`` (which needs the
+chunk indexes when log times are out of order, as the recorder's are) and the ``mcap`` readers
+open, holding everything up to the last checkpoint. :func:`read_bag` also
 salvages a file cut at an arbitrary byte (it stops at the first unreadable record and warns).
 """
 
@@ -97,36 +99,98 @@ def qos_yaml(profiles: Iterable[Qos]) -> str:
     return yaml.safe_dump([p.as_dict() for p in profiles], sort_keys=False, default_flow_style=False)
 
 
-def _summary_trailer(writer: Any, data_end_offset: int) -> bytes:
-    """DataEnd + a summary of everything written so far (schemas, channels, statistics, chunk
-    indexes) + Footer + magic, for a checkpoint: indexed readers (rosbags' AnyReader, which refuses
-    an unindexed file whose messages are not in log-time order) then read a killed writer's file.
+_OP_CHUNK, _OP_MESSAGE_INDEX = 0x06, 0x07   # MCAP record opcodes (MCAP specification, "Records")
 
-    Built from the state of ``mcap.writer.Writer`` (mcap 1.x, name-mangled attributes) the way its
-    ``finish()`` builds the summary; no summary offsets (optional), CRCs 0 (= not computed).
+
+class _Summary:
+    """The summary section of the file so far, from our own bookkeeping (no writer internals).
+
+    Schemas and channels are recorded as they are registered; chunk indexes come from reading the
+    Chunk and MessageIndex records of the bytes that go to the file at each checkpoint (record
+    layout of the MCAP specification). :meth:`trailer` gives DataEnd + summary (schemas, channels,
+    statistics, chunk indexes) + Footer + magic, as ``mcap.writer.Writer.finish()`` would write
+    them, so indexed readers (rosbags' AnyReader, which refuses an unindexed file whose messages are
+    not in log-time order, as the recorder's are) read a checkpointed or killed writer's file.
     """
-    from mcap.data_stream import RecordBuilder
-    from mcap.records import DataEnd, Footer
 
-    builder = RecordBuilder()
-    DataEnd(0).write(builder)
-    summary_start = data_end_offset + builder.count
-    for schema in writer._Writer__schemas.values():
-        schema.write(builder)
-    for channel in writer._Writer__channels.values():
-        channel.write(builder)
-    writer._Writer__statistics.write(builder)
-    for index in writer._Writer__chunk_indices:
-        index.write(builder)
-    Footer(summary_start=summary_start, summary_offset_start=0, summary_crc=0).write(builder)
-    return builder.end() + MCAP_MAGIC
+    def __init__(self) -> None:
+        from mcap.records import Schema, Channel   # lazy: optional dependency
+
+        self._schema_cls, self._channel_cls = Schema, Channel
+        self.schemas: list[Any] = []
+        self.channels: list[Any] = []
+        self.chunk_indexes: list[Any] = []
+        self._scanned = 0   # file offset up to which the records have been read
+
+    def add_schema(self, schema_id: int, name: str, encoding: str, data: bytes) -> None:
+        self.schemas.append(self._schema_cls(id=schema_id, name=name, encoding=encoding, data=data))
+
+    def add_channel(self, channel_id: int, topic: str, message_encoding: str, schema_id: int,
+                    metadata: dict[str, str]) -> None:
+        self.channels.append(self._channel_cls(id=channel_id, topic=topic, message_encoding=message_encoding,
+                                               schema_id=schema_id, metadata=dict(metadata)))
+
+    def scan(self, data: bytes, offset: int) -> None:
+        """Index the Chunk/MessageIndex records of ``data``, the complete records written at ``offset``."""
+        from mcap.records import ChunkIndex
+
+        view = memoryview(data)
+        pos = max(len(MCAP_MAGIC) if offset == 0 else 0, self._scanned - offset)   # a failed checkpoint's
+        # bytes come again with the next one: index them once
+        while pos + 9 <= len(view):
+            opcode, length = struct.unpack_from("<BQ", view, pos)
+            body = pos + 9
+            if opcode == _OP_CHUNK:
+                start, end, uncompressed_size, _crc, n = struct.unpack_from("<QQQIL", view, body)
+                compression = bytes(view[body + 32:body + 32 + n]).decode()
+                (compressed_size,) = struct.unpack_from("<Q", view, body + 32 + n)
+                self.chunk_indexes.append(ChunkIndex(
+                    message_start_time=start, message_end_time=end, chunk_start_offset=offset + pos,
+                    chunk_length=9 + length, message_index_offsets={}, message_index_length=0,
+                    compression=compression, compressed_size=compressed_size, uncompressed_size=uncompressed_size))
+            elif opcode == _OP_MESSAGE_INDEX and self.chunk_indexes:
+                (channel_id,) = struct.unpack_from("<H", view, body)
+                index = self.chunk_indexes[-1]
+                index.message_index_offsets[channel_id] = offset + pos
+                index.message_index_length += 9 + length
+            pos = body + length
+        self._scanned = offset + pos
+
+    def trailer(self, data_end_offset: int, message_counts: dict[int, int], start_ns: int | None,
+                end_ns: int | None) -> bytes:
+        """DataEnd + summary + Footer (CRCs 0 = not computed, no summary offsets: both optional) + magic."""
+        from mcap.data_stream import RecordBuilder
+        from mcap.records import DataEnd, Footer, Statistics
+
+        builder = RecordBuilder()
+        DataEnd(0).write(builder)
+        summary_start = data_end_offset + builder.count
+        for record in (*self.schemas, *self.channels):
+            record.write(builder)
+        Statistics(message_count=sum(message_counts.values()), schema_count=len(self.schemas),
+                   channel_count=len(self.channels), attachment_count=0, metadata_count=0,
+                   chunk_count=len(self.chunk_indexes), message_start_time=start_ns or 0,
+                   message_end_time=end_ns or 0,
+                   channel_message_counts={k: v for k, v in message_counts.items() if v}).write(builder)
+        for index in self.chunk_indexes:
+            index.write(builder)
+        Footer(summary_start=summary_start, summary_offset_start=0, summary_crc=0).write(builder)
+        return builder.end() + MCAP_MAGIC
 
 
-def _trailer() -> bytes:
-    """DataEnd (crc 0) + Footer (no summary) + magic: the provisional end of a checkpointed file."""
-    data_end = struct.pack("<BQI", 0x0F, 4, 0)
-    footer = struct.pack("<BQQQI", 0x02, 20, 0, 0, 0)
-    return data_end + footer + MCAP_MAGIC
+def _cdr_encoder(type_name: str) -> Any:
+    """mcap-ros2-support's dynamic CDR encoder of ``type_name`` (``dict or object -> bytes``).
+
+    It lives in a private module, ``mcap_ros2._dynamic`` (mcap-ros2-support 0.6, pinned in setup.py
+    and tools/setup.sh; tests/test_packaging.py fails on another version and tests/io/test_bag.py
+    compares its bytes with rclpy's). A version without it fails here, loudly, not with wrong bytes.
+    """
+    try:
+        from mcap_ros2._dynamic import serialize_dynamic  # lazy: optional dependency
+    except ImportError as err:
+        raise ImportError(f"mcap-ros2-support: no mcap_ros2._dynamic.serialize_dynamic ({err}); hdd_spindle_sim "
+                          f"needs mcap-ros2-support 0.6 (setup.py)") from None
+    return serialize_dynamic(type_name, msg_schema.schema_text(type_name))[type_name]
 
 
 class _CheckpointStream:
@@ -140,7 +204,7 @@ class _CheckpointStream:
         self._fd = fd
         self._committed = 0  # bytes of real data on disk (the trailer is not counted)
         self._pending = bytearray()
-        self._last_trailer = _trailer()
+        self._last_trailer = b""
 
     def write(self, data: bytes) -> int:
         self._pending += data
@@ -155,6 +219,10 @@ class _CheckpointStream:
     @property
     def n_pending(self) -> int:
         return len(self._pending)
+
+    def pending(self) -> tuple[int, bytes]:
+        """The file offset of the bytes not yet on disk, and those bytes."""
+        return self._committed, bytes(self._pending)
 
     def checkpoint(self, trailer: bytes = b"") -> None:
         """Write the pending bytes + ``trailer`` and fsync; on failure (full disk) restore the last checkpoint.
@@ -267,6 +335,7 @@ class BagWriter:
         except OSError as err:
             raise BagError(f"bag path={str(self.path)!r}: cannot create {self.mcap_path.name}: {err.strerror}") from None
         self._stream = _CheckpointStream(self._fd)
+        self._summary = _Summary()
         mcap_compression = {
             Compression.NONE: CompressionType.NONE,
             Compression.ZSTD: CompressionType.ZSTD,
@@ -324,10 +393,9 @@ class BagWriter:
         if not topic.startswith("/"):
             raise BagError(f"topic={topic!r}: must be an absolute name starting with '/'")
         if full not in self._schema_ids:
-            text = msg_schema.schema_text(full)
-            self._schema_ids[full] = self._writer.register_schema(
-                name=full, encoding="ros2msg", data=text.encode("utf-8")
-            )
+            data = msg_schema.schema_text(full).encode("utf-8")
+            self._schema_ids[full] = self._writer.register_schema(name=full, encoding="ros2msg", data=data)
+            self._summary.add_schema(self._schema_ids[full], full, "ros2msg", data)
         metadata = {"offered_qos_profiles": qos_yaml([qos])}
         type_hash = msg_schema.type_hash(full)
         if type_hash:
@@ -335,6 +403,7 @@ class BagWriter:
         channel_id = self._writer.register_channel(
             topic=topic, message_encoding="cdr", schema_id=self._schema_ids[full], metadata=metadata
         )
+        self._summary.add_channel(channel_id, topic, "cdr", self._schema_ids[full], metadata)
         self._topics[topic] = _Topic(topic, full, qos, channel_id)
         self._write_metadata()
 
@@ -387,10 +456,7 @@ class BagWriter:
         if entry is None:
             raise BagError(f"topic={topic!r}: not added (call add_topic first)")
         if entry.encoder is None:
-            from mcap_ros2._dynamic import serialize_dynamic  # lazy: optional dependency
-
-            encoders = serialize_dynamic(entry.type_name, msg_schema.schema_text(entry.type_name))
-            entry.encoder = encoders[entry.type_name]
+            entry.encoder = _cdr_encoder(entry.type_name)
         try:
             data = entry.encoder(message)
         except (TypeError, ValueError, AttributeError, OverflowError, struct.error) as err:
@@ -412,12 +478,11 @@ class BagWriter:
             self._last_checkpoint = now
 
     def _checkpoint(self) -> None:
-        self._writer.flush()  # closes the open chunk and its message indexes
+        self._writer.flush()  # closes the open chunk and its message indexes: only complete records pending
+        self._summary.scan(*reversed(self._stream.pending()))
+        counts = {t.channel_id: t.message_count for t in self._topics.values()}
+        trailer = self._summary.trailer(self._stream.tell(), counts, self._start_ns, self._end_ns)
         try:
-            try:
-                trailer = _summary_trailer(self._writer, self._stream.tell())
-            except (AttributeError, ImportError):   # another mcap version: the summary-less trailer
-                trailer = _trailer()
             self._stream.checkpoint(trailer)
         except OSError as err:
             raise BagError(f"bag path={str(self.path)!r}: cannot write {self.mcap_path.name}: {err.strerror} "

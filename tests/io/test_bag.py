@@ -1,6 +1,6 @@
 """Tests of hdd_spindle_sim.io.bag and io.msg_schema.
 
-References: the rosbag2 MCAP layout in ROS.md; two independent readers (rosbags' AnyReader and
+References: the rosbag2 MCAP layout in docs/ros_notes.md; two independent readers (rosbags' AnyReader and
 mcap + mcap_ros2); RIHS01 hashes from the installed wheels' share/*/msg/*.json and from rosidl's
 own generator (rosidl_adapter + rosidl_parser + rosidl_generator_type_description).
 """
@@ -257,13 +257,30 @@ def test_channel_metadata_and_schemas(full_bag):
     for channel in summary.channels.values():
         schema = summary.schemas[channel.schema_id]
         assert schema.encoding == "ros2msg"
-        assert schema.data.decode() == msg_schema.schema_text(schema.name)
+        _assert_schema_is_the_generated_interface(schema.name, schema.data.decode())
         assert channel.message_encoding == "cdr"
         assert channel.metadata["topic_type_hash"] == msg_schema.type_hash(schema.name)
         (qos,) = yaml.safe_load(channel.metadata["offered_qos_profiles"])
         assert qos["reliability"] == "reliable"
         assert qos["durability"] == ("transient_local" if channel.topic in LATCHED else "volatile")
         assert qos["depth"] == (1 if channel.topic in LATCHED else 10)
+
+
+def _assert_schema_is_the_generated_interface(type_name: str, text: str) -> None:
+    """The stored schema text, parsed by rosbags (rosbag2's concatenated layout), defines the type and
+    each of its nested types with the fields, in order, of the Python classes rosidl generated from
+    the same interfaces (the colcon build, or the installed ROS packages for the standard types)."""
+    import importlib
+
+    from rosbags.typesys import get_types_from_msg
+
+    pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
+    parsed = get_types_from_msg(text, type_name)
+    assert type_name in parsed
+    for name, (_, fields) in parsed.items():
+        pkg, _, cls_name = name.split("/")
+        cls = getattr(importlib.import_module(f"{pkg}.msg"), cls_name)
+        assert [f[0] for f in fields] == list(cls.get_fields_and_field_types()), name
 
 
 def test_metadata_yaml_consistent(full_bag):
@@ -330,9 +347,16 @@ RCLPY_SCRIPT = textwrap.dedent(
 def test_rclpy_serialization_matches_dynamic_serializer(tmp_path):
     """Reference: rclpy.serialization.serialize_message (Fast-DDS CDR), run in a subprocess.
 
-    Our generated messages are taken from the colcon install/ tree when it exists.
+    Our generated messages are taken from the colcon install/ tree when it exists. Every type is
+    compared: a failing subprocess or a type rclpy cannot import fails the test (it skips only where
+    rclpy itself is not installed). "Ours" is the encoder BagWriter.write_message uses; both byte
+    strings are decoded by mcap_ros2's public DecoderFactory.
     """
-    from mcap_ros2._dynamic import generate_dynamic, serialize_dynamic
+    pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
+    from mcap.records import Schema
+    from mcap_ros2.decoder import DecoderFactory
+
+    from hdd_spindle_sim.io.bag import _cdr_encoder
 
     cases = {type_name: msg for _, (type_name, msg) in sample_messages(3, 1_234_567_890).items()}
     env = dict(os.environ)
@@ -341,28 +365,67 @@ def test_rclpy_serialization_matches_dynamic_serializer(tmp_path):
     env["AMENT_PREFIX_PATH"] = os.pathsep.join(p for p in [str(REPO / "install" / "hdd_spindle_sim"), sys.prefix] if p)
     proc = subprocess.run([PYTHON, "-c", RCLPY_SCRIPT], input=json.dumps(cases), capture_output=True,
                           text=True, env=env, cwd=tmp_path, timeout=120)
-    if proc.returncode != 0 or not proc.stdout.strip():
-        pytest.skip(f"rclpy subprocess failed: {proc.stderr.strip().splitlines()[-1:]}")
+    assert proc.returncode == 0 and proc.stdout.strip(), proc.stderr
     result = json.loads(proc.stdout.strip().splitlines()[-1])
-    if "skip" in result:
-        pytest.skip(result["skip"])
-    compared, skipped = [], []
+    assert "skip" not in result, result
     for type_name, msg in cases.items():
-        if "skip" in result[type_name]:
-            skipped.append(result[type_name]["skip"])
-            continue
+        assert "skip" not in result[type_name], result[type_name]
         text = msg_schema.schema_text(type_name)
-        ours = serialize_dynamic(type_name, text)[type_name](msg)
+        ours = _cdr_encoder(type_name)(msg)
         theirs = bytes.fromhex(result[type_name]["hex"])
         # Fast-CDR leaves alignment padding uninitialized, so compare sizes and decoded values.
         assert len(ours) == len(theirs), type_name
-        decode = generate_dynamic(type_name, text)[type_name]
+        decode = DecoderFactory().decoder_for("cdr", Schema(id=1, name=type_name, encoding="ros2msg",
+                                                            data=text.encode()))
         _assert_msg_equal(decode(theirs), msg, type_name)
         _assert_msg_equal(decode(ours), msg, type_name)
-        compared.append(type_name)
-    assert "rosgraph_msgs/msg/Clock" in compared
-    if skipped:
-        warnings.warn(f"rclpy comparison skipped for: {skipped}")
+    assert "rosgraph_msgs/msg/Clock" in cases and "hdd_spindle_sim/msg/LdvBlock" in cases
+
+
+def test_a_checkpoint_indexes_out_of_order_log_times_like_mcaps_own_summary(tmp_path):
+    """A recorder writes log times out of order (topics from several processes). rosbags' AnyReader
+    opens such a file only through its summary's chunk indexes, so every checkpoint must end in a
+    real summary, and it is built from BagWriter's own bookkeeping, not the mcap Writer's private
+    attributes. References: rosbags' AnyReader on a copy taken at a checkpoint (what a killed writer
+    leaves), and the summary mcap's own Writer.finish() writes for the same records."""
+    import shutil
+
+    from mcap.reader import make_reader
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    from hdd_spindle_sim.io import bag as bag_module
+
+    assert "_Writer__" not in Path(bag_module.__file__).read_text()   # no name-mangled mcap internals
+    live, copy = tmp_path / "live", tmp_path / "copy"
+    bag = BagWriter(live, chunk_size=2048, flush_interval_s=3600.0)
+    bag.add_topic("/clock", "rosgraph_msgs/msg/Clock")
+    bag.add_topic("/late", "builtin_interfaces/msg/Time", qos=QOS_LATCHED)
+    for k in range(300):
+        bag.write_message("/clock", {"clock": {"sec": k, "nanosec": 1}}, log_time_ns=k * 10**7)
+        if k % 3 == 2:   # arrives 0.5 s (50 records) late
+            t_ns = max(k - 50, 0) * 10**7 + 5
+            bag.write_message("/late", {"sec": t_ns // 10**9, "nanosec": t_ns % 10**9}, log_time_ns=t_ns)
+        if k == 150:
+            bag.flush()   # a checkpoint in the middle: its chunks must be indexed once, not twice
+    bag.flush()
+    shutil.copytree(live, copy)
+    bag.close()
+
+    with AnyReader([copy], default_typestore=get_typestore(Stores.LATEST)) as reader:
+        times = [t for _, t, _ in reader.messages()]
+    assert len(times) == 400 and times == sorted(times)
+    assert times != [t for _, t, _ in read_bag(copy)]   # the file order is not the log-time order
+
+    def summary(path):
+        with open(path, "rb") as f:
+            return make_reader(f).get_summary()
+
+    ours, theirs = summary(copy / "live_0.mcap"), summary(live / "live_0.mcap")
+    assert len(ours.chunk_indexes) > 4
+    assert ours.chunk_indexes == theirs.chunk_indexes
+    assert ours.statistics == theirs.statistics
+    assert ours.schemas == theirs.schemas and ours.channels == theirs.channels
 
 
 # -- errors ---------------------------------------------------------------------------------------
