@@ -46,6 +46,26 @@ def refusal(name: str, value: Any, descriptor: ParameterDescriptor, check_read_o
     return f"{name}={value!r}: must be {allowed}"
 
 
+def check_rclpy_hook(node_class: type = Node) -> None:
+    """Fail loudly unless ``node_class._apply_descriptor(parameter, descriptor, check_read_only)`` exists.
+
+    :class:`RigNode` overrides that private method of rclpy (rclpy 9.1, ROS 2 Kilted; the PyPI
+    wheel is pinned in tools/setup.sh, tests/test_packaging.py fails on another). An rclpy that
+    renamed or reshaped it would silently bypass the override: the nodes refuse to start instead.
+    """
+    import inspect
+
+    hook = getattr(node_class, "_apply_descriptor", None)
+    names = list(inspect.signature(hook).parameters) if callable(hook) else []
+    if names[:4] != ["self", "parameter", "descriptor", "check_read_only"]:
+        raise ImportError(f"rclpy: {node_class.__name__}._apply_descriptor{tuple(names[1:])} is not the "
+                          f"(parameter, descriptor, check_read_only) hook nodes/_params.py overrides "
+                          f"(written for rclpy 9.1, ROS 2 Kilted)")
+
+
+check_rclpy_hook()
+
+
 class RigNode(Node):
     """A node whose refused parameter values get the one-line ConfigError-style text (docs/design.md, errors).
 
