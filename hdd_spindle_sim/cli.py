@@ -8,6 +8,7 @@ Commands (each takes a config YAML and ``--set SECTION.KEY=VALUE`` overrides)::
     hdd-spindle-rig bearing  CONFIG --rpm R [--json] [--png FILE]
     hdd-spindle-rig run      CONFIG --out DIR        (the whole ROS 2 rig: sweep, bag, .rrd, plots, report)
     hdd-spindle-rig analyze  BAG --out DIR           (offline replay of a bag through the same analysis)
+    hdd-spindle-rig calibrate CONFIG --measured PATH --fit KEY[=LOW:HIGH][,KEY...] --out DIR [--json]
 
 ``--json`` prints machine-readable results whose field names carry their units (``frequency_hz``,
 ``speed_rpm``, ``damping_ratio``). A user's mistake prints one line, ``hdd-spindle-rig: error: ...``,
@@ -207,16 +208,17 @@ def _print_run_summary(out_dir, report: dict) -> None:
         print(f"  {out_dir}/{name}")
 
 
-def _topics(pairs: list[str] | None) -> dict[str, str] | None:
+def _topics(pairs: list[str] | None, extra: tuple[str, ...] = ()) -> dict[str, str] | None:
     from .analysis.spinup import TOPICS
 
     if not pairs:
         return None
     topics = {}
+    kinds = (*TOPICS, *extra)
     for text in pairs:
         kind, _, name = text.partition("=")
-        if kind not in TOPICS or not name.startswith("/"):
-            raise ConfigError(f"--topic {text!r}: must be KIND=/topic with KIND one of {', '.join(TOPICS)}")
+        if kind not in kinds or not name.startswith("/"):
+            raise ConfigError(f"--topic {text!r}: must be KIND=/topic with KIND one of {', '.join(kinds)}")
         topics[kind] = name
     return topics
 
@@ -241,6 +243,13 @@ def cmd_analyze(args: argparse.Namespace) -> int:
                           est.frequency_hz, est.H[0, 0], coherence=est.coherence[0, 0], frf_quantity=est.frf_quantity)
         print(f"  CSV (one file per step): {out / 'csv'}")
     return 0
+
+
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    from .calibrate.calibration import calibrate_command
+
+    return calibrate_command(_config(args), args.measured, args.fit, args.out, topics=_topics(args.topic, ("frf",)),
+                             residuals=args.residuals, n_starts=args.starts, json_output=args.json)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -295,6 +304,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--uff", action="store_true", help="also export the FRFs as Universal File Format 58")
     p.add_argument("--csv", action="store_true", help="also export each step's FRF as CSV")
     p.set_defaults(func=cmd_analyze)
+
+    p = with_config("calibrate", "fit config keys to measured FRFs (bag, UFF 58 or CSV), with standard errors")
+    p.add_argument("--measured", required=True, metavar="PATH", help="bag with /frf, UFF 58 file or CSV file/directory")
+    p.add_argument("--fit", required=True, metavar="KEY[=LOW:HIGH][,KEY...]", help="config keys to fit (as --set)")
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--topic", action="append", metavar="KIND=/NAME", help="bag topic names, KIND in frf, force, ...")
+    p.add_argument("--residuals", default="poles,frf", help="poles and/or frf (default: both)")
+    p.add_argument("--starts", default="4", metavar="N", help="multi-start: points screened (default 4)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.set_defaults(func=cmd_calibrate)
     return parser
 
 

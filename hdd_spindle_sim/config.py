@@ -388,6 +388,23 @@ def config_to_dict(config: SpindleConfig) -> dict[str, Any]:
     return out
 
 
+def real_valued_keys(config: SpindleConfig) -> dict[str, float | None]:
+    """``{"SECTION.KEY": value}`` of every real-valued field of ``config``, in YAML units (the keys of ``--set``).
+
+    Whole numbers, flags, choices and lists are left out; a field that may be ``None`` (e.g.
+    ``hammer.radius_m``) is in, with its value ``None`` when unset.
+    """
+    out: dict[str, float | None] = {}
+    for name in _SECTION_CLASSES:
+        section = getattr(config, name)
+        for f in dataclasses.fields(section):
+            if f.metadata.get("choices") or not isinstance(f.default, (float, type(None))) or not f.metadata:
+                continue
+            value = getattr(section, f.name)
+            out[f"{name}.{_yaml_key(f)}"] = None if value is None else float(value) / f.metadata.get("scale", 1.0)
+    return out
+
+
 def _parse_override(text: str) -> tuple[list[str], Any]:
     if "=" not in text:
         raise ConfigError(f"--set {text!r}: must be KEY=VALUE, e.g. bearings.radial_stiffness_n_m=2e7")

@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 PKG = Path(__file__).resolve().parents[1] / "hdd_spindle_sim"
-LAYERS = {"base": 0, "model": 1, "solve": 2, "analysis": 3, "io": 3, "rig": 4, "nodes": 5, "cli": 6}
+LAYERS = {"base": 0, "model": 1, "solve": 2, "analysis": 3, "io": 3, "rig": 4, "calibrate": 4, "nodes": 5, "cli": 6}
 BASE = {"config", "units", "errors", "__init__", "__main__"}
 
 

@@ -36,7 +36,7 @@ from hdd_spindle_sim.errors import ConfigError
 from hdd_spindle_sim.io.atomic import atomic_path
 
 __all__ = ["UffFunction", "write_frf_uff", "write_waterfall_uff", "read_uff_functions", "write_frf_csv",
-           "CSV_COLUMNS", "csv_columns", "FUNCTION_TYPE_FRF", "FUNCTION_TYPE_COHERENCE", "DIRECTION_Z"]
+           "read_frf_csv", "CSV_COLUMNS", "csv_columns", "FUNCTION_TYPE_FRF", "FUNCTION_TYPE_COHERENCE", "DIRECTION_Z"]
 
 FUNCTION_TYPE_FRF = 4
 FUNCTION_TYPE_COHERENCE = 6
@@ -236,3 +236,31 @@ def write_frf_csv(path: str | Path, frequency_hz: npt.ArrayLike, H: npt.ArrayLik
         for row in rows:
             w.writerow([repr(float(v)) for v in row])
     return Path(path)
+
+
+def read_frf_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
+    """Read an FRF written by :func:`write_frf_csv`: ``(frequency_hz, H, coherence, frf_quantity)``.
+
+    Raises
+    ------
+    ConfigError
+        Missing file, a header that is not one of :func:`csv_columns`, or a value that is not a number
+        (one line naming the file, the row and what is allowed).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"path={str(path)!r}: no such file")
+    headers = {csv_columns(q): q for q in _CSV_UNITS}
+    with open(path, newline="") as fh:
+        rows = list(csv.reader(fh))
+    quantity = headers.get(tuple(rows[0])) if rows else None
+    if quantity is None:
+        raise ConfigError(f"csv {str(path)!r}: header {rows[0] if rows else []!r} must be "
+                          f"{','.join(CSV_COLUMNS)} (or the velocity/acceleration form)")
+    try:
+        data = np.array([[float(v) for v in row] for row in rows[1:]], dtype=float).reshape(-1, len(CSV_COLUMNS))
+    except ValueError:
+        raise ConfigError(f"csv {str(path)!r}: every row must hold {len(CSV_COLUMNS)} numbers") from None
+    if data.shape[0] < 2:
+        raise ConfigError(f"csv {str(path)!r}: holds {data.shape[0]} frequency lines; need >= 2")
+    return data[:, 0], data[:, 1] + 1j * data[:, 2], data[:, 5], quantity

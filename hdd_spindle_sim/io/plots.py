@@ -160,3 +160,27 @@ def plot_bearing_lines(path: str | Path, speeds_rad_s: npt.ArrayLike, bearing_li
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     return _save(fig, path)
+
+
+def plot_speed_series(path: str | Path, series: dict[str, tuple[npt.ArrayLike, npt.ArrayLike, str]], *,
+                      ylabel: str, title: str, bearing_lines_fn: BearingLinesFn | None = None) -> Path:
+    """Quantities against speed [rpm]: ``series`` maps a legend name to ``(speed_rad_s, y, matplotlib format)``.
+
+    E.g. identified poles as points over model Campbell curves (``"k."`` and ``"-"``), or
+    residuals before and after a calibration.
+    """
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 5.5))
+    all_speeds = []
+    for name, (s, y, fmt) in series.items():
+        s = np.asarray(s, dtype=float)
+        all_speeds.append(s)
+        ax.plot(rad_s_to_rpm(s), np.asarray(y, dtype=float), fmt, ms=3, lw=0.8, label=name)
+    if all_speeds:
+        _bearing_overlay(ax, np.concatenate(all_speeds), bearing_lines_fn, y_is_speed=False)
+    ax.set_xlabel("spindle speed [rpm]")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    return _save(fig, path)

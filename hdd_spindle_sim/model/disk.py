@@ -118,3 +118,30 @@ def clamped_frequencies_rad_s(component: DiskComponent, n: int, speed_rad_s: flo
     sl = slice(1 if block.has_rigid else 0, None)
     k = block.stiffness[sl, sl] + speed_rad_s**2 * block.spin[sl, sl]
     return np.sqrt(scipy.linalg.eigh(k, block.mass[sl, sl], eigvals_only=True))
+
+
+def with_density(component: DiskComponent, density_kg_m3: float) -> DiskComponent:
+    """The reduced disk ``component`` made of another density, exactly, without assembling it again.
+
+    Mass and spin-stress matrices are proportional to ``rho`` (the membrane stress of a spinning
+    annulus is ``rho Omega^2`` times a function of ``r``, :func:`.plate_fe.spin_stress`), bending is
+    independent of it. With ``s = rho' / rho`` the constraint modes (static) stay, the clamped modes
+    keep their shapes with unit modal mass, so they scale by ``1/sqrt(s)``, and ``omega^2`` by ``1/s``.
+    So with ``T = diag(1 (rigid), 1/sqrt(s) (modes))``: ``basis' = basis T``,
+    ``M' = s T M T``, ``K' = T K T``, ``K_sigma' = s T K_sigma T``. :func:`assemble_disk` of the new
+    density gives the same to round-off (a test checks it).
+    """
+    import dataclasses
+
+    s = float(density_kg_m3) / component.config.density_kg_m3
+    blocks = []
+    for block in component.harmonics:
+        t = np.full(block.basis.shape[1], 1.0 / np.sqrt(s))
+        if block.has_rigid:
+            t[0] = 1.0
+        tt = np.outer(t, t)
+        blocks.append(HarmonicBlock(n=block.n, has_rigid=block.has_rigid, basis=block.basis * t,
+                                    mass=s * block.mass * tt, stiffness=block.stiffness * tt,
+                                    spin=s * block.spin * tt, omega_clamped_sq=block.omega_clamped_sq / s))
+    config = dataclasses.replace(component.config, density_kg_m3=float(density_kg_m3))
+    return DiskComponent(config=config, nodes_m=component.nodes_m, harmonics=tuple(blocks))

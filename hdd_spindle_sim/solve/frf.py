@@ -16,6 +16,8 @@ import numpy.typing as npt
 from ..model.spindle import SpindleModel
 from ..units import TWO_PI
 
+_CHUNK = 512  # frequency lines solved in one batch (bounds the memory to ~_CHUNK n_dof^2 complex)
+
 
 @dataclass(frozen=True)
 class PointSpec:
@@ -58,6 +60,8 @@ def frf(model: SpindleModel, speed_rad_s: float, frequency_hz: npt.ArrayLike, *,
     f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
     k, damp = model.K(speed_rad_s), model.G(speed_rad_s) + model.D
     h = np.empty((len(outputs), len(inputs), len(f)), dtype=complex)
-    for i, w in enumerate(TWO_PI * f):
-        h[:, :, i] = c @ np.linalg.solve(k - w**2 * model.M + 1j * w * damp, b)
+    for start in range(0, len(f), _CHUNK):   # one batched solve per chunk of lines
+        w = TWO_PI * f[start:start + _CHUNK, None, None]
+        x = np.linalg.solve(k - w**2 * model.M + 1j * w * damp, np.broadcast_to(b, (w.shape[0],) + b.shape))
+        h[:, :, start:start + _CHUNK] = np.einsum("oj,fji->oif", c, x)
     return FrfResult(speed_rad_s=float(speed_rad_s), frequency_hz=f, H=h)

@@ -56,3 +56,64 @@ def offline_messages(config):
                 phase, t_mark = "wait", t + sw.record_length_s + 0.01
     yield "/sweep/status", sim.time_s, {"header": _stamp(sim.time_s), "step_index": len(speeds) - 1,
                                         "n_steps": len(speeds), "state": "done"}
+
+
+TYPES = {"/ldv": "LdvBlock", "/hammer/force": "ForceBlock", "/spindle/state": "SpindleState",
+         "/sweep/status": "SweepStatus"}
+
+
+class _Obj:
+    """A message dict read by attribute, as the analysis reads decoded messages."""
+
+    def __init__(self, d):
+        for k, v in d.items():
+            setattr(self, k, _Obj(v) if isinstance(v, dict) else v)
+
+
+def _frf_message(step, top_disk: int) -> dict:
+    """The /frf message the live analyzer publishes for ``step`` (nodes/analyzer.py, publish_frf)."""
+    est = step.estimate
+    f, h = est.frequency_hz, est.H[0, 0]
+    return {"header": _stamp(step.trigger_time_s), "speed_rad_s": step.speed_rad_s, "step_index": step.step_index,
+            "frequency_hz": f.tolist(), "n_averages": est.n_averages, "response_real_m_per_n": h.real.tolist(),
+            "input_disk_index": top_disk, "response_imag_m_per_n": h.imag.tolist(), "output_disk_index": top_disk,
+            "coherence": est.coherence[0, 0].tolist(), "estimator": est.estimator,
+            "response_quantity": est.frf_quantity, "frequency_resolution_hz": float(f[1] - f[0])}
+
+
+def write_offline_bag(path, config, *, recorded_config=None, with_frf: bool = False, latched: bool = False,
+                      **writer_kwargs):
+    """Write the offline sweep of ``config`` to a bag with BagWriter; return the in-memory analyzer's FRFs.
+
+    ``recorded_config`` is the config stored in the bag's custom_data (default ``config``), so a test
+    can keep the simulated spindle's values out of the bag; ``with_frf`` also writes one ``/frf`` per
+    step as the live analyzer publishes it; ``latched`` gives state and status the latched QoS.
+    """
+    import yaml
+
+    from hdd_spindle_sim.analysis.spinup import TOPICS, SpinupAnalyzer
+    from hdd_spindle_sim.config import config_to_dict
+    from hdd_spindle_sim.io.bag import QOS_LATCHED, BagWriter
+
+    recorded = config if recorded_config is None else recorded_config
+    kinds = {t: k for k, t in TOPICS.items()}
+    analyzer = SpinupAnalyzer.from_config(config)
+    frfs = []
+    top = config.stack.n_disks - 1
+    with BagWriter(path, custom_data={"config_name": recorded.name, "seed": recorded.seed,
+                                      "config_text": yaml.safe_dump(config_to_dict(recorded))}, **writer_kwargs) as bag:
+        for topic, type_name in TYPES.items():
+            qos = {"qos": QOS_LATCHED} if latched and topic in ("/spindle/state", "/sweep/status") else {}
+            bag.add_topic(topic, f"hdd_spindle_sim/msg/{type_name}", **qos)
+        if with_frf:
+            bag.add_topic("/frf", "hdd_spindle_sim/msg/Frf")
+        for topic, t_s, msg in offline_messages(config):
+            bag.write_message(topic, msg, log_time_ns=int(round(t_s * 1e9)))
+            new = analyzer.feed(kinds[topic], _Obj(msg))
+            for step in new if with_frf else ():
+                bag.write_message("/frf", _frf_message(step, top), log_time_ns=int(round(t_s * 1e9)))
+            frfs += new
+        last = analyzer.finish()
+        for step in last if with_frf else ():
+            bag.write_message("/frf", _frf_message(step, top), log_time_ns=int(round(t_s * 1e9)) + 1)
+    return frfs + last

@@ -7,44 +7,20 @@ messages in memory; the live-graph comparison is in tests/nodes/test_graph.py.
 
 from __future__ import annotations
 
-import yaml
 import numpy as np
 import pytest
 
 from hdd_spindle_sim.rig.replay import analyze_bag
-from hdd_spindle_sim.analysis.spinup import TOPICS, SpinupAnalyzer
-from hdd_spindle_sim.config import config_to_dict
 from hdd_spindle_sim.errors import BagError
-from hdd_spindle_sim.io.bag import QOS_LATCHED, BagWriter
+from hdd_spindle_sim.io.bag import BagWriter
 
-from ._offline_rig import offline_messages, short_config
-
-TYPES = {"/ldv": "LdvBlock", "/hammer/force": "ForceBlock", "/spindle/state": "SpindleState",
-         "/sweep/status": "SweepStatus"}
-
-
-class _Obj:
-    def __init__(self, d):
-        for k, v in d.items():
-            setattr(self, k, _Obj(v) if isinstance(v, dict) else v)
-
+from ._offline_rig import short_config, write_offline_bag
 
 @pytest.fixture(scope="module")
 def offline_bag(tmp_path_factory):
     config = short_config()
     path = tmp_path_factory.mktemp("replay") / "bag"
-    kinds = {t: k for k, t in TOPICS.items()}
-    analyzer = SpinupAnalyzer.from_config(config)
-    expected = []
-    with BagWriter(path, custom_data={"config_name": config.name, "seed": config.seed,
-                                      "config_text": yaml.safe_dump(config_to_dict(config))}) as bag:
-        for topic, type_name in TYPES.items():
-            latched = topic in ("/spindle/state", "/sweep/status")
-            bag.add_topic(topic, f"hdd_spindle_sim/msg/{type_name}", **({"qos": QOS_LATCHED} if latched else {}))
-        for topic, t_s, msg in offline_messages(config):
-            bag.write_message(topic, msg, log_time_ns=int(round(t_s * 1e9)))
-            expected += analyzer.feed(kinds[topic], _Obj(msg))
-    return path, expected + analyzer.finish()
+    return path, write_offline_bag(path, config, latched=True)
 
 
 def test_replay_equals_in_memory_analysis(offline_bag, tmp_path):

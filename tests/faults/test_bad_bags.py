@@ -17,28 +17,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
-from analysis._offline_rig import offline_messages, short_config
+from analysis._offline_rig import short_config, write_offline_bag
 from hdd_spindle_sim.rig.replay import analyze_bag
-from hdd_spindle_sim.config import config_to_dict
-from hdd_spindle_sim.io.bag import BagWriter
-
-TYPES = {"/ldv": "LdvBlock", "/hammer/force": "ForceBlock", "/spindle/state": "SpindleState",
-         "/sweep/status": "SweepStatus"}
-
 
 @pytest.fixture(scope="module")
 def good_bag(tmp_path_factory):
     """A 3-step sweep bag (0, 5850, 11700 rpm) and its FRFs; checkpoints every 0.5 MB of data."""
     config = short_config()
     path = tmp_path_factory.mktemp("bad_bags") / "bag"
-    with BagWriter(path, chunk_size=128 * 1024, custom_data={"config_name": config.name, "seed": config.seed,
-                                                             "config_text": yaml.safe_dump(config_to_dict(config))}) as bag:
-        for topic, name in TYPES.items():
-            bag.add_topic(topic, f"hdd_spindle_sim/msg/{name}")
-        for topic, t_s, msg in offline_messages(config):
-            bag.write_message(topic, msg, log_time_ns=int(round(t_s * 1e9)))
+    write_offline_bag(path, config, chunk_size=128 * 1024)
     return path, analyze_bag(path, plots=False)
 
 

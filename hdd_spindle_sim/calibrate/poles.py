@@ -1,0 +1,108 @@
+"""Identified poles of a measured waterfall, paired with the model's modes.
+
+Each resonance band (:mod:`.bands`) is fitted with as many poles as the model has visible modes in
+it (:func:`~hdd_spindle_sim.analysis.modal_fit.fit_poles`, bearing lines weighted out); the fitted
+poles are paired with the model modes of the band in frequency order (the nearest, each used once,
+when the fit kept fewer poles) and carries its label and
+its mode shape (the model's eigenvector at the initial parameters, unit modal mass). A band whose
+fit misses more than ``max_fit_error`` (relative rms) is dropped.
+
+While the parameters move, :func:`pair_modes` finds each pole's mode again: among the model's
+modes with the pole's label, the one whose shape has the largest modal assurance criterion
+``MAC = |phi_ref^H phi|^2 / (|phi_ref|^2 |phi|^2)`` with the reference shape (the nearest in
+frequency on a tie); if no mode has the label any more, the largest MAC over all modes. Shapes of
+one model are compared in one coordinate set, so the MAC is well defined.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hdd_spindle_sim.analysis.modal_fit import fit_poles
+from hdd_spindle_sim.analysis.waterfall import Waterfall
+from hdd_spindle_sim.errors import ConfigError
+from hdd_spindle_sim.model.spindle import SpindleModel
+from hdd_spindle_sim.solve.modal import Modes, modes
+
+from .bands import Band
+
+__all__ = ["IdentifiedPoles", "identify_poles", "pair_modes", "mac"]
+
+MAC_TIE = 1e-3
+
+
+@dataclass(frozen=True, eq=False)
+class IdentifiedPoles:
+    """Poles identified from the measurement, one row each, with their model pairing."""
+
+    speed_index: np.ndarray
+    speed_rad_s: np.ndarray
+    frequency_hz: np.ndarray
+    damping_ratio: np.ndarray
+    labels: tuple[str, ...]
+    reference_shapes: np.ndarray   # (n_dof, n_poles) complex
+    fit_error: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.frequency_hz)
+
+
+def mac(reference: np.ndarray, shapes: np.ndarray) -> np.ndarray:
+    """Modal assurance criterion of one ``reference`` shape against each column of ``shapes``."""
+    num = np.abs(np.conj(reference) @ shapes) ** 2
+    return num / (np.real(np.vdot(reference, reference)) * np.real(np.sum(np.conj(shapes) * shapes, axis=0)))
+
+
+def pair_modes(md: Modes, label: str, reference_shape: np.ndarray, frequency_hz: float) -> int:
+    """Index in ``md`` of the mode that a pole (label, reference shape, frequency) belongs to (module notes)."""
+    candidates = md.find(label)
+    if candidates.size == 0:
+        candidates = np.arange(len(md))
+    if candidates.size == 1:
+        return int(candidates[0])
+    m = mac(reference_shape, md.shapes[:, candidates])
+    best = np.flatnonzero(m >= m.max() - MAC_TIE)
+    return int(candidates[best[np.argmin(np.abs(md.frequency_hz[candidates[best]] - frequency_hz))]])
+
+
+def identify_poles(waterfall: Waterfall, model: SpindleModel, bands: list[Band], *,
+                   max_fit_error: float = 0.05, max_frequency_hz: float | None = None) -> IdentifiedPoles:
+    """Fit the poles of every band and pair them with ``model``'s modes (module notes)."""
+    f = waterfall.frequency_hz
+    rows = []
+    model_modes: dict[int, Modes] = {}
+    for band in bands:
+        i = band.speed_index
+        weights = np.zeros(len(f))
+        weights[band.lines] = np.clip(waterfall.coherence[i, band.lines], 1e-3, 1.0)
+        try:
+            fit = fit_poles(f, waterfall.H[i], band_hz=band.band_hz, n_modes=band.n_modes, weights=weights)
+        except ConfigError:
+            continue
+        if fit.relative_rms_error > max_fit_error or len(fit) == 0:
+            continue
+        if i not in model_modes:
+            model_modes[i] = modes(model, float(waterfall.speed_rad_s[i]), max_frequency_hz=max_frequency_hz)
+        md = model_modes[i]
+        free = list(range(len(fit)))
+        ordered = sorted(zip(band.labels, band.model_frequency_hz), key=lambda t: t[1])
+        for n, (label, fm) in enumerate(ordered):
+            if not free:
+                break
+            # as many poles as modes: in frequency order (a shift of the whole band keeps it); else nearest
+            j = n if len(fit) == len(ordered) else min(free, key=lambda k: abs(fit.frequency_hz[k] - fm))
+            free.remove(j)
+            k = md.find(label)
+            k = k[np.argmin(np.abs(md.frequency_hz[k] - fm))] if k.size else int(np.argmin(np.abs(md.frequency_hz - fm)))
+            rows.append((i, float(fit.frequency_hz[j]), float(fit.damping_ratio[j]), label, md.shapes[:, k],
+                         fit.relative_rms_error))
+    if not rows:
+        raise ConfigError("measured FRFs: no pole could be identified in the model's resonance bands "
+                          f"(every band's fit missed by more than {max_fit_error:g} relative rms)")
+    idx = np.array([r[0] for r in rows], dtype=np.int64)
+    return IdentifiedPoles(speed_index=idx, speed_rad_s=waterfall.speed_rad_s[idx],
+                           frequency_hz=np.array([r[1] for r in rows]), damping_ratio=np.array([r[2] for r in rows]),
+                           labels=tuple(r[3] for r in rows), reference_shapes=np.column_stack([r[4] for r in rows]),
+                           fit_error=np.array([r[5] for r in rows]))

@@ -1,0 +1,93 @@
+"""``hdd-spindle-rig calibrate``: known parameters recovered from rig bags simulated with perturbed values.
+
+Reference: the values the bag was simulated with (the rig's own physics, SpindleSimulator, through
+the offline rig of tests/analysis/_offline_rig.py, LDV noise floor and bearing waviness on). The fit
+never sees them: the bag records the nominal Example 2 config, and the calibration starts from
+config/paper_example2.yaml. Bearing radial and axial stiffness and the disk density must come back
+within 1 %, the disk modal damping within 10 % (issue 12); the disk pitch, which moves the bearing-
+excitable modes by less than 0.2 Hz between 2 and 4 mm (docs/paper_comparison.md), must be reported
+as not identifiable. Accurate FRF settings: 1 s records (1 Hz lines), three speeds.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from analysis._offline_rig import write_offline_bag
+from hdd_spindle_sim.calibrate import calibrate
+from hdd_spindle_sim.calibrate.measured import load_measurement
+from hdd_spindle_sim.cli import main
+from hdd_spindle_sim.config import load_config
+
+CONFIG = "config/paper_example2.yaml"
+TRUTH = {"bearings.radial_stiffness_n_m": 3.24e7,    # +8 %
+         "bearings.axial_stiffness_n_m": 2.25e7,     # -10 %
+         "disk.density_kg_m3": 2781.0,               # +3 %
+         "disk.modal_damping_ratio": 0.007}          # +40 %
+TOLERANCE = {"bearings.radial_stiffness_n_m": 0.01, "bearings.axial_stiffness_n_m": 0.01,
+             "disk.density_kg_m3": 0.01, "disk.modal_damping_ratio": 0.10}
+SETTINGS = ["sweep.start_speed_rpm=6400", "sweep.stop_speed_rpm=7800", "sweep.step_speed_rpm=700",
+            "sweep.record_length_s=1.0", "sweep.ramp_rate_rpm_per_s=1e6"]
+
+
+@pytest.fixture(scope="module")
+def perturbed_bag(tmp_path_factory):
+    nominal = load_config(CONFIG, SETTINGS)
+    truth = load_config(CONFIG, SETTINGS + [f"{k}={v!r}" for k, v in TRUTH.items()])
+    assert truth.waviness.enabled and truth.vibrometer.noise_floor_m > 0
+    path = tmp_path_factory.mktemp("calibrate") / "bag"
+    write_offline_bag(path, truth, recorded_config=nominal, with_frf=True)
+    return path
+
+
+def _assert_recovered(parameters: dict) -> None:
+    for key, truth in TRUTH.items():
+        e = parameters[key]
+        assert e["identifiable"] and not e["bound_hit"], (key, e)
+        assert abs(e["fitted"] / truth - 1.0) < TOLERANCE[key], (key, e["fitted"], truth)
+        assert 0.0 < e["standard_error"] < 0.5 * TOLERANCE[key] * truth, (key, e)
+
+
+def test_cli_recovers_the_parameters_from_a_bag_and_reports_the_pitch_unidentifiable(perturbed_bag, tmp_path,
+                                                                                     capsys):
+    out = tmp_path / "cal"
+    assert main(["calibrate", CONFIG, "--measured", str(perturbed_bag), "--fit",
+                 ",".join(TRUTH) + ",stack.pitch_m=0.002:0.004", "--out", str(out), "--json"]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert payload["source"] == "bag /frf" and payload["n_speeds"] == 3
+    for e in payload["parameters"].values():
+        assert {"initial", "fitted", "standard_error", "bound_hit"} <= set(e)
+    _assert_recovered(payload["parameters"])
+    pitch = payload["parameters"]["stack.pitch_m"]
+    assert pitch["fitted"] is None and pitch["standard_error"] is None and not pitch["identifiable"]
+    assert payload["unidentifiable"] == ["stack.pitch_m"] and "flat" in pitch["reason"]
+    # the fitted config: loads, holds the fitted values, keeps the pitch, comments every fitted key
+    fitted = load_config(out / "fitted.yaml")
+    assert fitted.bearings.radial_stiffness_n_m == payload["parameters"]["bearings.radial_stiffness_n_m"]["fitted"]
+    assert fitted.disk.density_kg_m3 == payload["parameters"]["disk.density_kg_m3"]["fitted"]
+    assert fitted.stack.pitch_m == 0.003
+    text = (out / "fitted.yaml").read_text()
+    assert text.count("+-") == 4 and "pitch_m: 0.003  # NOT identified" in text
+    report = (out / "report.md").read_text()
+    assert "initial model" in report and "fitted model" in report and "not identifiable" in report
+    for png in ("waterfall_overlay.png", "campbell_overlay.png", "residuals.png"):
+        assert (out / png).stat().st_size > 10_000, png
+    corr = np.array(payload["correlation"]["matrix"][0][:4], dtype=float)
+    assert corr[0] == pytest.approx(1.0) and np.all(np.abs(corr) <= 1.0 + 1e-12)
+
+
+def test_the_same_from_the_uff58_and_csv_that_analyze_exports(perturbed_bag, tmp_path):
+    pytest.importorskip("pyuff", reason="pyuff is installed by tools/setup.sh")
+    exported = tmp_path / "analyzed"
+    assert main(["analyze", str(perturbed_bag), "--out", str(exported), "--uff", "--csv"]) == 0
+    live = load_measurement(perturbed_bag).waterfall
+    csv = load_measurement(exported / "csv").waterfall
+    assert np.array_equal(csv.H, live.H) and np.allclose(csv.speed_rad_s, live.speed_rad_s, rtol=1e-4)
+    replay = load_measurement(perturbed_bag, topics={"frf": "/no_frf_here"})
+    assert replay.source == "bag replay" and np.array_equal(replay.waterfall.H, live.H)
+    cal = calibrate(load_config(CONFIG), exported / "frfs.uff", ",".join(TRUTH))
+    assert cal.measurement.source == "uff58"
+    _assert_recovered({e.key: e.as_dict() for e in cal.fit.estimates})
