@@ -5,6 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from hdd_spindle_sim.cli import main
@@ -29,11 +30,30 @@ def test_bearing_json_has_paper_lines(capsys):
 
 
 def test_modes_json_and_fixed_hub(capsys):
-    out = run_json(capsys, "modes", EX1, "--rpm", "7200")
-    assert {"frequency_hz", "damping_ratio", "label"} <= set(out["modes"][0])
-    assert any(m["label"] == "(0,1) unbalanced backward" for m in out["modes"])
-    fixed = run_json(capsys, "modes", EX1, "--rpm", "7200", "--fixed-hub")
-    assert fixed["fixed_hub"] and not any("unbalanced" in m["label"] for m in fixed["modes"])
+    """Reference: the exact Bessel solution of the clamped-free annular plate (tests/exact_plate.py):
+    with --fixed-hub at rest every disk mode sits on it; with the hub on its bearings the unbalanced
+    (0,0) and (0,1) modes drop below it (bearing compliance) and the balanced ones stay on it."""
+    from exact_plate import clamped_free_frequencies_hz
+
+    from hdd_spindle_sim.config import load_config
+
+    disk = load_config(EX1).disk
+    exact = {n: clamped_free_frequencies_hz(n, disk.inner_radius_m, disk.outer_radius_m, disk.youngs_modulus_pa,
+                                            disk.poisson_ratio, disk.density_kg_m3, disk.thickness_m, 1)[0]
+             for n in range(4)}
+    fixed = run_json(capsys, "modes", EX1, "--rpm", "0", "--fixed-hub")
+    assert len(fixed["modes"]) == 4 * (1 + 2 * 3)   # 4 disks x (0,0) + 2 x (0,1)..(0,3)
+    for m in fixed["modes"]:
+        n = int(m["label"][3])
+        assert m["frequency_hz"] == pytest.approx(exact[n], rel=1e-4), m
+    free = run_json(capsys, "modes", EX1, "--rpm", "0")
+    for m in free["modes"]:
+        if m["label"].startswith("(0,"):
+            n = int(m["label"][3])
+            if "unbalanced" in m["label"]:
+                assert m["frequency_hz"] < 0.995 * exact[n], m
+            else:
+                assert m["frequency_hz"] == pytest.approx(exact[n], rel=1e-4), m
 
 
 def test_campbell_and_frf_write_pngs(capsys, tmp_path):
@@ -46,9 +66,18 @@ def test_campbell_and_frf_write_pngs(capsys, tmp_path):
 
 
 def test_set_overrides_a_field(capsys):
-    a = run_json(capsys, "modes", EX1, "--rpm", "0", "--set", "bearings.radial_stiffness_n_m=1e7")
-    b = run_json(capsys, "modes", EX1, "--rpm", "0")
-    assert a["modes"][-1]["frequency_hz"] != b["modes"][-1]["frequency_hz"]
+    """Reference: the rigid-body lateral mode of the rotor on its two bearings, f = sqrt(2 k / m) / (2 pi)
+    with m the hub plus the disks (disks are rigid in their plane), at the stiffness --set gives."""
+    from hdd_spindle_sim.config import load_config
+
+    cfg = load_config(EX1)
+    disk = cfg.disk
+    disk_mass = disk.density_kg_m3 * disk.thickness_m * np.pi * (disk.outer_radius_m**2 - disk.inner_radius_m**2)
+    mass = cfg.hub.mass_kg + cfg.stack.n_disks * disk_mass
+    for k_n_m in (1e7, 3e7):
+        out = run_json(capsys, "modes", EX1, "--rpm", "0", "--set", f"bearings.radial_stiffness_n_m={k_n_m:g}")
+        lateral = [m["frequency_hz"] for m in out["modes"] if m["label"] == "lateral"]
+        assert lateral == pytest.approx([np.sqrt(2 * k_n_m / mass) / (2 * np.pi)] * 2, rel=1e-3)
 
 
 @pytest.mark.parametrize("argv,message", [

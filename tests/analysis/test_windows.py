@@ -21,13 +21,14 @@ from hdd_spindle_sim.errors import ConfigError
 
 
 def test_force_window_shape():
-    """Reference: definition, flat part exactly 1, half-cosine tapers outside it, 0 elsewhere."""
+    """Reference: scipy.signal.windows.tukey, the flat-topped window with half-cosine tapers: the
+    force window (flat 4 samples from index 5, 3-sample tapers) is a 12-point Tukey window whose
+    tapers span alpha (M - 1) / 2 = 4 intervals, placed at index 1, and 0 elsewhere."""
+    from scipy.signal.windows import tukey
+
     w = force_window(20, 5, 4, n_taper=3)
-    assert_allclose(w[5:9], 1.0)
-    taper = 0.5 * (1 + np.cos(np.pi * np.arange(1, 4) / 4))
-    assert_allclose(w[9:12], taper)
-    assert_allclose(w[4:1:-1], taper)
-    assert np.all(w[:2] == 0) and np.all(w[12:] == 0)
+    assert_allclose(w[1:13], tukey(12, alpha=8 / 11), rtol=1e-12, atol=1e-15)
+    assert np.all(w[:1] == 0) and np.all(w[13:] == 0)
     assert_allclose(force_window(6, 4, 10), [0, 0, 0, 0, 1, 1])  # cut at the record end
 
 
@@ -62,9 +63,30 @@ def test_damping_correction_first_order_vs_exact_pole_shift():
     assert_allclose(exponential_window_pole_correction(pole_w, tau), pole, rtol=1e-12)
     approx = exponential_window_damping_correction(zeta_w, wn_w, tau)
     assert abs(approx / zeta - 1) < 0.02  # first order: error O(zeta_w^2) relative to zeta_w
-    assert_allclose(exponential_window_added_damping(tau, wn), 1 / (tau * wn))
-    assert_allclose(exponential_window_damping_correction([0.01, 0.02], [wn, wn], tau),
-                    np.array([0.01, 0.02]) - 1 / (tau * wn))
+
+
+
+def test_window_damping_measured_on_a_windowed_free_decay():
+    """Reference: a measurement, not the formula: a sampled free decay exp(-zeta wn t) sin(wd t) times
+    the exponential window; its decay rate is read from the successive maxima (logarithmic decrement)
+    and its frequency from the zero crossings. The added damping ratio and the corrected damping must
+    match what was simulated, to the first order the functions claim (O(zeta^2) relative)."""
+    from scipy.signal import argrelmax
+
+    fs, wn, tau = 65536.0, 2 * np.pi * 400.0, 0.05
+    t = np.arange(int(0.1 * fs)) / fs
+    for zeta in (0.003, 0.01, 0.02):
+        sigma, wd = zeta * wn, wn * np.sqrt(1 - zeta**2)
+        x = np.exp(-sigma * t) * np.sin(wd * t) * exponential_window(t.size, fs, tau)
+        peaks = argrelmax(x)[0]
+        sigma_w = -np.polyfit(t[peaks], np.log(x[peaks]), 1)[0]
+        up = np.flatnonzero((x[:-1] < 0) & (x[1:] >= 0))
+        crossings = t[up] - x[up] / (x[up + 1] - x[up]) * fs**-1
+        wd_w = 2 * np.pi / np.mean(np.diff(crossings))
+        wn_w = np.hypot(sigma_w, wd_w)
+        zeta_w = sigma_w / wn_w
+        assert zeta_w - zeta == pytest.approx(exponential_window_added_damping(tau, wn), rel=2e-3)
+        assert exponential_window_damping_correction(zeta_w, wn_w, tau) == pytest.approx(zeta, rel=0.02 + zeta)
 
 
 @pytest.mark.parametrize(

@@ -71,21 +71,27 @@ def test_truncated_bag_salvages_the_complete_steps(good_bag, tmp_path):
         np.testing.assert_array_equal(frf.estimate.H, frfs[frf.step_index].estimate.H)
 
 
-def test_corrupt_bag_middle_bytes(good_bag, tmp_path):
-    """Garbage in the middle of the file: reading stops at the bad record (as a truncation)."""
+@pytest.mark.parametrize("where,seed", [(0.5, 1), (0.8, 2)])
+def test_corrupt_bag_middle_bytes(good_bag, tmp_path, where, seed):
+    """4 kB of (seeded) garbage inside the data section: the chunk there fails its CRC, so reading
+    stops at it as at a truncation: exit 0, one warning line, and the steps before the damage have
+    the intact bag's FRFs bit for bit."""
     good, frfs = good_bag
     bag = _copy(good, tmp_path / "bag")
     mcap = bag / "bag_0.mcap"
     data = bytearray(mcap.read_bytes())
-    mid = len(data) // 2
-    data[mid:mid + 4096] = os.urandom(4096)
+    at = int(where * len(data))
+    data[at:at + 4096] = np.random.default_rng(seed).integers(0, 256, 4096, dtype=np.uint8).tobytes()
     mcap.write_bytes(bytes(data))
     proc = _analyze(bag, tmp_path / "out")
-    assert "Traceback" not in proc.stderr
-    if proc.returncode == 0:
-        assert "truncated or corrupt after" in proc.stderr
-    else:
-        _assert_one_line_error(proc)
+    assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr
+    warning = [ln for ln in proc.stderr.splitlines() if "truncated or corrupt after" in ln]
+    assert len(warning) == 1 and warning[0].startswith("hdd-spindle-rig: warning: "), proc.stderr
+    salvaged = analyze_bag(bag, plots=False)
+    assert 1 <= len(salvaged) <= len(frfs)
+    assert [f.step_index for f in salvaged] == [f.step_index for f in frfs[:len(salvaged)]]
+    for frf in salvaged[:-1]:   # the last one may be cut short by the damage
+        np.testing.assert_array_equal(frf.estimate.H, frfs[frf.step_index].estimate.H)
 
 
 def test_zero_length_mcap(good_bag, tmp_path):

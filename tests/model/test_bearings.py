@@ -18,12 +18,18 @@ def test_paper_defect_lines_at_6400_rpm():
 
 
 def test_cage_frequency_of_rotating_outer_race():
-    """Reference: rolling kinematics (Harris, Rolling Bearing Analysis): with the outer race turning at
-    f_r and the inner fixed, the cage turns at f_r (1 + gamma)/2 and cage + outer-race-to-cage = f_r."""
+    """References: (1) the paper's own lines at 6400 rpm (Sec. 6.2): the outer-race lines are
+    Z f_oc -/+ f_r, so f_oc = (340 + 553) / (2 Z) and the cage turns at f_r - f_oc (the published
+    lines are rounded to 1 Hz: f_oc to 0.05 Hz); (2) rolling kinematics without slip, from the contact
+    speeds: the ball centre moves at half the outer contact's speed omega_r (D + d cos alpha) / 2, on
+    the pitch circle D / 2; (3) cage + outer-race-to-cage = f_r."""
     b = SpindleConfig().bearings
-    d = defect_frequencies(b, rpm_to_rad_s(6000.0))
-    gamma = b.ball_diameter_m / b.pitch_diameter_m * np.cos(b.contact_angle_rad)
-    assert_allclose(d.cage_hz, 100.0 * (1 + gamma) / 2, rtol=1e-12)
+    d = defect_frequencies(b, rpm_to_rad_s(6400.0))
+    f_r = 6400.0 / 60.0
+    assert d.cage_hz == pytest.approx(f_r - (340.0 + 553.0) / (2 * b.n_balls), abs=0.05)
+    outer_contact_speed_m_s = 2 * np.pi * f_r * (b.pitch_diameter_m + b.ball_diameter_m * np.cos(b.contact_angle_rad)) / 2
+    cage_rad_s = (outer_contact_speed_m_s / 2) / (b.pitch_diameter_m / 2)
+    assert_allclose(d.cage_hz, cage_rad_s / (2 * np.pi), rtol=1e-12)
     assert_allclose(d.cage_hz + d.outer_race_vs_cage_hz, d.rotation_hz, rtol=1e-12)
 
 
@@ -46,8 +52,12 @@ def test_waviness_force_rotates_with_the_line_direction(line, sense):
     f = waviness_force(model, speed, t)
     angle = np.unwrap(np.arctan2(f[:, Y], f[:, X]))
     assert np.sign(angle[-1] - angle[0]) == sense
-    amp = model.rotor_mass_kg * cfg.waviness.amplitude_m * (2 * np.pi * f_line) ** 2
-    assert_allclose(np.hypot(f[:, X], f[:, Y]), amp * np.cos(cfg.bearings.contact_angle_rad), rtol=1e-12)
+    # eq. 29-30 evaluated numerically, not by the closed form: F_b = m r_o'' with r_o = Q sin(2 pi f t);
+    # the peak of r_o'' from central differences on a fine grid over one period
+    tt = np.linspace(0.0, 1.0 / f_line, 20001)
+    r_o = cfg.waviness.amplitude_m * np.sin(2 * np.pi * f_line * tt)
+    amp = model.rotor_mass_kg * np.max(np.abs(np.diff(r_o, 2))) / (tt[1] - tt[0]) ** 2
+    assert_allclose(np.hypot(f[:, X], f[:, Y]), amp * np.cos(cfg.bearings.contact_angle_rad), rtol=1e-6)
     zb = model.bearing_z_m[1]
     assert_allclose(f[:, TY], zb * f[:, X], rtol=1e-12)      # moment of a lateral force at the bearing height
     assert_allclose(f[:, TX], -zb * f[:, Y], rtol=1e-12, atol=1e-30)
