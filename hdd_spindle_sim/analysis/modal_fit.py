@@ -48,7 +48,7 @@ from hdd_spindle_sim.analysis.windows import exponential_window_pole_correction
 from hdd_spindle_sim.errors import ConfigError
 from hdd_spindle_sim.units import TWO_PI
 
-__all__ = ["ModalFit", "fit_poles", "fit_peaks"]
+__all__ = ["ModalFit", "fit_poles"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -175,36 +175,3 @@ def fit_poles(frequency_hz: npt.ArrayLike, H: npt.ArrayLike, *, band_hz: tuple[f
         lam = np.asarray(exponential_window_pole_correction(lam, exponential_tau_s), dtype=complex)
     return ModalFit(pole_rad_s=lam, frequency_hz=lam.imag / TWO_PI, damping_ratio=-lam.real / np.abs(lam),
                     residue_m_per_n_s=residues, band_hz=(lo, hi), relative_rms_error=err)
-
-
-def fit_peaks(frequency_hz: npt.ArrayLike, H: npt.ArrayLike, peak_frequencies_hz: npt.ArrayLike, *,
-              half_band_hz: float, n_iterations: int = 20, weights: npt.ArrayLike | None = None,
-              exponential_tau_s: float | None = None) -> ModalFit:
-    """Fit one pole per peak, each in ``[f_p - half_band_hz, f_p + half_band_hz]``; concatenate.
-
-    Peaks closer than ``2 half_band_hz`` are fitted together, in one band with one pole per peak.
-
-    Returns
-    -------
-    ModalFit
-        All poles found; ``band_hz`` spans every band, ``relative_rms_error`` is the largest.
-    """
-    if not (np.isfinite(half_band_hz) and half_band_hz > 0):
-        raise ConfigError(f"half_band_hz={half_band_hz!r}: must be a finite number > 0")
-    fp = np.sort(np.atleast_1d(np.asarray(peak_frequencies_hz, dtype=float)))
-    groups: list[list[float]] = []
-    for p in fp:
-        if groups and p - groups[-1][-1] < 2.0 * half_band_hz:
-            groups[-1].append(p)
-        else:
-            groups.append([p])
-    fits = [fit_poles(frequency_hz, H, band_hz=(max(0.0, g[0] - half_band_hz), g[-1] + half_band_hz),
-                      n_modes=len(g), n_iterations=n_iterations, weights=weights,
-                      exponential_tau_s=exponential_tau_s) for g in groups]
-    if not fits:
-        raise ConfigError("peak_frequencies_hz: empty; need >= 1 peak")
-    lam = np.concatenate([ft.pole_rad_s for ft in fits])
-    res = np.concatenate([ft.residue_m_per_n_s for ft in fits])
-    return ModalFit(pole_rad_s=lam, frequency_hz=lam.imag / TWO_PI, damping_ratio=-lam.real / np.abs(lam),
-                    residue_m_per_n_s=res, band_hz=(fits[0].band_hz[0], fits[-1].band_hz[1]),
-                    relative_rms_error=max(ft.relative_rms_error for ft in fits))

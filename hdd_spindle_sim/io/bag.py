@@ -611,12 +611,6 @@ class BagSummary:
     truncated: bool
     custom_data: dict[str, str] = field(default_factory=dict)
 
-    @property
-    def duration_ns(self) -> int:
-        if self.start_time_ns is None or self.end_time_ns is None:
-            return 0
-        return self.end_time_ns - self.start_time_ns
-
 
 def _mcap_files(path: Path) -> list[Path]:
     if not path.exists():

@@ -21,7 +21,7 @@ from ..errors import ConfigError, SpindleSimError
 from ..io import rerun_log
 from ..io.bag import BagWriter
 from ._main import run_node
-from ._params import WALL, BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks
+from ._params import WALL, BusyClock, RigNode, declare, declare_config, declare_stats_file
 from ._ack import BlockAcknowledger
 from ._qos import ACK_TOPICS, TOPICS, bag_qos, message_class
 
@@ -104,7 +104,6 @@ class RecorderNode(RigNode):
         self.chunk_size_bytes = declare(self, "chunk_size_bytes", 1 << 20, "MCAP chunk size [bytes] (a chunk "
                                         "is also closed at each checkpoint)", low=4096, high=1 << 30, read_only=True)
         self.stats_file = declare_stats_file(self)
-        on_set_checks(self, {})
         if not bag_path:
             raise ConfigError("bag_path='': must name the bag directory to write")
         cfg = self.config

@@ -11,7 +11,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from hdd_spindle_sim.analysis import ImpactWindow, estimate_frf
-from hdd_spindle_sim.analysis.modal_fit import fit_peaks, fit_poles
+from hdd_spindle_sim.analysis.modal_fit import fit_poles
 from hdd_spindle_sim.config import load_config
 from hdd_spindle_sim.errors import ConfigError
 from hdd_spindle_sim.rig.simulator import SpindleSimulator
@@ -40,8 +40,6 @@ def test_exact_two_mode_frf_recovers_poles():
     assert_allclose(fit.pole_rad_s, poles[:2], rtol=2e-5)
     assert_allclose(fit.damping_ratio, [0.005, 0.008], rtol=2e-3)
     assert fit.relative_rms_error < 1e-4
-    both = fit_peaks(f, h, [700.0, 706.0, 1000.0], half_band_hz=15.0)
-    assert_allclose(both.pole_rad_s, poles, rtol=2e-5)
 
 
 @pytest.fixture(scope="module")
