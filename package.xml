@@ -35,6 +35,8 @@
   <exec_depend>mcap-ros2-support</exec_depend>
   <!-- No rosdep key exists for these; install them with pip (versions as in setup.py):
        mcap (pip: mcap, comes with mcap-ros2-support), rerun (pip: rerun-sdk), pyuff (pip: pyuff) -->
+  <!-- design studies (study/): dask, distributed, SALib, pyarrow from pip (tools/setup.sh PY_DEPS);
+       no rosdep key is relied on for them -->
 
   <test_depend>ament_cmake_pytest</test_depend>
   <test_depend>python3-pytest</test_depend>

@@ -9,6 +9,8 @@ Commands (each takes a config YAML and ``--set SECTION.KEY=VALUE`` overrides)::
     hdd-spindle-rig run      CONFIG --out DIR        (the whole ROS 2 rig: sweep, bag, .rrd, plots, report)
     hdd-spindle-rig analyze  BAG --out DIR           (offline replay of a bag through the same analysis)
     hdd-spindle-rig calibrate CONFIG --measured PATH --fit KEY[=LOW:HIGH][,KEY...] --out DIR [--json]
+    hdd-spindle-rig study    STUDY.yaml --out DIR [--workers N | --scheduler ADDRESS] [--json]
+                                                     (tolerance Monte Carlo, Sobol, grid, optimisation on Dask)
 
 ``--json`` prints machine-readable results whose field names carry their units (``frequency_hz``,
 ``speed_rpm``, ``damping_ratio``). A user's mistake prints one line, ``hdd-spindle-rig: error: ...``,
@@ -27,37 +29,20 @@ from typing import Any, Sequence
 import numpy as np
 
 from . import units
-from .config import SpindleConfig, load_config
+from .config import MAX_SPEEDS, SpindleConfig, load_config, parse_rpm, parse_rpm_range
 from .errors import ConfigError, SpindleSimError
 from .io.atomic import check_output_dir, check_output_file
 
 PROG = "hdd-spindle-rig"
-MAX_POINTS = 100000   # speeds of --rpm START:STOP:STEP, lines of --n-freq: beyond this a run takes minutes
+MAX_POINTS = MAX_SPEEDS   # speeds of --rpm START:STOP:STEP, lines of --n-freq: beyond this a run takes minutes
 
 
 def _rpm(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise ConfigError(f"--rpm={text!r}: must be a number of rev/min >= 0") from None
-    if not math.isfinite(value) or value < 0:
-        raise ConfigError(f"--rpm={text!r}: must be a number of rev/min >= 0")
-    return value
+    return parse_rpm(text, "--rpm")
 
 
 def _rpm_range(text: str) -> np.ndarray:
-    parts = text.split(":")
-    if len(parts) != 3:
-        raise ConfigError(f"--rpm={text!r}: must be START:STOP:STEP in rev/min, e.g. 0:11700:100")
-    start, stop, step = (_rpm(p) for p in parts)
-    if step <= 0 or stop < start:
-        raise ConfigError(f"--rpm={text!r}: must have STEP > 0 and STOP >= START")
-    n_steps = (stop - start) / step   # inf when STOP/STEP overflows a float
-    if not n_steps < MAX_POINTS:
-        shown = f"{n_steps + 1:.3g}" if math.isfinite(n_steps) else "too many"
-        raise ConfigError(f"--rpm={text!r}: gives {shown} speeds; at most {MAX_POINTS} are allowed")
-    n = int(math.floor(n_steps + 1e-9)) + 1
-    return start + step * np.arange(n)
+    return parse_rpm_range(text, "--rpm")
 
 
 def _positive(name: str, text: str, kind=float, high: float | None = None) -> Any:
@@ -252,6 +237,17 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
                              residuals=args.residuals, n_starts=args.starts, json_output=args.json)
 
 
+def cmd_study(args: argparse.Namespace) -> int:
+    from .study.run import run_study
+
+    result = run_study(args.study, args.out, workers=args.workers, scheduler=args.scheduler,
+                       progress=not args.no_progress)
+    _emit(args, result.summary, [f"{args.study}: {result.summary['n_samples']} samples "
+                                 f"({result.n_computed} computed now) in {result.out_dir}"]
+          + [f"  {p}" for p in result.files])
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog=PROG, description="Virtual HDD spindle test rig (Yang & Chen 2002).")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -314,6 +310,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--starts", default="4", metavar="N", help="multi-start: points screened (default 4)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=cmd_calibrate)
+
+    p = sub.add_parser("study", help="design study on Dask: Monte Carlo, Sobol, grid or optimisation",
+                       description="design study on Dask: Monte Carlo, Sobol, grid or optimisation")
+    p.add_argument("study", metavar="STUDY.yaml")
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--workers", type=str, default=None, metavar="N", help="local worker processes (default: cores)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="attach to a Dask scheduler tcp://host:8786")
+    p.add_argument("--json", action="store_true", help="print summary.json")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=cmd_study)
     return parser
 
 
@@ -325,6 +331,8 @@ def _normalise(args: argparse.Namespace) -> None:
         args.max_frequency_hz = _positive("--max-frequency-hz", args.max_frequency_hz)
     if getattr(args, "n_freq", None) is not None:
         args.n_freq = _positive("--n-freq", args.n_freq, int, high=MAX_POINTS)
+    if getattr(args, "workers", None) is not None:
+        args.workers = _positive("--workers", args.workers, int)
     if getattr(args, "ros_domain_id", None) is not None:
         text = args.ros_domain_id
         if not (text.strip().isdigit() and int(text) <= 232):

@@ -405,6 +405,67 @@ def real_valued_keys(config: SpindleConfig) -> dict[str, float | None]:
     return out
 
 
+def field_bounds(key: str) -> tuple[float, float, bool, bool]:
+    """Allowed range of the numeric config field ``SECTION.KEY`` in its YAML unit (as ``--set`` takes it).
+
+    Returns ``(low, high, low_inclusive, high_inclusive)``, ``-inf``/``inf`` where a side is open.
+    Only the field's own range; cross-field relations are checked when a config is built.
+
+    Raises
+    ------
+    ConfigError
+        ``key`` is not ``SECTION.FIELD`` or names no numeric field.
+    """
+    section, _, name = key.partition(".")
+    cls = _SECTION_CLASSES.get(section)
+    if cls is None or not name:
+        raise ConfigError(f"{key}: must be SECTION.FIELD with SECTION one of " + ", ".join(_SECTION_CLASSES))
+    by_key = {_yaml_key(f): f for f in dataclasses.fields(cls)}
+    f = by_key.get(name)
+    if f is None:
+        raise ConfigError(f"{key}: unknown key; allowed: " + ", ".join(sorted(by_key)))
+    if f.metadata.get("choices") or isinstance(f.default, (bool, tuple)) or not f.metadata:
+        raise ConfigError(f"{key}: not a numeric field")
+    m, scale = f.metadata, f.metadata.get("scale", 1.0)
+    low, low_inc = (m["gt"] / scale, False) if m["gt"] is not None else (
+        (m["ge"] / scale, True) if m["ge"] is not None else (-math.inf, False))
+    high, high_inc = (m["lt"] / scale, False) if m["lt"] is not None else (
+        (m["le"] / scale, True) if m["le"] is not None else (math.inf, False))
+    return low, high, low_inc, high_inc
+
+
+MAX_SPEEDS = 100000   # speeds of a START:STOP:STEP range: beyond this a run takes minutes
+
+
+def parse_rpm(text: str, where: str = "--rpm") -> float:
+    """A speed [rev/min] >= 0 from text (CLI option or study file), one-line ConfigError otherwise."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise ConfigError(f"{where}={text!r}: must be a number of rev/min >= 0") from None
+    if not math.isfinite(value) or value < 0:
+        raise ConfigError(f"{where}={text!r}: must be a number of rev/min >= 0")
+    return value
+
+
+def parse_rpm_range(text: str, where: str = "--rpm") -> "np.ndarray":
+    """Speeds ``START:STOP:STEP`` [rev/min], stop included when on the grid; one-line ConfigError otherwise."""
+    import numpy as np
+
+    parts = text.split(":")
+    if len(parts) != 3:
+        raise ConfigError(f"{where}={text!r}: must be START:STOP:STEP in rev/min, e.g. 0:11700:100")
+    start, stop, step = (parse_rpm(p, where) for p in parts)
+    if step <= 0 or stop < start:
+        raise ConfigError(f"{where}={text!r}: must have STEP > 0 and STOP >= START")
+    n_steps = (stop - start) / step   # inf when STOP/STEP overflows a float
+    if not n_steps < MAX_SPEEDS:
+        shown = f"{n_steps + 1:.3g}" if math.isfinite(n_steps) else "too many"
+        raise ConfigError(f"{where}={text!r}: gives {shown} speeds; at most {MAX_SPEEDS} are allowed")
+    n = int(math.floor(n_steps + 1e-9)) + 1
+    return start + step * np.arange(n)
+
+
 def _parse_override(text: str) -> tuple[list[str], Any]:
     if "=" not in text:
         raise ConfigError(f"--set {text!r}: must be KEY=VALUE, e.g. bearings.radial_stiffness_n_m=2e7")
@@ -437,31 +498,40 @@ def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any
     return data
 
 
+def read_yaml_file(path: str | Path, what: str) -> Any:
+    """Parse a YAML file (YAML 1.2 floats); ConfigError naming ``what`` and the path if it cannot be read."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"{what} {str(p)!r}: not found") from None
+    except OSError as exc:
+        raise ConfigError(f"{what} {str(p)!r}: cannot be read ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{what} {str(p)!r}: not a text file (byte {exc.start} is not UTF-8); "
+                          f"must be a YAML file") from None
+    try:
+        return parse_yaml(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        raise ConfigError(f"{what} {str(p)!r}: not valid YAML{where}") from None
+
+
 def load_config(path: str | Path | None = None, overrides: list[str] | None = None) -> SpindleConfig:
     """Load a YAML config file (or the defaults when ``path`` is None) and apply ``--set`` overrides."""
+    return config_from_dict(load_config_data(path, overrides))
+
+
+def load_config_data(path: str | Path | None = None, overrides: list[str] | None = None) -> dict[str, Any]:
+    """The YAML-shaped data of a config file (``{}`` for None) with ``--set`` overrides applied, unchecked."""
     data: dict[str, Any] = {}
     if path is not None:
-        p = Path(path)
-        try:
-            text = p.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise ConfigError(f"config file {str(p)!r}: not found") from None
-        except OSError as exc:
-            raise ConfigError(f"config file {str(p)!r}: cannot be read ({exc.strerror})") from None
-        except UnicodeDecodeError as exc:
-            raise ConfigError(f"config file {str(p)!r}: not a text file (byte {exc.start} is not UTF-8); "
-                              f"must be a YAML file") from None
-        try:
-            loaded = parse_yaml(text)
-        except yaml.YAMLError as exc:
-            mark = getattr(exc, "problem_mark", None)
-            where = f" at line {mark.line + 1}" if mark is not None else ""
-            raise ConfigError(f"config file {str(p)!r}: not valid YAML{where}") from None
+        loaded = read_yaml_file(path, "config file")
         if loaded is None:
-            raise ConfigError(f"config file {str(p)!r}: is empty; must be a YAML mapping of sections "
+            raise ConfigError(f"config file {str(path)!r}: is empty; must be a YAML mapping of sections "
                               f"(e.g. 'name: my_spindle'; every field left out takes its default)")
         if not isinstance(loaded, dict):
-            raise ConfigError(f"config file {str(p)!r}: the top level must be a mapping of sections")
+            raise ConfigError(f"config file {str(path)!r}: the top level must be a mapping of sections")
         data = loaded
-    apply_overrides(data, list(overrides or []))
-    return config_from_dict(data)
+    return apply_overrides(data, list(overrides or []))

@@ -1,6 +1,8 @@
-"""Package layering (docs/design.md): imports only point downward, and only nodes/ imports rclpy.
+"""Package layering (docs/design.md): imports only point downward, only nodes/ imports rclpy, only
+study/ imports Dask.
 
-``nodes -> rig -> io, analysis -> solve -> model -> config/units/errors``; ``cli`` sits on top. Checked
+``nodes -> rig -> io, analysis -> solve -> model -> config/units/errors``; ``study`` (design studies)
+sits beside ``rig``, above ``analysis``; ``cli`` sits on top. Checked
 statically on every module's imports, and dynamically by importing every non-node module with rclpy
 made unimportable (a user must be able to run the model, the analysis and bag replay without ROS).
 """
@@ -11,7 +13,7 @@ import sys
 from pathlib import Path
 
 PKG = Path(__file__).resolve().parents[1] / "hdd_spindle_sim"
-LAYERS = {"base": 0, "model": 1, "solve": 2, "analysis": 3, "io": 3, "rig": 4, "calibrate": 4, "nodes": 5, "cli": 6}
+LAYERS = {"base": 0, "model": 1, "solve": 2, "analysis": 3, "io": 3, "rig": 4, "calibrate": 4, "study": 4, "nodes": 5, "cli": 6}
 BASE = {"config", "units", "errors", "__init__", "__main__"}
 
 
@@ -66,6 +68,23 @@ def test_only_nodes_import_rclpy():
                 [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
             if any(n.split(".")[0] in ("rclpy", "rosidl_runtime_py", "launch", "launch_ros") for n in names):
                 offenders.append(str(path.relative_to(PKG)))
+    assert not offenders, offenders
+
+
+def _top_level_imports(path: Path) -> set[str]:
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names |= {a.name.split(".")[0] for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and not node.level and node.module:
+            names.add(node.module.split(".")[0])
+    return names
+
+
+def test_only_study_imports_dask():
+    """The Dask engine stays in study/: the model, the analysis and the rig run without it."""
+    offenders = [str(p.relative_to(PKG)) for p in PKG.rglob("*.py") if p.relative_to(PKG).parts[0] != "study"
+                 and _top_level_imports(p) & {"dask", "distributed", "SALib"}]
     assert not offenders, offenders
 
 

@@ -27,6 +27,8 @@ RUNTIME = {
     "matplotlib": ("matplotlib", "python3-matplotlib"), "tqdm": ("tqdm", "python3-tqdm"),
     "mcap_ros2": ("mcap-ros2-support", "mcap-ros2-support"), "mcap": ("mcap", None),
     "rerun": ("rerun-sdk", None), "pyuff": ("pyuff", None),
+    "dask": ("dask", None), "distributed": ("distributed", None), "SALib": ("SALib", None),
+    "pyarrow": ("pyarrow", None),
 }
 ROS = {"rclpy", "rcl_interfaces", "rosgraph_msgs", "std_msgs", "builtin_interfaces", "ament_index_python",
        "launch", "launch_ros"}

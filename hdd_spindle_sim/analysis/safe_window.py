@@ -25,6 +25,13 @@ off their Fig. 9/10 (Example 2). Here the window is computed, not read:
   ``margin_fraction * f_k``. The window is the set of grid speeds with no interaction (boundaries
   refined by linear interpolation of the closest distance between grid points); a **crossing** is a
   sign change of ``f_i - f_k`` along one mode's branch, located by linear interpolation.
+* **Mode nodes** (``mode_nodes=N``, for many evaluations, e.g. a tolerance study): the modes are
+  solved at ``N`` evenly spaced speeds only, and each excitable branch is interpolated onto the grid
+  by a cubic spline in speed (the branches are smooth: spin stiffening and the ``+/- n Omega`` shift
+  of eq. 21); the lines are exact. The window is then decided on the grid as above, and its edges
+  and the crossings are located by root-finding (Brent) on the interpolated clearance and
+  ``f_i - f_k`` between the bracketing grid points instead of by linear interpolation.
+  bench/bench_study.py measures cost and accuracy against the dense grid.
 
 Reference: J.P. Yang, S.X. Chen, Computers & Structures 80 (2002) 1409-1418, Sec. 6.2, eq. 22-31.
 """
@@ -35,7 +42,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
+import scipy.interpolate
 import scipy.linalg
+import scipy.optimize
 
 from hdd_spindle_sim.analysis.mode_tracking import eigenvalue_clusters, modal_projection
 from hdd_spindle_sim.errors import ConfigError
@@ -43,7 +52,7 @@ from hdd_spindle_sim.model.bearings import defect_frequencies, waviness_directio
 from hdd_spindle_sim.model.spindle import SpindleModel
 from hdd_spindle_sim.units import rad_s_to_rpm
 
-__all__ = ["Excitability", "bearing_excitability", "Crossing", "SafeWindow", "safe_operating_window"]
+__all__ = ["Excitability", "bearing_excitability", "Crossing", "SafeWindow", "safe_operating_window", "true_runs"]
 
 PAPER_LINES = ("outer_backward", "outer_forward", "ball_backward", "ball_forward")
 
@@ -127,6 +136,11 @@ class SafeWindow:
         Labels of every mode found excitable somewhere on the grid (for reports).
     margin_description : str
         The margin used, e.g. ``"margin_hz=10"``.
+    node_speed_rad_s : (n_nodes,) ndarray [rad/s]
+        Speeds at which the modes were solved (the grid itself unless ``mode_nodes`` was given).
+    branch_frequency_hz : dict of str to (n_nodes,) ndarray [Hz]
+        Each excitable branch at the node speeds (NaN where the mode is not excitable), keyed by its
+        label, with `` #2``, `` #3`` ... for the second, third mode of one label.
     """
 
     safe_ranges_rpm: list[tuple[float, float]]
@@ -135,6 +149,8 @@ class SafeWindow:
     clearance_hz: np.ndarray
     excitable_labels: tuple[str, ...] = field(default=())
     margin_description: str = ""
+    node_speed_rad_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    branch_frequency_hz: dict[str, np.ndarray] = field(default_factory=dict)
 
     def widest_range_rpm(self) -> tuple[float, float] | None:
         """The widest safe range, or None when there is none."""
@@ -162,11 +178,43 @@ def _branches(exc: list[Excitability], threshold: float) -> dict[tuple[str, int]
     return out
 
 
+def true_runs(mask: npt.ArrayLike) -> list[tuple[int, int]]:
+    """``(first, last)`` indices of each maximal run of True in ``mask``."""
+    m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
+    d = np.diff(m.astype(np.int8))
+    return list(zip(np.flatnonzero(d == 1).tolist(), (np.flatnonzero(d == -1) - 1).tolist()))
+
+
+def _branch_interpolant(x: np.ndarray, f: np.ndarray):
+    """Cubic spline through the finite runs of ``f(x)``; NaN outside them (a run of one node is dropped)."""
+    runs = [(x[j], x[e], scipy.interpolate.CubicSpline(x[j:e + 1], f[j:e + 1]))
+            for j, e in true_runs(np.isfinite(f)) if e > j]
+
+    def value(s: npt.ArrayLike) -> np.ndarray:
+        s = np.asarray(s, dtype=float)
+        out = np.full(s.shape, np.nan)
+        for a, b, spline in runs:
+            inside = (s >= a) & (s <= b)
+            out[inside] = spline(s[inside])
+        return out
+
+    return value
+
+
+def _brent(fn, a: float, b: float, fa: float, fb: float) -> float:
+    """Root of ``fn`` in ``[a, b]`` (``fa``, ``fb`` of opposite sign or zero) to 1e-9 of the interval."""
+    if fa == 0:
+        return a
+    if fb == 0:
+        return b
+    return float(scipy.optimize.brentq(fn, a, b, xtol=1e-9 * abs(b - a), rtol=1e-14))
+
+
 def safe_operating_window(model: SpindleModel, speeds_rad_s: npt.ArrayLike, *,
                           lines: tuple[str, ...] | None = PAPER_LINES, n_harmonics: int = 1,
                           margin_hz: float | None = None, margin_fraction: float | None = None,
                           excitability_threshold: float = 1e-6, forces: npt.ArrayLike | None = None,
-                          max_frequency_hz: float | None = None) -> SafeWindow:
+                          max_frequency_hz: float | None = None, mode_nodes: int | None = None) -> SafeWindow:
     """Find the speeds at which no bearing defect line interacts with a bearing-excitable mode.
 
     Parameters
@@ -189,6 +237,9 @@ def safe_operating_window(model: SpindleModel, speeds_rad_s: npt.ArrayLike, *,
         Excitation directions; default the wavy bearing's ``waviness_directions(model)``.
     max_frequency_hz : float, optional
         Highest mode considered; default 1.5 times the highest line frequency on the grid.
+    mode_nodes : int, optional
+        Solve the modes at this many evenly spaced speeds (first to last grid speed) and interpolate
+        the branches (module notes, "Mode nodes"); default: at every grid speed.
 
     Returns
     -------
@@ -197,7 +248,8 @@ def safe_operating_window(model: SpindleModel, speeds_rad_s: npt.ArrayLike, *,
     Raises
     ------
     ConfigError
-        Both or neither margin, a negative margin, fewer than 2 or non-ascending speeds.
+        Both or neither margin, a negative margin, fewer than 2 or non-ascending speeds, fewer
+        than 4 mode nodes.
     """
     if (margin_hz is None) == (margin_fraction is None):
         raise ConfigError(f"margin_hz={margin_hz!r}, margin_fraction={margin_fraction!r}: give exactly one")
@@ -218,12 +270,24 @@ def safe_operating_window(model: SpindleModel, speeds_rad_s: npt.ArrayLike, *,
     f_lines = np.array([[ln.frequency_hz for ln in row] for row in line_table])      # (n_speeds, n_lines)
     if max_frequency_hz is None:
         max_frequency_hz = 1.5 * float(np.max(f_lines)) + (margin_hz or 0.0)
-    exc = [bearing_excitability(model, float(s), forces=forces, max_frequency_hz=max_frequency_hz) for s in speeds]
-    branches = _branches(exc, excitability_threshold)
+    if mode_nodes is not None and (int(mode_nodes) != mode_nodes or mode_nodes < 4):
+        raise ConfigError(f"mode_nodes={mode_nodes!r}: must be a whole number >= 4")
+    nodes = speeds if mode_nodes is None else np.linspace(speeds[0], speeds[-1], int(mode_nodes))
+    exc = [bearing_excitability(model, float(s), forces=forces, max_frequency_hz=max_frequency_hz) for s in nodes]
+    node_branches = _branches(exc, excitability_threshold)
+    if mode_nodes is None:
+        splines = None
+        branches = node_branches
+    else:
+        splines = {key: _branch_interpolant(nodes, f) for key, f in node_branches.items()}
+        branches = {key: fn(speeds) for key, fn in splines.items()}
+    # every line is proportional to the speed (eq. 22-28): its frequency per rad/s, for root-finding
+    line_rate = f_lines[-1] / speeds[-1] if speeds[-1] > 0 else np.zeros(len(line_names))
     rpm = np.asarray(rad_s_to_rpm(speeds))
     clearance = np.full(len(speeds), np.inf)
     crossings: list[Crossing] = []
-    for (label, _), f_mode in branches.items():
+    for key, f_mode in branches.items():
+        label = key[0]
         margin = np.full(len(speeds), margin_hz) if margin_hz is not None else margin_fraction * f_mode
         for i, name in enumerate(line_names):
             diff = f_lines[:, i] - f_mode
@@ -231,25 +295,36 @@ def safe_operating_window(model: SpindleModel, speeds_rad_s: npt.ArrayLike, *,
             for s in range(len(speeds) - 1):
                 d0, d1 = diff[s], diff[s + 1]
                 if np.isfinite(d0) and np.isfinite(d1) and (d0 == 0 or d0 * d1 < 0):
-                    x = _zero_crossing(rpm[s], rpm[s + 1], d0, d1)
-                    fx = f_mode[s] + (f_mode[s + 1] - f_mode[s]) * (x - rpm[s]) / (rpm[s + 1] - rpm[s])
+                    if splines is None:
+                        x = _zero_crossing(rpm[s], rpm[s + 1], d0, d1)
+                        fx = f_mode[s] + (f_mode[s + 1] - f_mode[s]) * (x - rpm[s]) / (rpm[s + 1] - rpm[s])
+                    else:
+                        spline, rate = splines[key], line_rate[i]
+                        xs = _brent(lambda v: rate * v - float(spline(v)), speeds[s], speeds[s + 1], d0, d1)
+                        x, fx = float(rad_s_to_rpm(xs)), float(spline(xs))
                     crossings.append(Crossing(speed_rpm=float(x), line_name=name, mode_label=label,
                                               frequency_hz=float(fx)))
+
+    def clearance_at(v: float) -> float:
+        """Interpolated clearance [Hz] at speed ``v`` [rad/s] (mode-node path only)."""
+        c = np.inf
+        for key, spline in splines.items():
+            f = float(spline(v))
+            m = margin_hz if margin_hz is not None else margin_fraction * f
+            c = np.fmin(c, np.min(np.abs(line_rate * v - f)) - m)
+        return float(c)
+
+    def edge(s0: int, s1: int) -> float:
+        if splines is None:
+            return _zero_crossing(rpm[s0], rpm[s1], clearance[s0], clearance[s1])
+        return float(rad_s_to_rpm(_brent(clearance_at, speeds[s0], speeds[s1], clearance[s0], clearance[s1])))
     crossings.sort(key=lambda c: c.speed_rpm)
     safe = clearance >= 0
     ranges: list[tuple[float, float]] = []
-    s = 0
-    while s < len(speeds):
-        if not safe[s]:
-            s += 1
-            continue
-        e = s
-        while e + 1 < len(speeds) and safe[e + 1]:
-            e += 1
-        start = rpm[s] if s == 0 else _zero_crossing(rpm[s - 1], rpm[s], clearance[s - 1], clearance[s])
-        stop = rpm[e] if e == len(speeds) - 1 else _zero_crossing(rpm[e], rpm[e + 1], clearance[e], clearance[e + 1])
+    for s, e in true_runs(safe):
+        start = rpm[s] if s == 0 else edge(s - 1, s)
+        stop = rpm[e] if e == len(speeds) - 1 else edge(e, e + 1)
         ranges.append((float(start), float(stop)))
-        s = e + 1
     # a crossing between two safe grid points (grid coarser than the margin band) still breaks a range
     for c in crossings:
         for k, (a, b) in enumerate(ranges):
@@ -258,5 +333,7 @@ def safe_operating_window(model: SpindleModel, speeds_rad_s: npt.ArrayLike, *,
                 break
     labels = tuple(sorted({lab for lab, _ in branches}))
     desc = f"margin_hz={margin_hz:g}" if margin_hz is not None else f"margin_fraction={margin_fraction:g}"
+    named = {(lab if r == 0 else f"{lab} #{r + 1}"): f for (lab, r), f in node_branches.items()}
     return SafeWindow(safe_ranges_rpm=ranges, crossings=crossings, speed_rad_s=speeds, clearance_hz=clearance,
-                      excitable_labels=labels, margin_description=desc)
+                      excitable_labels=labels, margin_description=desc, node_speed_rad_s=nodes,
+                      branch_frequency_hz=named)

@@ -104,3 +104,28 @@ def test_errors(example2):
         safe_operating_window(example2, sp[::-1], margin_hz=1.0)
     with pytest.raises(ConfigError, match="n_harmonics=0"):
         safe_operating_window(example2, sp, margin_hz=1.0, n_harmonics=0)
+
+
+def test_mode_nodes_match_the_dense_grid():
+    """Modes solved at 6 nodes and splined: the same window and crossings as solving at every grid speed.
+
+    Reference: the dense path (eigen-solution at each of the 61 grid speeds, linear interpolation
+    between them), whose own edge error at a 20-rpm step is below 1e-3 rpm here (the branches are
+    smooth). The node path must agree to that, and decide every grid speed the same way.
+    """
+    cfg = load_config("config/paper_example2.yaml", ["disk.n_elements=8"])
+    model = assemble_spindle(cfg)
+    speeds = rpm_to_rad_s(np.arange(6800.0, 8001.0, 20.0))
+    dense = safe_operating_window(model, speeds, margin_fraction=0.02)
+    nodes = safe_operating_window(model, speeds, margin_fraction=0.02, mode_nodes=6)
+    assert len(nodes.node_speed_rad_s) == 6 and len(dense.node_speed_rad_s) == len(speeds)
+    np.testing.assert_array_equal(nodes.clearance_hz >= 0, dense.clearance_hz >= 0)
+    assert len(nodes.safe_ranges_rpm) == len(dense.safe_ranges_rpm) >= 2
+    assert_allclose(np.ravel(nodes.safe_ranges_rpm), np.ravel(dense.safe_ranges_rpm), atol=1e-2)
+    assert [(c.line_name, c.mode_label) for c in nodes.crossings] == [(c.line_name, c.mode_label)
+                                                                      for c in dense.crossings]
+    assert_allclose([c.speed_rpm for c in nodes.crossings], [c.speed_rpm for c in dense.crossings], atol=1e-2)
+    assert set(nodes.branch_frequency_hz) == {"(0,0) unbalanced", "(0,1) unbalanced backward",
+                                              "(0,1) unbalanced forward"}
+    with pytest.raises(ConfigError, match="mode_nodes=3: must be a whole number >= 4"):
+        safe_operating_window(model, speeds, margin_fraction=0.02, mode_nodes=3)

@@ -1,0 +1,173 @@
+"""The Dask engine of a study: batches of samples mapped on a ``distributed.Client``, streamed to disk.
+
+- **Cluster.** By default a ``LocalCluster`` on this machine: one worker process per core, one
+  thread each, BLAS/OpenMP threads pinned to 1 in every worker (``OMP_NUM_THREADS``,
+  ``OPENBLAS_NUM_THREADS``, ``MKL_NUM_THREADS`` set before the worker starts), and a memory limit
+  per worker (the nanny restarts a worker that exceeds it). ``scheduler="tcp://host:8786"``
+  attaches to a running cluster instead (docs/studies.md: dask-jobqueue on SLURM, Kubernetes).
+- **Tasks** are batches of consecutive samples (:func:`~.evaluate.evaluate_batch`), submitted with
+  ``pure=False``; at most a few per worker are in flight, so neither the client nor the scheduler
+  holds the whole study.
+- **Streaming and resuming.** Each finished batch is written at once, atomically, to
+  ``batches/samples_<first>_<stop>.parquet``. A batch whose file exists and holds exactly the
+  requested parameter values is not recomputed, so a killed study resumes where it stopped. A
+  killed worker's batches are recomputed by the scheduler (its tasks go back to the queue; up to
+  ``distributed.scheduler.allowed-failures`` times), and a task that still fails is retried twice.
+
+The results do not depend on the worker count or on the order the batches finish in: the samples
+are fixed before anything runs (:mod:`.design`) and the final table is sorted by sample.
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..io.atomic import atomic_path
+from .evaluate import Evaluator, evaluate_batch
+
+__all__ = ["Engine", "write_table", "read_table", "batch_path", "SINGLE_THREAD_ENV"]
+
+SINGLE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+def write_table(path: Path, table: dict[str, np.ndarray]) -> Path:
+    """Write a column table to Parquet atomically (``safe@...`` columns as booleans)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    cols = {k: (np.asarray(v) > 0.5 if k.startswith("safe@") else np.asarray(v)) for k, v in table.items()}
+    with atomic_path(path) as tmp:
+        pq.write_table(pa.table(cols), tmp)
+    return path
+
+
+def read_table(path: Path) -> dict[str, np.ndarray]:
+    import pyarrow.parquet as pq
+
+    t = pq.read_table(path)
+    return {name: t.column(name).to_numpy() for name in t.column_names}
+
+
+def batch_path(batch_dir: Path, start: int, stop: int) -> Path:
+    return batch_dir / f"samples_{start:09d}_{stop:09d}.parquet"
+
+
+def _batch_done(path: Path, keys: tuple[str, ...], values: np.ndarray) -> bool:
+    """The batch file exists, is readable and holds exactly these parameter values."""
+    if not path.exists():
+        return False
+    try:
+        t = read_table(path)
+        return all(np.array_equal(t[k], values[:, j]) for j, k in enumerate(keys)) and len(t["sample"]) == len(values)
+    except Exception:                       # a foreign or damaged file: recompute it
+        return False
+
+
+class Engine:
+    """A Dask client for a study (module docstring); use as a context manager.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Local worker processes (default: one per core). Not with ``scheduler``.
+    scheduler : str, optional
+        Address of a running Dask scheduler, e.g. ``tcp://host:8786``.
+    memory_limit : str, optional
+        Memory limit of each local worker, e.g. ``"2GiB"``.
+    """
+
+    def __init__(self, workers: int | None = None, scheduler: str | None = None, memory_limit: str = "2GiB"):
+        if workers is not None and scheduler is not None:
+            raise ConfigError("--workers and --scheduler: give at most one")
+        self.workers, self.scheduler, self.memory_limit = workers, scheduler, memory_limit
+        self.cluster = self.client = None
+
+    def __enter__(self) -> "Engine":
+        import logging
+
+        import dask
+        from distributed import Client, LocalCluster
+
+        logging.getLogger("distributed").setLevel(logging.ERROR)
+        if self.scheduler is not None:
+            try:
+                self.client = Client(self.scheduler, timeout="20s")
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise ConfigError(f"--scheduler={self.scheduler!r}: cannot connect ({type(exc).__name__}: "
+                                  f"{str(exc).splitlines()[0] if str(exc) else 'no answer'})") from None
+            return self
+        n = self.workers or os.cpu_count() or 1
+        with dask.config.set({"distributed.nanny.pre-spawn-environ": SINGLE_THREAD_ENV,
+                              "distributed.worker.daemon": False}):
+            self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                        memory_limit=self.memory_limit, dashboard_address=None,
+                                        env=SINGLE_THREAD_ENV, silence_logs=logging.ERROR)
+        self.client = Client(self.cluster)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.client is not None:
+            self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+    @property
+    def n_workers(self) -> int:
+        return max(1, len(self.client.scheduler_info().get("workers", {})))
+
+    def run(self, ev: Evaluator, values: np.ndarray, batch_dir: Path, batch_size: int, *, first: int = 0,
+            progress: bool = True, on_batch: Callable[[int, int], None] | None = None) -> int:
+        """Evaluate samples ``first, first + 1, ...`` (rows of ``values``) into ``batch_dir``.
+
+        Returns the number of samples computed now (the rest were on disk already). ``on_batch(start,
+        stop)`` is called in the client after each batch file is written.
+        """
+        from distributed import as_completed
+
+        batch_dir.mkdir(parents=True, exist_ok=True)
+        n = len(values)
+        todo = []
+        for a in range(0, n, batch_size):
+            b = min(n, a + batch_size)
+            if not _batch_done(batch_path(batch_dir, first + a, first + b), ev.keys, values[a:b]):
+                todo.append((a, b))
+        bar = None
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=n, initial=n - sum(b - a for a, b in todo), unit="sample", desc="study",
+                       dynamic_ncols=True)
+        ev_future = self.client.scatter(ev, broadcast=True) if todo else None
+        in_flight = max(4, 3 * self.n_workers)
+        queue = iter(todo)
+        futures = as_completed()
+        for a, b in itertools.islice(queue, in_flight):
+            futures.add(self._submit(ev_future, first + a, values[a:b]))
+        computed = 0
+        try:
+            for fut in futures:
+                table = fut.result()
+                start, stop = int(table["sample"][0]), int(table["sample"][-1]) + 1
+                write_table(batch_path(batch_dir, start, stop), table)
+                fut.release()
+                computed += stop - start
+                if bar is not None:
+                    bar.update(stop - start)
+                if on_batch is not None:
+                    on_batch(start, stop)
+                nxt = next(queue, None)
+                if nxt is not None:
+                    futures.add(self._submit(ev_future, first + nxt[0], values[nxt[0]:nxt[1]]))
+        finally:
+            if bar is not None:
+                bar.close()
+        return computed
+
+    def _submit(self, ev_future, start: int, rows: np.ndarray):
+        return self.client.submit(evaluate_batch, ev_future, start, rows, pure=False, retries=2)
