@@ -26,7 +26,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..errors import ConfigError
-from ..io.atomic import atomic_path
+from ..io.atomic import atomic_path, check_output_dir
 from .design import check_configs, design
 from .engine import Engine, read_table, write_table
 from .evaluate import Evaluator, make_evaluator, nominal_values
@@ -72,8 +72,7 @@ def _fingerprint(spec: StudySpec, batch_size: int) -> str:
 
 def _prepare(out: Path, fingerprint: str, spec: StudySpec) -> None:
     state = out / STATE
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out={str(out)!r}: exists and is not a directory")
+    check_output_dir(out, "--out")
     if state.exists():
         try:
             old = json.loads(state.read_text()).get("fingerprint")

@@ -119,3 +119,12 @@ def test_cli_refuses_bad_study_with_one_line_and_writes_nothing(tmp_path, capsys
     assert not out.exists()
     assert cli.main(["study", str(path), "--out", str(out), "--workers", "0"]) == 2
     assert "--workers='0'" in capsys.readouterr().err or not out.exists()
+
+
+def test_unwritable_out_is_refused_before_anything_runs(tmp_path, capsys):
+    path = tmp_path / "ok.yaml"
+    path.write_text(yaml.safe_dump(study(samples=2)))
+    (tmp_path / "file").write_text("not a directory")
+    assert cli.main(["study", str(path), "--out", str(tmp_path / "file" / "out"), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--out=" in err[0] and "not writable" in err[0], err
