@@ -75,6 +75,16 @@ def _allowed(f: dataclasses.Field) -> str:
     return "must be " + " and ".join(parts) if parts else "must be a number"
 
 
+def _finite_real(value: Any) -> bool:
+    """True for a finite int or float (not a bool); False also for an int too large for a float."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
+
+
 def _check_field(section: str, f: dataclasses.Field, value: Any) -> None:
     """Raise ConfigError if ``value`` (SI) violates the field's type or range."""
     m = f.metadata
@@ -92,9 +102,11 @@ def _check_field(section: str, f: dataclasses.Field, value: Any) -> None:
         return
     if value is None and f.default is None:
         return
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
-        shown = value / s if isinstance(value, numbers.Real) and not isinstance(value, bool) else value
-        raise ConfigError(f"{where}={shown!r}: must be a finite number ({_allowed(f)})")
+    if not _finite_real(value):
+        shown = repr(value / s if isinstance(value, float) else value)
+        if isinstance(value, int) and not isinstance(value, bool):   # too large for a float
+            shown = f"{shown[:12]}...({len(shown)} digits)"
+        raise ConfigError(f"{where}={shown}: must be a finite number ({_allowed(f)})")
     if isinstance(f.default, int) and not isinstance(f.default, bool) and not float(value).is_integer():
         raise ConfigError(f"{where}={value!r}: must be a whole number ({_allowed(f)})")
     ok = ((m["gt"] is None or value > m["gt"]) and (m["ge"] is None or value >= m["ge"])
@@ -340,7 +352,7 @@ def _section_from_yaml(name: str, values: Any) -> Any:
             kwargs[f.name] = tuple(value)
             continue
         scale = f.metadata.get("scale", 1.0)
-        if scale != 1.0 and isinstance(value, numbers.Real) and not isinstance(value, bool):
+        if scale != 1.0 and _finite_real(value):
             value = value * scale
         if isinstance(f.default, int) and not isinstance(f.default, bool) and isinstance(value, float) \
                 and value.is_integer():

@@ -1,6 +1,7 @@
 """Config loading: the paper's Table 1 values, unit conversion at the edge, and one-line errors."""
 
 import math
+import re
 from pathlib import Path
 
 import pytest
@@ -70,3 +71,13 @@ def test_yaml_12_floats_are_numbers(tmp_path):
     f = tmp_path / "c.yaml"
     f.write_text("disk:\n  youngs_modulus_pa: 7e10\n")
     assert load_config(f).disk.youngs_modulus_pa == 7e10
+
+
+@pytest.mark.parametrize("override", ["stator.polar_inertia_kg_m2=" + "1" * 400, "sweep.stop_speed_rpm=-" + "9" * 320,
+                                      "disk.n_elements=" + "7" * 330])
+def test_an_integer_too_large_for_a_float_is_refused_in_one_line(override):
+    """Found by bench/fuzz_inputs.py: YAML reads 400 digits as an int that math.isfinite and the unit
+    scaling could not convert (OverflowError, a traceback). Reference: the one-line error rule."""
+    key = override.split("=")[0]
+    with pytest.raises(ConfigError, match=rf"^{re.escape(key)}=-?\d{{8,12}}\.\.\.\(\d+ digits\): must be a finite number"):
+        load_config(CONFIG / "paper_example1.yaml", [override])
