@@ -33,6 +33,7 @@ set(_interfaces
   "${_msg_defs}:msg/Frf.msg"
   "${_msg_defs}:msg/BearingLines.msg"
   "${_msg_defs}:msg/SweepStatus.msg"
+  "${_msg_defs}:msg/StepModes.msg"
   "${_msg_defs}:srv/TriggerImpact.srv"
   "${_msg_defs}:srv/RunSweep.srv"
 )

@@ -59,6 +59,19 @@ sweep:
   max_speed_rpm: 15000.0
   ramp_rate_rpm_per_s: 60000.0   # not in the paper: motor speed ramp
   settle_time_s: 0.02
-  impacts_per_step: 1
-  record_length_s: 0.1           # paper Sec. 6.1: responses from t = 0 to 0.1 s form one FRF
+  impacts_per_step: 3            # hits averaged per step: >= 3 give a coherence that means something
+  record_length_s: 0.5           # 2 Hz lines, |H| within 0.2 % of the model at every resonance (docs/frf_settings.md);
+                                 # the paper's measurement (Sec. 6.1) used 0.1 s and one hit: variant as_measured
   pre_trigger_s: 0.002
+frf:
+  estimator: H1                  # unbiased by the LDV noise (noise on the response only)
+  hv_noise_ratio: 1.0            # Hv only: response- over force-noise spectrum [(m/N)^2]
+  window: rectangular            # or force_exponential (exact damping correction in the modal fit)
+  exponential_end_value: 0.01    # force_exponential: the exponential's value at the record end
+  force_window_s: null           # force_exponential: force window length [s]; null: pre-trigger + contact + 1 ms
+  modal_fit: true                # identify every visible mode per step (/frf/modes, report)
+  visible_mode_threshold: 0.01   # a mode is visible when its peak receptance is >= 1 % of the largest
+variants:                        # choose one with --set variant=NAME (or ROS parameter overrides)
+  as_measured:                   # the paper's measurement, Sec. 6.1: one hit, responses 0 to 0.1 s
+    sweep.impacts_per_step: 1    # (10 Hz lines: |H| 4-15 % off at the resonances, see docs/frf_settings.md)
+    sweep.record_length_s: 0.1

@@ -20,7 +20,9 @@ sweep:
     wait_for_subscribers: 2
 analyzer:
   ros__parameters:
-    estimator: H1
+    # FRF settings (estimator, hv_noise_ratio, window, exponential_end_value, force_window_s, record_length_s,
+    # pre_trigger_s, n_averages, modal_fit) default to the config's frf and sweep sections; set one here to differ
+    modal_fit: true
 recorder:
   ros__parameters:
     bag_path: rig_example2/bag

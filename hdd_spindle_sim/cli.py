@@ -7,7 +7,8 @@ Commands (each takes a config YAML and ``--set SECTION.KEY=VALUE`` overrides)::
     hdd-spindle-rig frf      CONFIG --rpm R [--json] [--png FILE] [--max-frequency-hz F] [--n-freq N]
     hdd-spindle-rig bearing  CONFIG --rpm R [--json] [--png FILE]
     hdd-spindle-rig run      CONFIG --out DIR        (the whole ROS 2 rig: sweep, bag, .rrd, plots, report)
-    hdd-spindle-rig analyze  BAG --out DIR           (offline replay of a bag through the same analysis)
+    hdd-spindle-rig analyze  BAG --out DIR [--window W] [--record-length-s S] [--n-averages N] ...
+                                                     (offline replay of a bag through the same analysis)
     hdd-spindle-rig calibrate CONFIG --measured PATH --fit KEY[=LOW:HIGH][,KEY...] --out DIR [--json]
     hdd-spindle-rig study    STUDY.yaml --out DIR [--workers N | --scheduler ADDRESS] [--json]
                                                      (tolerance Monte Carlo, Sobol, grid, optimisation on Dask)
@@ -208,6 +209,33 @@ def _topics(pairs: list[str] | None, extra: tuple[str, ...] = ()) -> dict[str, s
     return topics
 
 
+# analyze options that set an FRF setting (config.FRF_SETTINGS key, parser)
+_FRF_OPTIONS = {"window": ("window", str), "exponential_end_value": ("exponential_end_value", float),
+                "force_window_s": ("force_window_s", float), "hv_noise_ratio": ("hv_noise_ratio", float),
+                "record_length_s": ("record_length_s", float), "pre_trigger_s": ("pre_trigger_s", float),
+                "n_averages": ("impacts_per_step", int)}
+
+
+def _frf_settings(args: argparse.Namespace) -> dict[str, Any]:
+    """The FRF settings given as ``analyze`` options (checked by the config's sections)."""
+    out: dict[str, Any] = {}
+    for attr, (key, kind) in _FRF_OPTIONS.items():
+        text = getattr(args, attr, None)
+        if text is None:
+            continue
+        option = "--" + attr.replace("_", "-")
+        if kind is str:
+            out[key] = text
+            continue
+        try:
+            out[key] = kind(text)
+        except ValueError:
+            raise ConfigError(f"{option}={text!r}: must be a {'whole ' if kind is int else ''}number") from None
+    if getattr(args, "no_modal_fit", False):
+        out["modal_fit"] = False
+    return out
+
+
 def cmd_analyze(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -215,9 +243,13 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     from .analysis.waterfall import build_waterfall
     from .io.export import write_frf_csv, write_waterfall_uff
 
-    frfs = analyze_bag(args.bag, args.out, topics=_topics(args.topic), estimator=args.estimator)
+    frfs = analyze_bag(args.bag, args.out, topics=_topics(args.topic), estimator=args.estimator,
+                       settings=_frf_settings(args))
     out = Path(args.out)
     print(f"{args.bag}: {len(frfs)} step FRFs; waterfall, Campbell and report in {out}")
+    report = json.loads((out / "report.json").read_text(encoding="utf-8"))
+    if report["exit_status"] != "ok":
+        warnings.warn(f"report status {report['exit_status']!r}: {report['message']}")
     if frfs and args.uff:
         path = write_waterfall_uff(out / "frfs.uff", build_waterfall(frfs))
         print(f"  UFF 58 (FRF and coherence per step): {path}")
@@ -294,7 +326,19 @@ def build_parser() -> argparse.ArgumentParser:
                        description="replay a bag offline through the analysis")
     p.add_argument("bag", metavar="BAG")
     p.add_argument("--out", required=True, metavar="DIR")
-    p.add_argument("--estimator", choices=("H1", "H2", "Hv"), default=None, help="FRF estimator (default: H1)")
+    p.add_argument("--estimator", choices=("H1", "H2", "Hv"), default=None,
+                   help="FRF estimator (default: the live analyzer's, else the bag config's frf.estimator)")
+    p.add_argument("--window", choices=("rectangular", "force_exponential"), default=None,
+                   help="records as cut, or a force window plus the same exponential on force and response")
+    p.add_argument("--exponential-end-value", metavar="V", default=None,
+                   help="the exponential window's value at the record end, 0 < V < 1 (its decay)")
+    p.add_argument("--force-window-s", metavar="S", default=None, help="force window length [s]")
+    p.add_argument("--hv-noise-ratio", metavar="K", default=None,
+                   help="Hv: response- over force-noise spectrum [(m/N)^2]")
+    p.add_argument("--record-length-s", metavar="S", default=None, help="record length per hit [s]")
+    p.add_argument("--pre-trigger-s", metavar="S", default=None, help="samples kept before the trigger [s]")
+    p.add_argument("--n-averages", metavar="N", default=None, help="hits averaged per step (the first N)")
+    p.add_argument("--no-modal-fit", action="store_true", help="skip the per-step modal identification")
     p.add_argument("--topic", action="append", metavar="KIND=/NAME",
                    help="topic names of a bag from another rig, KIND in force, ldv, state, status")
     p.add_argument("--uff", action="store_true", help="also export the FRFs as Universal File Format 58")

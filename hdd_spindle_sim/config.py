@@ -15,6 +15,7 @@ with ball bearings, Computers & Structures 80 (2002) 1409-1418.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import numbers
@@ -304,6 +305,34 @@ class SweepConfig(_Checked):
         return [self.start_speed_rad_s + i * self.step_speed_rad_s for i in range(n + 1)]
 
 
+FRF_ESTIMATORS = ("H1", "H2", "Hv")
+FRF_WINDOWS = ("rectangular", "force_exponential")
+
+
+@dataclass(frozen=True)
+class FrfConfig(_Checked):
+    """How each sweep step's FRF is estimated from its impact records, and the per-step modal fit.
+
+    The record length, the pre-trigger and the number of hits averaged per step are in ``sweep``
+    (``record_length_s``, ``pre_trigger_s``, ``impacts_per_step``): the sweep fires its hits by them
+    and the analysis cuts its records by them. The paper's as-measured setting (Sec. 6.1: one hit,
+    0.1 s) is the config variant ``as_measured`` of the example configs (``--set variant=as_measured``).
+    """
+
+    SECTION = "frf"
+    estimator: str = _param("H1", choices=FRF_ESTIMATORS)   # H1 (noise on the response), H2, Hv (total LS)
+    # Hv only: response- over force-noise spectrum [(m/N)^2] (Hv -> H1 as it grows, -> H2 as it shrinks)
+    hv_noise_ratio: float = _param(1.0, gt=0.0)
+    # rectangular: records as cut; force_exponential: a force window on the force channel and the
+    # same exponential window on force and response (its added damping is removed exactly by the modal fit)
+    window: str = _param("rectangular", choices=FRF_WINDOWS)
+    exponential_end_value: float = _param(0.01, gt=0.0, lt=1.0)   # the exponential window's value at the record end
+    force_window_s: float | None = _param(None, gt=0.0)   # force window length [s]; None: hammer contact + 1 ms
+    modal_fit: bool = _param(True)                          # identify every visible mode's pole per step
+    # a model mode is visible when its peak receptance is at least this fraction of the largest one
+    visible_mode_threshold: float = _param(0.01, gt=0.0, le=1.0)
+
+
 @dataclass(frozen=True)
 class SpindleConfig:
     """A whole spindle rig: the model (disk, stack, hub, bearings) and the test (hammer, LDV, sweep)."""
@@ -318,17 +347,38 @@ class SpindleConfig:
     hammer: HammerConfig = field(default_factory=HammerConfig)
     vibrometer: VibrometerConfig = field(default_factory=VibrometerConfig)
     sweep: SweepConfig = field(default_factory=SweepConfig)
+    frf: FrfConfig = field(default_factory=FrfConfig)
     seed: int = 0
 
     def replace(self, **sections: Any) -> "SpindleConfig":
         """Return a copy with whole sections replaced (``cfg.replace(disk=...)``)."""
         return dataclasses.replace(self, **sections)
 
+    def with_frf_settings(self, **values: Any) -> "SpindleConfig":
+        """Return a copy with FRF settings replaced: the keys of :data:`FRF_SETTINGS` (SI values).
+
+        Used where the analysis is configured apart from the config file (the analyzer's parameters,
+        ``analyze`` options); a bad value raises the section's one-line ConfigError.
+        """
+        by_section: dict[str, dict[str, Any]] = {}
+        for key, value in values.items():
+            if key not in FRF_SETTINGS:
+                raise ConfigError(f"{key}: not an FRF setting; allowed: " + ", ".join(FRF_SETTINGS))
+            by_section.setdefault(FRF_SETTINGS[key], {})[key] = value
+        return dataclasses.replace(self, **{name: dataclasses.replace(getattr(self, name), **kw)
+                                            for name, kw in by_section.items()})
+
+
+#: Every setting of the FRF estimation, by the config section that holds it.
+FRF_SETTINGS = {"record_length_s": "sweep", "pre_trigger_s": "sweep", "impacts_per_step": "sweep",
+                "estimator": "frf", "hv_noise_ratio": "frf", "window": "frf", "exponential_end_value": "frf",
+                "force_window_s": "frf", "modal_fit": "frf", "visible_mode_threshold": "frf"}
+
 
 _SECTION_CLASSES = {
     "disk": DiskConfig, "stack": StackConfig, "hub": HubConfig, "stator": StatorConfig,
     "bearings": BearingConfig, "waviness": WavinessConfig, "hammer": HammerConfig,
-    "vibrometer": VibrometerConfig, "sweep": SweepConfig,
+    "vibrometer": VibrometerConfig, "sweep": SweepConfig, "frf": FrfConfig,
 }
 
 
@@ -365,6 +415,7 @@ def config_from_dict(data: Mapping[str, Any]) -> SpindleConfig:
     """Build a :class:`SpindleConfig` from YAML-shaped data (units in the key names); reject unknown keys."""
     if not isinstance(data, Mapping):
         raise ConfigError(f"config={type(data).__name__}: the top level must be a mapping of sections")
+    data = _apply_variant(copy.deepcopy(dict(data)))
     kwargs: dict[str, Any] = {}
     for key, value in data.items():
         if key == "name":
@@ -378,7 +429,8 @@ def config_from_dict(data: Mapping[str, Any]) -> SpindleConfig:
         elif key in _SECTION_CLASSES:
             kwargs[key] = _section_from_yaml(key, value)
         else:
-            raise ConfigError(f"{key}: unknown section; allowed: " + ", ".join(["name", "seed", *_SECTION_CLASSES]))
+            raise ConfigError(f"{key}: unknown section; allowed: "
+                              + ", ".join(["name", "seed", "variant", "variants", *_SECTION_CLASSES]))
     return SpindleConfig(**kwargs)
 
 
@@ -490,23 +542,46 @@ def _parse_override(text: str) -> tuple[list[str], Any]:
     return path, value
 
 
+def _set_key(data: dict[str, Any], path: list[str], value: Any, where: str) -> None:
+    """Set ``SECTION.FIELD`` (or ``name``, ``seed``, ``variant``) of YAML-shaped data; ``where`` names the source."""
+    if len(path) == 1 and path[0] in ("name", "seed", "variant"):
+        data[path[0]] = value
+        return
+    if len(path) != 2 or path[0] not in _SECTION_CLASSES:
+        raise ConfigError(f"{where}: KEY must be SECTION.FIELD with SECTION one of " + ", ".join(_SECTION_CLASSES))
+    section = data.get(path[0])
+    if section is None:
+        section = data[path[0]] = {}
+    if not isinstance(section, dict):
+        raise ConfigError(f"{path[0]}={section!r}: must be a mapping of keys to values ({where} sets a key in it)")
+    section[path[1]] = value
+
+
 def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any]:
     """Apply ``KEY=VALUE`` overrides (``stack.n_disks=3``) to YAML-shaped data, in place, and return it."""
     for text in overrides:
         path, value = _parse_override(text)
-        if len(path) == 1 and path[0] in ("name", "seed"):
-            data[path[0]] = value
-            continue
-        if len(path) != 2 or path[0] not in _SECTION_CLASSES:
-            raise ConfigError(f"--set {text!r}: KEY must be SECTION.FIELD with SECTION one of "
-                              + ", ".join(_SECTION_CLASSES))
-        section = data.get(path[0])
-        if section is None:
-            section = data[path[0]] = {}
-        if not isinstance(section, dict):
-            raise ConfigError(f"{path[0]}={section!r}: must be a mapping of keys to values (--set {text!r} "
-                              f"sets a key in it)")
-        section[path[1]] = value
+        _set_key(data, path, value, f"--set {text!r}")
+    return data
+
+
+def _apply_variant(data: dict[str, Any]) -> dict[str, Any]:
+    """Remove ``variants`` and ``variant`` from YAML-shaped data and apply the chosen variant, in place.
+
+    ``variants`` maps a variant name to ``{SECTION.FIELD: VALUE}`` entries; ``variant`` (in the file or
+    ``--set variant=NAME``) chooses one, whose entries then override the file's values.
+    """
+    variants = data.pop("variants", None) or {}
+    name = data.pop("variant", None)
+    if not isinstance(variants, Mapping) or not all(isinstance(v, Mapping) for v in variants.values()):
+        raise ConfigError(f"variants={variants!r}: must map variant names to mappings of SECTION.FIELD: VALUE")
+    if name is None or name == "":
+        return data
+    if not isinstance(name, str) or name not in variants:
+        allowed = ", ".join(repr(str(k)) for k in variants) if variants else "none (this config defines no variants)"
+        raise ConfigError(f"variant={name!r}: must be one of {allowed}")
+    for key, value in variants[name].items():
+        _set_key(data, str(key).split("."), value, f"variants.{name}.{key}")
     return data
 
 
@@ -546,4 +621,8 @@ def load_config_data(path: str | Path | None = None, overrides: list[str] | None
         if not isinstance(loaded, dict):
             raise ConfigError(f"config file {str(path)!r}: the top level must be a mapping of sections")
         data = loaded
-    return apply_overrides(data, list(overrides or []))
+    overrides = list(overrides or [])
+    chosen = [text for text in overrides if _parse_override(text)[0] == ["variant"]]
+    apply_overrides(data, chosen)      # the variant first, then every other --set over it
+    _apply_variant(data)
+    return apply_overrides(data, [text for text in overrides if text not in chosen])

@@ -36,10 +36,10 @@ import numpy.typing as npt
 
 from hdd_spindle_sim.analysis.frf_estimate import ESTIMATORS, FrfEstimate, estimate_frf
 from hdd_spindle_sim.analysis.impacts import ImpactRecord, cut_impact_records
-from hdd_spindle_sim.analysis.windows import ImpactWindow
+from hdd_spindle_sim.analysis.windows import ImpactWindow, exponential_tau_for_end_value
 from hdd_spindle_sim.errors import ConfigError
 
-__all__ = ["StepFrf", "SpinupAnalyzer", "default_trigger_level_n", "stamp_ns", "TOPICS"]
+__all__ = ["StepFrf", "SpinupAnalyzer", "default_trigger_level_n", "frf_window", "stamp_ns", "TOPICS"]
 
 TOPICS = {"force": "/hammer/force", "ldv": "/ldv", "state": "/spindle/state", "status": "/sweep/status"}
 END_STATES = ("done", "failed")
@@ -48,6 +48,30 @@ END_STATES = ("done", "failed")
 def default_trigger_level_n(config: Any) -> float:
     """Default force trigger level [N]: 5 % of the configured hammer peak force."""
     return 0.05 * config.hammer.peak_force_n
+
+
+FORCE_WINDOW_MARGIN_S = 1e-3   # the default force window ends this long after the hammer contact
+
+
+def frf_window(config: Any) -> ImpactWindow | None:
+    """The :class:`ImpactWindow` of ``config.frf`` (``None``: rectangular).
+
+    ``force_exponential``: both windows start at the record's first sample, so force and response
+    are zero before ``t0`` up to the pre-trigger noise and ``H_w(i w) = H(i w + 1/tau)`` holds
+    (:mod:`~hdd_spindle_sim.analysis.windows`). The exponential ends at ``frf.exponential_end_value``
+    on the record's last sample; the force window is flat over ``frf.force_window_s`` (default: the
+    pre-trigger, the hammer contact and 1 ms for the force gauge's ringing).
+    """
+    frf, sweep = config.frf, config.sweep
+    if frf.window == "rectangular":
+        return None
+    fs = config.vibrometer.sample_rate_hz
+    n_record = int(round(sweep.record_length_s * fs))
+    tau = exponential_tau_for_end_value(n_record, fs, frf.exponential_end_value)
+    flat = frf.force_window_s
+    if flat is None:
+        flat = sweep.pre_trigger_s + config.hammer.duration_s + FORCE_WINDOW_MARGIN_S
+    return ImpactWindow(exponential_tau_s=tau, force_flat_s=min(flat, sweep.record_length_s), start_s=0.0)
 
 
 def stamp_ns(msg: Any) -> int:
@@ -165,15 +189,19 @@ class SpinupAnalyzer:
     estimator : {"H1", "H2", "Hv"}
     window : ImpactWindow, optional
         Windows for :func:`estimate_frf`; ``None``: rectangular.
+    hv_noise_ratio : float, optional
+        ``k`` of the Hv estimator (:func:`estimate_frf`).
     """
 
     def __init__(self, sample_rate_hz: float, record_length_s: float, pre_trigger_s: float, *,
                  impacts_per_step: int, trigger_level_n: float, estimator: str = "H1",
-                 window: ImpactWindow | None = None) -> None:
+                 window: ImpactWindow | None = None, hv_noise_ratio: float = 1.0) -> None:
         if not (np.isfinite(sample_rate_hz) and sample_rate_hz > 0):
             raise ConfigError(f"sample_rate_hz={sample_rate_hz!r}: must be > 0")
         if estimator not in ESTIMATORS:
             raise ConfigError(f"estimator={estimator!r}: must be one of {', '.join(ESTIMATORS)}")
+        if estimator == "Hv" and not (np.isfinite(hv_noise_ratio) and hv_noise_ratio > 0):
+            raise ConfigError(f"hv_noise_ratio={hv_noise_ratio!r}: must be a finite number > 0")
         if not (np.isfinite(trigger_level_n) and trigger_level_n > 0):
             raise ConfigError(f"trigger_level_n={trigger_level_n!r}: must be > 0")
         if int(impacts_per_step) != impacts_per_step or impacts_per_step < 1:
@@ -189,6 +217,7 @@ class SpinupAnalyzer:
         self.rearm_level_n = 0.5 * self.trigger_level_n
         self.estimator = estimator
         self.window = window
+        self.hv_noise_ratio = float(hv_noise_ratio)
         self._force, self._disp = _Stream(), _Stream()
         self._scan = 0                 # next force sample index to scan
         self._armed = True
@@ -207,14 +236,17 @@ class SpinupAnalyzer:
 
     # -- inputs ----------------------------------------------------------------------------------
     @classmethod
-    def from_config(cls, config: Any, *, estimator: str = "H1", trigger_level_n: float | None = None,
-                    window: ImpactWindow | None = None) -> "SpinupAnalyzer":
-        """Build the analyzer of a :class:`~hdd_spindle_sim.config.SpindleConfig` (its sweep and LDV)."""
-        sweep = config.sweep
+    def from_config(cls, config: Any, *, estimator: str | None = None,
+                    trigger_level_n: float | None = None) -> "SpinupAnalyzer":
+        """Build the analyzer of a :class:`~hdd_spindle_sim.config.SpindleConfig`: its LDV rate, the
+        sweep's record length, pre-trigger and hits per step, and the ``frf`` section's estimator,
+        window and Hv noise ratio (``estimator`` overrides the config's)."""
+        sweep, frf = config.sweep, config.frf
         level = default_trigger_level_n(config) if trigger_level_n is None else trigger_level_n
         return cls(config.vibrometer.sample_rate_hz, sweep.record_length_s, sweep.pre_trigger_s,
-                   impacts_per_step=sweep.impacts_per_step, trigger_level_n=level, estimator=estimator,
-                   window=window)
+                   impacts_per_step=sweep.impacts_per_step, trigger_level_n=level,
+                   estimator=frf.estimator if estimator is None else estimator, window=frf_window(config),
+                   hv_noise_ratio=frf.hv_noise_ratio)
 
     def _index(self, t_ns: int) -> int:
         return int(round(t_ns * self.sample_rate_hz / 1e9))
@@ -363,7 +395,8 @@ class SpinupAnalyzer:
         if not good:
             return None
         est = estimate_frf(np.stack([r.force for r, _ in good]), np.stack([r.response for r, _ in good]),
-                           self.sample_rate_hz, estimator=self.estimator, window=self.window)
+                           self.sample_rate_hz, estimator=self.estimator, window=self.window,
+                           hv_noise_ratio=self.hv_noise_ratio)
         return StepFrf(step_index=step, speed_rad_s=float(np.mean([s for _, s in good])),
                        trigger_time_s=group[0][0].trigger_index / self.sample_rate_hz, estimate=est,
                        n_records=len(group), n_rejected=len(group) - len(good),

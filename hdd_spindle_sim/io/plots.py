@@ -42,18 +42,66 @@ def _save(fig, path: str | Path) -> Path:
     return Path(path)
 
 
-def _bearing_overlay(ax, speeds_rad_s: npt.NDArray[np.float64], bearing_lines_fn: BearingLinesFn | None,
-                     y_is_speed: bool) -> None:
-    if bearing_lines_fn is None or len(speeds_rad_s) < 2:
+def spread_positions(x: npt.ArrayLike, min_gap: float, low: float, high: float) -> np.ndarray:
+    """Move sorted-by-value positions apart to at least ``min_gap``, inside ``[low, high]``, as little as
+    possible (in the order of ``x``): label positions that do not overlap."""
+    x = np.asarray(x, dtype=float)
+    order = np.argsort(x, kind="stable")
+    y = np.clip(x[order], low, high)
+    for i in range(1, len(y)):
+        y[i] = max(y[i], y[i - 1] + min_gap)
+    if len(y) and y[-1] > high:
+        y[-1] = high
+        for i in range(len(y) - 2, -1, -1):
+            y[i] = min(y[i], y[i + 1] - min_gap)
+    out = np.empty_like(y)
+    out[order] = y
+    return out
+
+
+def _line_labels(ax, ends: Sequence[tuple[str, float]], *, along_x: bool, fontsize: float = 7.0) -> None:
+    """Label line ends outside the axes (above for ``along_x``, else right), spread so none overlap,
+    each joined to its line by a thin leader."""
+    if not ends:
         return
+    fig = ax.figure
+    lo, hi = ax.get_xlim() if along_x else ax.get_ylim()
+    size_in = ax.get_position().width * fig.get_figwidth() if along_x else \
+        ax.get_position().height * fig.get_figheight()
+    gap = (hi - lo) * (1.25 * fontsize / 72.0) / max(size_in, 1e-6)
+    inside = [(name, v) for name, v in ends if lo <= v <= hi]
+    pos = spread_positions([v for _, v in inside], gap, lo + gap / 2, hi - gap / 2)
+    for (name, v), p in zip(inside, pos):
+        if along_x:
+            ax.annotate(name, xy=(v, 1.0), xycoords=("data", "axes fraction"), xytext=(p, 1.06),
+                        textcoords=("data", "axes fraction"), rotation=90, ha="center", va="bottom",
+                        fontsize=fontsize, arrowprops=dict(arrowstyle="-", lw=0.5, color="0.3"))
+        else:
+            ax.annotate(name, xy=(1.0, v), xycoords=("axes fraction", "data"), xytext=(1.03, p),
+                        textcoords=("axes fraction", "data"), ha="left", va="center", fontsize=fontsize,
+                        arrowprops=dict(arrowstyle="-", lw=0.5, color="0.3"))
+
+
+def _bearing_overlay(ax, speeds_rad_s: npt.NDArray[np.float64], bearing_lines_fn: BearingLinesFn | None,
+                     y_is_speed: bool, orders: Sequence[int] = (), colour: str = "k") -> list[tuple[str, float]]:
+    """Draw the bearing lines (dashed) and the ``orders`` (1x, 2x ... running speed, dotted); return
+    ``(label, frequency at the top speed)`` of each for :func:`_line_labels`."""
+    if len(speeds_rad_s) < 2:
+        return []
     speeds = np.linspace(float(np.min(speeds_rad_s)), float(np.max(speeds_rad_s)), 50)
-    table = [bearing_lines_fn(s) for s in speeds]
-    for k, (name, _) in enumerate(table[0]):
-        f = np.array([row[k][1] for row in table])
-        rpm = rad_s_to_rpm(speeds)
+    rpm = rad_s_to_rpm(speeds)
+    curves = []
+    if bearing_lines_fn is not None:
+        table = [bearing_lines_fn(s) for s in speeds]
+        curves += [(name.replace("_", " "), np.array([row[k][1] for row in table]), "--")
+                   for k, (name, _) in enumerate(table[0])]
+    curves += [(f"{k}x", k * rpm / 60.0, ":") for k in orders]
+    ends = []
+    for name, f, style in curves:
         xy = (f, rpm) if y_is_speed else (rpm, f)
-        ax.plot(*xy, "--", color="k", lw=1.0, alpha=0.7)
-        ax.annotate(name.replace("_", " "), xy=(xy[0][-1], xy[1][-1]), fontsize=7, alpha=0.8)
+        ax.plot(*xy, style, color=colour, lw=1.0, alpha=0.8)
+        ends.append((name, float(f[-1])))
+    return ends
 
 
 def plot_campbell(path: str | Path, campbell_result, *, bearing_lines_fn: BearingLinesFn | None = None,
@@ -71,11 +119,12 @@ def plot_campbell(path: str | Path, campbell_result, *, bearing_lines_fn: Bearin
         face = "none" if "balanced" in label and "unbalanced" not in label else None
         ax.scatter(speed_rpm[sel], freq[sel], s=9, marker=marker, label=label,
                    color=_FAMILY_COLOURS.get(family, "tab:olive"), facecolors=face)
-    _bearing_overlay(ax, campbell_result.speed_rad_s, bearing_lines_fn, y_is_speed=False)
+    ends = _bearing_overlay(ax, campbell_result.speed_rad_s, bearing_lines_fn, y_is_speed=False)
     ax.set_xlabel("spindle speed [rpm]")
     ax.set_ylabel("frequency [Hz]")
     if max_frequency_hz:
         ax.set_ylim(0, max_frequency_hz)
+    _line_labels(ax, ends, along_x=False)
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=6, ncol=2, loc="upper left", markerscale=1.5)
@@ -85,16 +134,24 @@ def plot_campbell(path: str | Path, campbell_result, *, bearing_lines_fn: Bearin
 def plot_waterfall(path: str | Path, speeds_rad_s: npt.ArrayLike, frequency_hz: npt.ArrayLike,
                    magnitude_db: npt.ArrayLike, *, bearing_lines: BearingLinesFn | None = None,
                    title: str = "Spin-up waterfall", max_frequency_hz: float | None = None,
-                   mode_tracks: dict[str, tuple[np.ndarray, np.ndarray]] | None = None) -> Path:
-    """FRF magnitude [dB re 1 m/N] over frequency (x) and speed (y) as an image, bearing lines dashed.
+                   mode_tracks: dict[str, tuple[np.ndarray, np.ndarray]] | None = None,
+                   coherence: npt.ArrayLike | None = None, orders: Sequence[int] = (1, 2),
+                   unsafe_ranges_rpm: Sequence[tuple[float, float]] = (),
+                   crossings: Sequence[tuple[float, float]] = ()) -> Path:
+    """FRF magnitude [dB re 1 m/N] over frequency (x) and speed [rpm] (y) as an image.
 
+    Bearing lines dashed and running-speed orders (``orders``: 1x, 2x) dotted, labelled above the
+    plot without overlap; ``crossings`` ``(speed_rpm, frequency_hz)`` marked with crosses; the
+    ``unsafe_ranges_rpm`` hatched (and named in the legend). With ``coherence``
+    ``(n_speeds, n_freq)`` a second panel shows it on the same axes.
     ``magnitude_db`` is ``(n_speeds, n_freq)``; ``mode_tracks`` maps a label to ``(speed_rad_s, freq_hz)``.
     """
     plt = _pyplot()
     speeds = np.asarray(speeds_rad_s, dtype=float)
     f = np.asarray(frequency_hz, dtype=float)
     mag = np.asarray(magnitude_db, dtype=float)
-    fig, ax = plt.subplots(figsize=(8, 5.5))
+    panels = 2 if coherence is not None else 1
+    fig, axes = plt.subplots(1, panels, figsize=(8 * panels, 6.5), squeeze=False)
     rpm = rad_s_to_rpm(speeds)
     if len(rpm) > 1:
         half = np.diff(rpm).mean() / 2
@@ -103,19 +160,34 @@ def plot_waterfall(path: str | Path, speeds_rad_s: npt.ArrayLike, frequency_hz: 
         extent = [f[0], f[-1], rpm[0] - 50, rpm[0] + 50]
     finite = mag[np.isfinite(mag)]
     vmax = float(np.max(finite)) if finite.size else 0.0
-    im = ax.imshow(mag, aspect="auto", origin="lower", extent=extent, cmap="viridis", vmin=vmax - 60, vmax=vmax,
-                   interpolation="nearest")
-    fig.colorbar(im, ax=ax, label="|H| [dB re 1 m/N]")
-    _bearing_overlay(ax, speeds, bearing_lines, y_is_speed=True)
-    for label, (s, fr) in (mode_tracks or {}).items():
-        ax.plot(fr, rad_s_to_rpm(s), ".", ms=3, alpha=0.6, label=label)
-    if mode_tracks:
-        ax.legend(fontsize=6, loc="upper right")
-    ax.set_xlim(f[0], max_frequency_hz or f[-1])
-    ax.set_ylim(extent[2], extent[3])
-    ax.set_xlabel("frequency [Hz]")
-    ax.set_ylabel("spindle speed [rpm]")
-    ax.set_title(title)
+    images = [(mag, "viridis", vmax - 60, vmax, "|H| [dB re 1 m/N]", title, "w")]
+    if coherence is not None:
+        images.append((np.asarray(coherence, dtype=float), "magma", 0.0, 1.0, "coherence [-]",
+                       "coherence (low: response not caused by the hammer)", "tab:blue"))
+    for ax, (data, cmap, lo, hi, label, name, colour) in zip(axes[0], images):
+        im = ax.imshow(data, aspect="auto", origin="lower", extent=extent, cmap=cmap, vmin=lo, vmax=hi,
+                       interpolation="nearest")
+        fig.colorbar(im, ax=ax, label=label, pad=0.02)
+        ends = _bearing_overlay(ax, speeds, bearing_lines, y_is_speed=True, orders=orders, colour=colour)
+        for a, b in unsafe_ranges_rpm:
+            ax.axhspan(max(a, extent[2]), min(b, extent[3]), facecolor="none", edgecolor="r", hatch="//",
+                       lw=0.0, alpha=0.5, label="unsafe speeds (bearing line near an excitable mode)")
+        if crossings:
+            ax.plot([c[1] for c in crossings], [c[0] for c in crossings], "x", color="r", ms=7, mew=1.5,
+                    label="crossing: bearing line x excitable mode")
+        for track, (s, fr) in (mode_tracks or {}).items():
+            ax.plot(fr, rad_s_to_rpm(s), ".", ms=3, alpha=0.6, label=track)
+        ax.set_xlim(f[0], max_frequency_hz or f[-1])
+        ax.set_ylim(extent[2], extent[3])
+        ax.set_xlabel("frequency [Hz]")
+        ax.set_ylabel("spindle speed [rpm]")
+        _line_labels(ax, ends, along_x=True)
+        longest = max((len(n) for n, _ in ends), default=0)
+        ax.set_title(name, pad=30 + 4.4 * longest if ends else 6)   # above the rotated line labels (7 pt)
+        handles, labels = ax.get_legend_handles_labels()
+        if handles:
+            unique = dict(zip(labels, handles))
+            ax.legend(unique.values(), unique.keys(), fontsize=6, loc="lower right", framealpha=0.8)
     return _save(fig, path)
 
 
@@ -177,10 +249,47 @@ def plot_speed_series(path: str | Path, series: dict[str, tuple[npt.ArrayLike, n
         all_speeds.append(s)
         ax.plot(rad_s_to_rpm(s), np.asarray(y, dtype=float), fmt, ms=3, lw=0.8, label=name)
     if all_speeds:
-        _bearing_overlay(ax, np.concatenate(all_speeds), bearing_lines_fn, y_is_speed=False)
+        _line_labels(ax, _bearing_overlay(ax, np.concatenate(all_speeds), bearing_lines_fn, y_is_speed=False),
+                     along_x=False)
     ax.set_xlabel("spindle speed [rpm]")
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
+    return _save(fig, path)
+
+
+def plot_step_modes(path: str | Path, step_modes: Sequence, *, title: str = "Identified modes") -> Path:
+    """Identified against model damped frequency and damping ratio, in per cent, over speed [rpm], per mode.
+
+    ``step_modes`` are :class:`~hdd_spindle_sim.analysis.step_modes.StepModes`; points of modes near a
+    bearing-line crossing are hollow.
+    """
+    plt = _pyplot()
+    fig, (ax_f, ax_z) = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    by_label: dict[str, list] = {}
+    for sm in step_modes:
+        rpm = float(rad_s_to_rpm(sm.speed_rad_s))
+        for k, label in enumerate(sm.labels):
+            by_label.setdefault(label, []).append((rpm, 100 * sm.frequency_error[k], 100 * sm.damping_error[k],
+                                                   bool(sm.crossing_lines[k])))
+    cmap = plt.get_cmap("tab20")
+    for i, (label, pts) in enumerate(sorted(by_label.items())):
+        a = np.array(pts, dtype=float)
+        colour = cmap(i % 20)
+        for near, face in ((0.0, colour), (1.0, "none")):
+            sel = a[:, 3] == near
+            if np.any(sel):
+                kw = {"label": label} if near == 0.0 or not np.any(a[:, 3] == 0.0) else {}
+                ax_f.scatter(a[sel, 0], a[sel, 1], s=12, facecolors=face, edgecolors=colour, **kw)
+                ax_z.scatter(a[sel, 0], a[sel, 2], s=12, facecolors=face, edgecolors=colour)
+    for ax, lim, name in ((ax_f, 0.05, "frequency error [%]"), (ax_z, 5.0, "damping ratio error [%]")):
+        ax.axhspan(-lim, lim, color="g", alpha=0.12, lw=0)
+        ax.set_ylabel(name)
+        ax.grid(alpha=0.3)
+    ax_f.set_ylim(-0.25, 0.25)
+    ax_z.set_ylim(-25, 25)
+    ax_z.set_xlabel("spindle speed [rpm]")
+    ax_f.set_title(title + " (hollow: a bearing line near the mode; green: +/-0.05 % and +/-5 %)")
+    ax_f.legend(fontsize=6, ncol=3, loc="upper left")
     return _save(fig, path)

@@ -43,6 +43,7 @@ TOPICS: dict[str, tuple[str, QoSProfile]] = {
     "/hammer/impact_command": ("hdd_spindle_sim/msg/ImpactCommand", LATCHED),
     "/sweep/status": ("hdd_spindle_sim/msg/SweepStatus", STATE),
     "/frf": ("hdd_spindle_sim/msg/Frf", RESULTS),
+    "/frf/modes": ("hdd_spindle_sim/msg/StepModes", RESULTS),
     "/clock": ("rosgraph_msgs/msg/Clock", EVENTS),
 }
 # the simulator waits for these acknowledgements (last LDV sample index + 1 consumed)

@@ -9,6 +9,7 @@ of all FRFs. SIGINT/SIGTERM: both files are closed properly before the process e
 
 from __future__ import annotations
 
+import json
 import os
 import struct
 
@@ -104,6 +105,10 @@ class RecorderNode(RigNode):
         self.chunk_size_bytes = declare(self, "chunk_size_bytes", 1 << 20, "MCAP chunk size [bytes] (a chunk "
                                         "is also closed at each checkpoint)", low=4096, high=1 << 30, read_only=True)
         self.stats_file = declare_stats_file(self)
+        self.frf_file = declare(self, "frf_file", "", "JSON file listing the step_index of every /frf and "
+                                "/frf/modes written to the bag (for a launcher without ROS; '' = none)",
+                                read_only=True)
+        self.frf_steps: dict[str, list[int]] = {}
         if not bag_path:
             raise ConfigError("bag_path='': must name the bag directory to write")
         cfg = self.config
@@ -139,6 +144,8 @@ class RecorderNode(RigNode):
             self.bag.write(topic, raw, log_time_ns=t_ns)
         if topic == "/spindle/state":
             self.acks.joined(round(t_ns * self.config.vibrometer.sample_rate_hz / 1e9))
+        if topic in ("/frf", "/frf/modes") and self.frf_file:
+            self.note_frf(topic, deserialize_message(raw, self.types[topic]).step_index)
         if topic in SAMPLE_TOPICS or (self.rec is not None and topic in ("/spindle/state", "/frf")):
             msg = deserialize_message(raw, self.types[topic])
             if topic in SAMPLE_TOPICS:
@@ -170,6 +177,19 @@ class RecorderNode(RigNode):
             f = np.asarray(msg.frequency_hz)
             rerun_log.log_frf(self.rec, "/frf", msg.speed_rad_s, f, h, np.asarray(msg.coherence), time_s=t_s)
             self.waterfall[msg.step_index] = (msg.speed_rad_s, f, np.abs(h))
+
+    def note_frf(self, topic: str, step_index: int) -> None:
+        """Mirror the step indices of the recorded /frf and /frf/modes into ``frf_file`` (written whole,
+        then renamed)."""
+        self.frf_steps.setdefault(topic, []).append(int(step_index))
+        tmp = f"{self.frf_file}.tmp"
+        try:
+            with open(tmp, "w", encoding="utf-8") as f:
+                f.write(json.dumps({"frf_step_indices": self.frf_steps.get("/frf", []),
+                                    "modes_step_indices": self.frf_steps.get("/frf/modes", [])}))
+            os.replace(tmp, self.frf_file)
+        except OSError as err:
+            self.get_logger().error(f"frf_file={self.frf_file!r}: cannot write: {err.strerror}")
 
     def send_batch(self, topic: str) -> None:
         batch = self.batches[topic]

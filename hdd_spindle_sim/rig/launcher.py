@@ -29,13 +29,13 @@ import numpy as np
 import yaml
 
 from ..analysis.frf_estimate import FrfEstimate
-from .replay import live_frfs
+from .replay import live_frfs, live_step_modes
 from ..analysis.spinup import StepFrf, stamp_ns
 from ..config import load_config
 from ..errors import BagError, OutputError, RigError
 from ..model.spindle import assemble_spindle
 from .domain import lease_domain
-from .report import build_report, write_plots, write_report
+from .report import build_report, run_status, write_plots, write_report
 
 NODES = ("recorder", "analyzer", "sweep", "simulation")   # start order; the simulator last
 STOP_ORDER = ("sweep", "simulation", "analyzer", "recorder")
@@ -77,6 +77,7 @@ def _params(config_path: str, overrides: Sequence[str], out: Path, stall_timeout
                                       "wait_for_subscribers": 2, "wait_for_status_subscribers": 3}},
         "analyzer": {"ros__parameters": {"stats_file": stats["analyzer"]}},
         "recorder": {"ros__parameters": {"stats_file": stats["recorder"], "bag_path": str(out / "bag"),
+                                         "frf_file": str(out / "logs" / "frf.json"),
                                          "rrd_path": str(out / "rig.rrd") if rrd else ""}},
     }
     for node, extra in (node_params or {}).items():
@@ -174,14 +175,59 @@ def _read_json(path: Path) -> dict[str, Any]:
 
 
 def frf_from_message(msg: Any) -> StepFrf:
-    """Rebuild a :class:`StepFrf` from a decoded ``Frf`` message."""
+    """Rebuild a :class:`StepFrf` from a decoded ``Frf`` message (a bag from before ``n_records`` /
+    ``n_rejected`` existed: every record counted as averaged)."""
     h = np.asarray(msg.response_real_m_per_n) + 1j * np.asarray(msg.response_imag_m_per_n)
+    tau = float(getattr(msg, "exponential_tau_s", 0.0))
     est = FrfEstimate(frequency_hz=np.asarray(msg.frequency_hz, dtype=float), H=h[None, None, :],
                       coherence=np.asarray(msg.coherence, dtype=float)[None, None, :],
                       n_averages=int(msg.n_averages), estimator=str(msg.estimator),
-                      frf_quantity=str(msg.response_quantity) or "displacement")
+                      frf_quantity=str(msg.response_quantity) or "displacement",
+                      exponential_tau_s=tau if tau > 0 else None)
+    reasons = str(getattr(msg, "rejection_reasons", ""))
+    n_rejected = int(getattr(msg, "n_rejected", 0))
     return StepFrf(step_index=int(msg.step_index), speed_rad_s=float(msg.speed_rad_s),
-                   trigger_time_s=stamp_ns(msg) / 1e9, estimate=est, n_records=int(msg.n_averages), n_rejected=0)
+                   trigger_time_s=stamp_ns(msg) / 1e9, estimate=est,
+                   n_records=int(getattr(msg, "n_records", 0)) or int(msg.n_averages) + n_rejected,
+                   n_rejected=n_rejected, reasons=tuple(reasons.split("; ")) if reasons else ())
+
+
+def collect_results(bag: Path, config: Any, status: str = "ok", message: str = "", *,
+                    sweep_message: str = "") -> tuple[list[StepFrf], list[Any], str, str]:
+    """The live FRFs and modal fits of a run's bag, and the run's status and message after checking them.
+
+    A run that was "ok" so far stays "ok" only if every planned step has its FRF in the bag: else
+    "incomplete" (with the missing steps and what the sweep said, e.g. that the last FRF came late);
+    a bag that cannot be read or has no ``/frf`` topic makes it "failed".
+    """
+    frfs: list[StepFrf] = []
+    step_modes: list[Any] = []
+    try:
+        frfs = sorted((frf_from_message(m) for m in live_frfs(bag)), key=lambda s: s.step_index)
+        step_modes = sorted(live_step_modes(bag), key=lambda m: m.step_index)
+    except BagError as err:
+        return [], [], "failed", f"{message + '; ' if message else ''}no FRF results: {err}"
+    if status == "ok":
+        status, message = run_status(config, frfs)
+        if status != "ok" and sweep_message:
+            message += f" (sweep: {sweep_message})"
+    return frfs, step_modes, status, message
+
+
+def _wait_for_recorded_frf(frf_file: Path, step_index: int, timeout_s: float,
+                           recorder: subprocess.Popen | None, *, modes: bool = False) -> bool:
+    """Wait until the recorder's ``frf_file`` lists ``step_index`` (it wrote that /frf, and with ``modes``
+    that /frf/modes, to the bag), the recorder exits, or ``timeout_s`` passes; True if it is there. A
+    missing FRF is then reported by :func:`~hdd_spindle_sim.rig.report.run_status`, not waited for longer."""
+    deadline = time.monotonic() + timeout_s
+    keys = ("frf_step_indices", "modes_step_indices") if modes else ("frf_step_indices",)
+    while True:
+        recorded = _read_json(frf_file)
+        if all(step_index in recorded.get(key, []) for key in keys):
+            return True
+        if time.monotonic() > deadline or (recorder is not None and recorder.poll() is not None):
+            return False
+        time.sleep(0.02)
 
 
 BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
@@ -269,6 +315,7 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     bar = None
     t0 = time.monotonic()
     status, message = "ok", ""
+    st: dict[str, Any] = {}
 
     def start(name: str, mode: str = "w") -> None:
         with open(out / "logs" / f"{name}.log", mode, encoding="utf-8") as log:
@@ -327,7 +374,9 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
                 status, message = "failed", f"timeout_s={timeout_s:g}: sweep not done in time"
                 break
             time.sleep(0.1)
-        time.sleep(0.3 if status == "ok" else 0.0)   # let the last /frf reach the recorder
+        if status == "ok":   # the sweep had the last step's /frf; stop once the recorder has written it too
+            _wait_for_recorded_frf(out / "logs" / "frf.json", len(config.sweep.speeds_rad_s()) - 1,
+                                   stall_timeout_s, procs.get("recorder"), modes=config.frf.modal_fit)
     finally:
         codes = _stop(procs, stop_timeout_s) if procs else {}
         lease.release()
@@ -346,19 +395,17 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     stats["startup_wall_s"] = (t_first_status - t0) if t_first_status is not None else wall_s
     stats["sweep_real_time_factor"] = stats["sim_time_s"] / stats["sweep_wall_s"] if stats["sweep_wall_s"] else 0.0
     stats["exit_codes"] = codes
-    frfs: list[StepFrf] = []
-    try:
-        frfs = sorted((frf_from_message(m) for m in live_frfs(out / "bag")), key=lambda s: s.step_index)
-    except BagError as err:
-        status, message = "failed", message or str(err)
+    frfs, step_modes, status, message = collect_results(out / "bag", config, status, message,
+                                                        sweep_message=st.get("message") or "")
     model = assemble_spindle(config)
-    report = build_report(config, model, frfs, stats=stats, exit_status=status, message=message)
+    report = build_report(config, model, frfs, stats=stats, exit_status=status, message=message,
+                          step_modes=step_modes)
     try:
         if frfs:
-            write_plots(out, config, model, frfs)
+            write_plots(out, config, model, frfs, step_modes=step_modes, safe_window=report["safe_window"])
         write_report(out, report)
     except (OSError, OutputError) as err:   # e.g. a full disk: no half-written report is left behind
-        for name in ("report.json", "report.md", "waterfall.png", "campbell.png"):
+        for name in ("report.json", "report.md", "waterfall.png", "campbell.png", "modes.png"):
             (out / name).unlink(missing_ok=True)
         why = err.strerror if isinstance(err, OSError) else str(err)
         raise RigError(f"{message + '; ' if message else ''}out_dir={str(out)!r}: cannot write the report: "

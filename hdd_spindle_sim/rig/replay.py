@@ -40,37 +40,86 @@ def bag_config(bag_path: str | os.PathLike[str]) -> Any:
 
 def live_frfs(bag_path: str | os.PathLike[str], topic: str = "/frf") -> list[Any]:
     """Return the decoded ``Frf`` messages the live analyzer published, one per step in the order
-    published (empty if none were recorded). A step published again, by an analyzer restarted in the
-    run that re-analyzed it from the sample history, keeps its first message."""
+    published (empty if the topic holds none). A step published again, by an analyzer restarted in
+    the run that re-analyzed it from the sample history, keeps its first message.
+
+    Raises
+    ------
+    BagError
+        The bag is missing, corrupt, or has no ``topic`` at all (a rig bag always has it).
+    """
     from hdd_spindle_sim.io.bag import read_bag
 
     first: dict[int, Any] = {}
-    try:
+    for _, _, msg in read_bag(bag_path, [topic]):
+        first.setdefault(msg.step_index, msg)
+    return list(first.values())
+
+
+def live_step_modes(bag_path: str | os.PathLike[str], topic: str = "/frf/modes") -> list[Any]:
+    """The live analyzer's per-step modal identification (``StepModes`` messages as
+    :class:`~hdd_spindle_sim.analysis.step_modes.StepModes`), first per step; empty if the bag has none."""
+    from hdd_spindle_sim.analysis.step_modes import step_modes_from_message
+    from hdd_spindle_sim.io.bag import BagWarning, bag_summary, read_bag
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", BagWarning)
+        if topic not in bag_summary(bag_path).topics:
+            return []
+        first: dict[int, Any] = {}
         for _, _, msg in read_bag(bag_path, [topic]):
             first.setdefault(msg.step_index, msg)
-    except BagError:
+    return [step_modes_from_message(m) for m in first.values()]
+
+
+def frf_settings_of_message(msg: Any) -> dict[str, Any]:
+    """The FRF settings a live ``Frf`` message was estimated with (keys of
+    :data:`hdd_spindle_sim.config.FRF_SETTINGS`); a bag from before these fields gives only the estimator."""
+    out: dict[str, Any] = {"estimator": str(msg.estimator)}
+    if not getattr(msg, "window", ""):
+        return out
+    out.update(window=str(msg.window), exponential_end_value=float(msg.exponential_end_value),
+               force_window_s=float(msg.force_window_s) or None, hv_noise_ratio=float(msg.hv_noise_ratio_m2_per_n2),
+               record_length_s=float(msg.record_length_s), pre_trigger_s=float(msg.pre_trigger_s),
+               impacts_per_step=int(msg.impacts_per_step))
+    return out
+
+
+def step_modes_of(config: Any, model: Any, frfs: list[StepFrf]) -> list[Any]:
+    """The per-step modal identification of ``frfs`` as the live analyzer does it (``frf.modal_fit``)."""
+    from hdd_spindle_sim.analysis.step_modes import identify_step_modes
+
+    if not config.frf.modal_fit:
         return []
-    return list(first.values())
+    return [identify_step_modes(model, s.step_index, s.speed_rad_s, s.estimate,
+                                visible_threshold=config.frf.visible_mode_threshold) for s in frfs]
 
 
 def analyze_bag(bag_path: str | os.PathLike[str], out_dir: str | os.PathLike[str] | None = None, *,
                 topics: dict[str, str] | None = None, estimator: str | None = None,
-                trigger_level_n: float | None = None, plots: bool = True) -> list[StepFrf]:
+                trigger_level_n: float | None = None, plots: bool = True,
+                settings: dict[str, Any] | None = None) -> list[StepFrf]:
     """Estimate one FRF per sweep step from a bag alone and (with ``out_dir``) write the outputs.
+
+    The FRF settings are, in order of precedence: ``settings`` (and ``estimator``), those the live
+    analyzer stamped on the bag's ``/frf`` messages, the bag's config. With the live settings the
+    FRFs equal the live ones bit for bit.
 
     Parameters
     ----------
     bag_path : path
         A rosbag2 MCAP directory written by the recorder (or by :class:`~hdd_spindle_sim.io.bag.BagWriter`).
     out_dir : path, optional
-        Where ``waterfall.png``, ``campbell.png``, ``report.json`` and ``report.md`` go.
+        Where ``waterfall.png``, ``campbell.png``, ``coherence.png``, ``report.json`` and ``report.md`` go.
     topics : dict, optional
         Topic names by kind (``force``, ``ldv``, ``state``, ``status``); default
         :data:`~hdd_spindle_sim.analysis.spinup.TOPICS`.
     estimator : {"H1", "H2", "Hv"}, optional
-        Default: the estimator of the bag's live ``/frf`` messages, else ``"H1"``.
+        Shorthand for ``settings["estimator"]``.
     trigger_level_n : float, optional
         Force trigger level [N]; default that of the config.
+    settings : dict, optional
+        FRF settings by the keys of :data:`hdd_spindle_sim.config.FRF_SETTINGS` (SI values).
 
     Returns
     -------
@@ -83,18 +132,26 @@ def analyze_bag(bag_path: str | os.PathLike[str], out_dir: str | os.PathLike[str
         Missing, corrupt or foreign bag (one line).
     OutputError
         ``out_dir`` cannot be written (checked before the bag is read).
+    ConfigError
+        A bad setting (one line).
     """
     from hdd_spindle_sim.io.atomic import check_output_dir
-    from hdd_spindle_sim.io.bag import read_bag
+    from hdd_spindle_sim.io.bag import BagWarning, bag_summary, read_bag
 
     if out_dir is not None:
         check_output_dir(out_dir, "out_dir")
     topics = dict(TOPICS if topics is None else topics)
     config = bag_config(bag_path)
-    if estimator is None:
-        live = live_frfs(bag_path)
-        estimator = str(live[0].estimator) if live else "H1"
-    analyzer = SpinupAnalyzer.from_config(config, estimator=estimator, trigger_level_n=trigger_level_n)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", BagWarning)
+        has_frf = "/frf" in bag_summary(bag_path).topics
+    live = live_frfs(bag_path) if has_frf else []
+    chosen = frf_settings_of_message(live[0]) if live else {}
+    chosen.update(settings or {})
+    if estimator is not None:
+        chosen["estimator"] = estimator
+    config = config.with_frf_settings(**chosen)
+    analyzer = SpinupAnalyzer.from_config(config, trigger_level_n=trigger_level_n)
     kind_of = {topic: kind for kind, topic in topics.items()}
     frfs: list[StepFrf] = []
     try:
@@ -106,8 +163,6 @@ def analyze_bag(bag_path: str | os.PathLike[str], out_dir: str | os.PathLike[str
     faults = analyzer.stream_faults()
     n_bad = sum(faults[f"{k}_{c}"] for k in ("ldv", "force") for c in ("n_gaps", "n_duplicate_blocks"))
     if n_bad:
-        from hdd_spindle_sim.io.bag import BagWarning
-
         warnings.warn(BagWarning(
             f"bag path={str(bag_path)!r}: /ldv {faults['ldv_n_gaps']} gaps ({faults['ldv_n_missing_samples']} samples "
             f"missing), {faults['ldv_n_duplicate_blocks']} duplicate blocks; /hammer/force {faults['force_n_gaps']} gaps "
@@ -117,13 +172,16 @@ def analyze_bag(bag_path: str | os.PathLike[str], out_dir: str | os.PathLike[str
         raise BagError(f"bag path={str(bag_path)!r}: no impact found on {topics['force']} (no FRF)")
     if out_dir is not None:
         from hdd_spindle_sim.model.spindle import assemble_spindle
-        from hdd_spindle_sim.rig.report import build_report, write_plots, write_report
+        from hdd_spindle_sim.rig.report import build_report, run_status, write_plots, write_report
 
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         model = assemble_spindle(config)
+        step_modes = step_modes_of(config, model, frfs)
         if plots:
-            write_plots(out, config, model, frfs)
-        write_report(out, build_report(config, model, frfs, exit_status="ok", stats={"stream_faults": faults},
-                                       message=f"offline analysis of {bag_path}"))
+            write_plots(out, config, model, frfs, step_modes=step_modes)
+        status, reason = run_status(config, frfs)
+        message = f"offline analysis of {bag_path}" + (f"; {reason}" if reason else "")
+        write_report(out, build_report(config, model, frfs, exit_status=status, stats={"stream_faults": faults},
+                                       message=message, step_modes=step_modes))
     return frfs

@@ -1,9 +1,13 @@
-"""Run report of a spin-up test: FRF peaks against the model's modes, run statistics, PNG plots.
+"""Run report of a spin-up test: status, FRF settings, modal identification against the model, FRF
+peaks, run statistics, PNG plots.
 
 ``report.json`` holds everything; ``report.md`` is the same for people. Peaks are the local maxima of
 ``|H|`` that stand ``min_prominence_db`` above their surroundings, below ``max_frequency_hz``; each
 is matched with the nearest eigenfrequency of :func:`~hdd_spindle_sim.solve.modal.modes` at the
-step's measured speed, and the distance is given in frequency bins.
+step's measured speed, and the distance is given in frequency bins. The modal identification is the
+analyzer's per step (:mod:`~hdd_spindle_sim.analysis.step_modes`): identified against model
+frequency and damping per visible mode, with the modes near a bearing-line crossing set apart and
+their coherence shown. :func:`run_status` says whether every planned step has its FRF.
 """
 
 from __future__ import annotations
@@ -66,36 +70,64 @@ def step_rows(model: SpindleModel, frfs: Sequence[StepFrf]) -> list[dict[str, An
         rows.append({"step_index": frf.step_index, "speed_rad_s": frf.speed_rad_s,
                      "speed_rpm": float(rad_s_to_rpm(frf.speed_rad_s)), "n_averages": est.n_averages,
                      "n_records": frf.n_records, "n_rejected": frf.n_rejected,
+                     "rejection_reasons": list(frf.reasons),
                      "frequency_resolution_hz": df, "peaks": peaks})
     return rows
 
 
-def waterfall_matrix(frfs: Sequence[StepFrf]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(speeds_rad_s, frequency_hz, |H| (n_steps, n_freq))`` of the steps, ordered by step."""
+def waterfall_matrix(frfs: Sequence[StepFrf]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(speeds_rad_s, frequency_hz, |H|, coherence)`` of the steps (``(n_steps, n_freq)``), by step."""
     frfs = sorted(frfs, key=lambda s: s.step_index)
     freq = frfs[0].estimate.frequency_hz
     same = [s for s in frfs if s.estimate.frequency_hz.shape == freq.shape]
     return (np.array([s.speed_rad_s for s in same]), freq,
-            np.array([np.abs(s.estimate.H[0, 0]) for s in same]))
+            np.array([np.abs(s.estimate.H[0, 0]) for s in same]),
+            np.array([s.estimate.coherence[0, 0] for s in same]))
+
+
+def unsafe_ranges_rpm(safe_ranges_rpm: Sequence[Sequence[float]], start_rpm: float, stop_rpm: float) -> list:
+    """The speed ranges [rpm] of ``[start_rpm, stop_rpm]`` outside every safe range."""
+    out, at = [], start_rpm
+    for a, b in sorted(safe_ranges_rpm):
+        if a > at:
+            out.append((at, min(a, stop_rpm)))
+        at = max(at, b)
+    if at < stop_rpm:
+        out.append((at, stop_rpm))
+    return [(a, b) for a, b in out if b > a]
 
 
 def write_plots(out_dir: str | os.PathLike[str], config: SpindleConfig, model: SpindleModel,
-                frfs: Sequence[StepFrf]) -> list[Path]:
-    """Write ``waterfall.png`` (measured FRFs) and ``campbell.png`` (model), bearing lines overlaid."""
-    from ..io.plots import plot_campbell, plot_waterfall
+                frfs: Sequence[StepFrf], *, step_modes: Sequence[Any] | None = None,
+                safe_window: dict[str, Any] | None = None) -> list[Path]:
+    """Write ``waterfall.png`` (measured |H| and coherence, bearing and 1x/2x order lines, crossings,
+    unsafe speeds), ``campbell.png`` (model) and, with ``step_modes``, ``modes.png`` (identified
+    against model frequency and damping over speed)."""
+    from ..io.plots import plot_campbell, plot_step_modes, plot_waterfall
 
     out = Path(out_dir)
+    names = config.waviness.lines
 
     def lines(speed_rad_s: float) -> list[tuple[str, float]]:
-        return [(ln.name, ln.frequency_hz) for ln in defect_frequencies(config.bearings, speed_rad_s).lines()]
+        return [(ln.name, ln.frequency_hz) for ln in
+                defect_frequencies(config.bearings, speed_rad_s).lines(names, config.waviness.n_harmonics)]
 
     written = []
     speeds = np.asarray(config.sweep.speeds_rad_s(), dtype=float)
     if frfs:
-        s, f, mag = waterfall_matrix(frfs)
+        s, f, mag, coh = waterfall_matrix(frfs)
         limit = disk_mode_limit_hz(model, float(s.max())) * 1.3
+        window = safe_window if safe_window is not None else safe_window_section(config, model)
+        rpm = rad_s_to_rpm(s)
+        unsafe = unsafe_ranges_rpm(window["safe_ranges_rpm"], float(rpm.min()), float(rpm.max())) \
+            if len(rpm) > 1 else []
+        crossings = [(c["speed_rpm"], c["frequency_hz"]) for c in window["crossings"]]
         written.append(plot_waterfall(out / "waterfall.png", s, f, magnitude_db(mag), bearing_lines=lines,
-                                      title=f"{config.name}: spin-up waterfall", max_frequency_hz=limit))
+                                      title=f"{config.name}: spin-up waterfall |H|", max_frequency_hz=limit,
+                                      coherence=coh, unsafe_ranges_rpm=unsafe, crossings=crossings))
+        if step_modes:
+            written.append(plot_step_modes(out / "modes.png", step_modes, title=f"{config.name}: identified "
+                                           f"modes against the model"))
         speeds = s
     grid = np.linspace(float(speeds.min()), float(speeds.max()), min(60, max(2, speeds.size)))
     result = campbell(model, grid)
@@ -127,15 +159,82 @@ def safe_window_section(config: SpindleConfig, model: SpindleModel) -> dict[str,
             "excitable_modes": list(window.excitable_labels)}
 
 
+def run_status(config: SpindleConfig, frfs: Sequence[StepFrf]) -> tuple[str, str]:
+    """``("ok", "")`` if every planned sweep step has its FRF, else ``("incomplete", reason)``."""
+    planned = len(config.sweep.speeds_rad_s())
+    have = {int(s.step_index) for s in frfs}
+    missing = sorted(set(range(planned)) - have)
+    if not missing:
+        return "ok", ""
+    shown = ", ".join(map(str, missing[:10])) + (", ..." if len(missing) > 10 else "")
+    return "incomplete", (f"{planned - len(missing)} of {planned} planned steps have an FRF; no FRF for "
+                          f"step_index {shown}")
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if np.isfinite(x) else None
+
+
+def modal_section(step_modes: Sequence[Any]) -> dict[str, Any]:
+    """The modal identification per step and mode, and per mode a summary over the steps away from
+    bearing-line crossings (largest frequency and damping errors) and near them (count, lowest coherence)."""
+    rows, by_label = [], {}
+    for sm in sorted(step_modes, key=lambda m: m.step_index):
+        for k, label in enumerate(sm.labels):
+            row = {"step_index": sm.step_index, "speed_rpm": float(rad_s_to_rpm(sm.speed_rad_s)), "mode_label": label,
+                   "model_frequency_hz": float(sm.model_frequency_hz[k]),
+                   "frequency_hz": _finite(sm.frequency_hz[k]),
+                   "frequency_error": _finite(sm.frequency_error[k]),
+                   "model_damping_ratio": float(sm.model_damping_ratio[k]),
+                   "damping_ratio": _finite(sm.damping_ratio[k]), "damping_error": _finite(sm.damping_error[k]),
+                   "min_coherence": _finite(sm.min_coherence[k]), "crossing_line": sm.crossing_lines[k]}
+            rows.append(row)
+            by_label.setdefault(label, []).append(row)
+    summary = []
+    for label, rs in by_label.items():
+        clear = [r for r in rs if not r["crossing_line"]]
+        fe = [abs(r["frequency_error"]) for r in clear if r["frequency_error"] is not None]
+        de = [abs(r["damping_error"]) for r in clear if r["damping_error"] is not None]
+        near = [r for r in rs if r["crossing_line"]]
+        cohs = [r["min_coherence"] for r in near if r["min_coherence"] is not None]
+        summary.append({"mode_label": label, "n_steps": len(rs), "n_steps_clear": len(clear),
+                        "n_identified_clear": len(fe),
+                        "max_abs_frequency_error": max(fe) if fe else None,
+                        "max_abs_damping_error": max(de) if de else None,
+                        "n_steps_near_crossing": len(near),
+                        "min_coherence_near_crossing": min(cohs) if cohs else None,
+                        "crossing_lines": sorted({r["crossing_line"] for r in near})})
+    summary.sort(key=lambda r: next(x["model_frequency_hz"] for x in by_label[r["mode_label"]]))
+    return {"summary": summary, "steps": rows}
+
+
+def frf_settings_section(config: SpindleConfig, frfs: Sequence[StepFrf]) -> dict[str, Any]:
+    """The FRF settings of the run (what each step's FRF was estimated with) and the lines they give."""
+    sw, frf = config.sweep, config.frf
+    est = frfs[0].estimate if frfs else None
+    return {"record_length_s": sw.record_length_s, "pre_trigger_s": sw.pre_trigger_s,
+            "impacts_per_step": sw.impacts_per_step, "estimator": frf.estimator, "window": frf.window,
+            "exponential_end_value": frf.exponential_end_value if frf.window != "rectangular" else None,
+            "exponential_tau_s": est.exponential_tau_s if est is not None else None,
+            "hv_noise_ratio": frf.hv_noise_ratio if frf.estimator == "Hv" else None,
+            "frequency_resolution_hz": float(1.0 / sw.record_length_s),
+            "as_measured": sw.record_length_s <= 0.1 and sw.impacts_per_step == 1}
+
+
 def build_report(config: SpindleConfig, model: SpindleModel, frfs: Sequence[StepFrf], *,
                  stats: dict[str, Any] | None = None, exit_status: str = "ok",
-                 message: str = "") -> dict[str, Any]:
+                 message: str = "", step_modes: Sequence[Any] | None = None) -> dict[str, Any]:
     """Assemble the report dictionary (what ``report.json`` holds)."""
+    rows = step_rows(model, frfs)
     return {"config_name": config.name, "seed": config.seed,
             "n_steps_planned": len(config.sweep.speeds_rad_s()), "n_steps": len(frfs),
-            "exit_status": exit_status, "message": message, "stats": stats or {},
+            "exit_status": exit_status, "message": message,
+            "n_records": int(sum(r["n_records"] for r in rows)),
+            "n_rejected": int(sum(r["n_rejected"] for r in rows)),
+            "frf_settings": frf_settings_section(config, frfs), "stats": stats or {},
             "safe_window": safe_window_section(config, model),
-            "steps": step_rows(model, frfs)}
+            "modal_identification": modal_section(step_modes or []),
+            "steps": rows}
 
 
 def write_report(out_dir: str | os.PathLike[str], report: dict[str, Any]) -> tuple[Path, Path]:
@@ -148,11 +247,32 @@ def write_report(out_dir: str | os.PathLike[str], report: dict[str, Any]) -> tup
     return json_path, md_path
 
 
+def _pct(x: float | None, digits: int = 3) -> str:
+    return "-" if x is None else f"{100 * x:.{digits}f} %"
+
+
 def _markdown(report: dict[str, Any]) -> str:
     lines = [f"# Spin-up test report: {report['config_name']}", "",
-             f"- seed: {report['seed']}", f"- steps: {report['n_steps']} of {report['n_steps_planned']} planned",
              f"- exit status: **{report['exit_status']}**" + (f" ({report['message']})" if report["message"] else ""),
-             ""]
+             f"- steps: {report['n_steps']} of {report['n_steps_planned']} planned",
+             f"- impact records: {report.get('n_records', 0)}, of which {report.get('n_rejected', 0)} rejected "
+             f"(double hit or clipping; left out of the averages)",
+             f"- seed: {report['seed']}", ""]
+    fs = report.get("frf_settings")
+    if fs:
+        window = fs["window"] + (f" (exponential to {fs['exponential_end_value']:g} at the record end, "
+                                 f"tau = {fs['exponential_tau_s']:.4g} s, its damping removed from the fits)"
+                                 if fs["window"] != "rectangular" and fs["exponential_tau_s"] else "")
+        lines += ["## FRF settings", "",
+                  f"{fs['estimator']} over {fs['impacts_per_step']} hit(s) per step, records of "
+                  f"{fs['record_length_s']:g} s ({fs['frequency_resolution_hz']:g} Hz lines), pre-trigger "
+                  f"{fs['pre_trigger_s']:g} s, window {window}"
+                  + (f", Hv noise ratio {fs['hv_noise_ratio']:g} (m/N)^2" if fs["hv_noise_ratio"] else "") + "."]
+        if fs["as_measured"]:
+            lines += ["", "This is the paper's as-measured setting (one 0.1 s record per step): its |H| is "
+                      "several per cent off at the resonances, close modes merge, and its coherence is 1 by "
+                      "construction (see docs/frf_settings.md)."]
+        lines.append("")
     stats = report.get("stats") or {}
     if stats:
         lines += ["## Run statistics", "", "| quantity | value |", "|---|---|"]
@@ -174,14 +294,41 @@ def _markdown(report: dict[str, Any]) -> str:
             lines += [f"| {c['speed_rpm']:.0f} | {c['line']} | {c['mode_label']} | {c['frequency_hz']:.1f} |"
                       for c in window["crossings"]]
             lines.append("")
+    modal = report.get("modal_identification") or {}
+    if modal.get("summary"):
+        lines += ["## Modal identification against the model", "",
+                  "Per visible mode, over the steps where no bearing line is near it (\"clear\"): the largest "
+                  "error of the identified damped frequency and damping ratio against the model's eigenvalue. "
+                  "Near a bearing-line crossing the waviness response, which the hammer does not cause, "
+                  "disturbs the FRF: those steps are counted apart, with the lowest coherence there.", "",
+                  "| mode | clear steps (identified) | max freq. error | max damping error | steps near a crossing "
+                  "| lines | lowest coherence there |", "|---|---:|---:|---:|---:|---|---:|"]
+        for r in modal["summary"]:
+            coh = "-" if r["min_coherence_near_crossing"] is None else f"{r['min_coherence_near_crossing']:.3f}"
+            lines.append(f"| {r['mode_label']} | {r['n_steps_clear']} ({r['n_identified_clear']}) | "
+                         f"{_pct(r['max_abs_frequency_error'])} | {_pct(r['max_abs_damping_error'], 2)} | "
+                         f"{r['n_steps_near_crossing']} | {', '.join(r['crossing_lines']) or '-'} | {coh} |")
+        lines += ["", "### Per step", "",
+                  "| step | speed [rpm] | mode | model f [Hz] | identified f [Hz] | error | model zeta | "
+                  "identified zeta | error | min coherence | near line |",
+                  "|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---|"]
+        for r in modal["steps"]:
+            f_id = "-" if r["frequency_hz"] is None else f"{r['frequency_hz']:.2f}"
+            z_id = "-" if r["damping_ratio"] is None else f"{r['damping_ratio']:.5f}"
+            coh = "-" if r["min_coherence"] is None else f"{r['min_coherence']:.3f}"
+            lines.append(f"| {r['step_index']} | {r['speed_rpm']:.0f} | {r['mode_label']} | "
+                         f"{r['model_frequency_hz']:.2f} | {f_id} | {_pct(r['frequency_error'])} | "
+                         f"{r['model_damping_ratio']:.5f} | {z_id} | {_pct(r['damping_error'], 2)} | {coh} | "
+                         f"{('**' + r['crossing_line'] + '**') if r['crossing_line'] else ''} |")
+        lines.append("")
     lines += ["## FRF peaks against the model", "",
-              "| step | speed [rpm] | averages | peak [Hz] | model mode [Hz] | label | error [bins] |",
-              "|---:|---:|---:|---:|---:|---|---:|"]
+              "| step | speed [rpm] | averages | rejected | peak [Hz] | model mode [Hz] | label | error [bins] |",
+              "|---:|---:|---:|---:|---:|---:|---|---:|"]
     for row in report["steps"]:
         first = True
         for p in row["peaks"] or [None]:
-            head = (f"| {row['step_index']} | {row['speed_rpm']:.0f} | {row['n_averages']} " if first
-                    else "| | | ")
+            head = (f"| {row['step_index']} | {row['speed_rpm']:.0f} | {row['n_averages']} | "
+                    f"{row.get('n_rejected', 0)} " if first else "| | | | ")
             first = False
             if p is None:
                 lines.append(head + "| - | - | - | - |")

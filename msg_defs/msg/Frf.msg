@@ -30,3 +30,19 @@ string estimator
 string response_quantity
 # Frequency resolution of the estimate [Hz] (scalar last).
 float64 frequency_resolution_hz
+# Impact records cut in this step, and those rejected (double hit, clipping) and left out of the average.
+uint32 n_records
+uint32 n_rejected
+# Why each rejected record was rejected, "; "-separated ("" if none).
+string rejection_reasons
+# The settings the FRF was estimated with (the analyzer's parameters), so a replay can repeat them:
+# window "rectangular" or "force_exponential", the exponential window's time constant [s] (0: none),
+# the Hv noise ratio [(m/N)^2], record length and pre-trigger [s], and the hits averaged per step.
+string window
+float64 exponential_tau_s
+float64 exponential_end_value
+float64 force_window_s
+float64 hv_noise_ratio_m2_per_n2
+float64 record_length_s
+float64 pre_trigger_s
+uint32 impacts_per_step

@@ -1,0 +1,195 @@
+"""Per-step modal identification: every visible model mode's pole, fitted in the step's measured FRF.
+
+At each sweep step the modes the hammer/vibrometer pair sees at the step's speed
+(:func:`~hdd_spindle_sim.analysis.mode_tracking.visible_modes`) tell where to look. Each gets a
+band ``f_k +/- w_k`` with ``w_k = BANDWIDTHS_PER_SIDE * zeta_k f_k`` (its half-power half width times
+``2 * BANDWIDTHS_PER_SIDE``, with the damping the exponential window adds, and at least
+``MIN_LINES_PER_SIDE`` lines); modes whose bands overlap are fitted together, with one pole each, by
+the rational-fraction fit :func:`~hdd_spindle_sim.analysis.modal_fit.fit_poles` weighted by the
+coherence. The exponential window's pole shift is undone exactly (``lambda = lambda_w + 1/tau``). Each
+identified pole is paired with the model mode nearest to it; a mode left without a pole is NaN.
+
+A mode is **near a crossing** when a configured bearing defect line (``waviness.lines`` with
+``waviness.n_harmonics``; only with waviness on) lies in its fit band or within
+``waviness.window_margin_fraction`` of its frequency: the waviness response there is not caused by
+the hammer, so the FRF and the fit are disturbed and the coherence drops. The lowest coherence over
+the mode's fit band is given for every mode.
+
+The model's frequency is the damped frequency ``Im(lambda) / 2 pi``, the identified one likewise
+(:class:`~hdd_spindle_sim.analysis.modal_fit.ModalFit`), so the two compare directly.
+
+Reference: J.P. Yang, S.X. Chen, Computers & Structures 80 (2002) 1409-1418, Sec. 6 (the modes and
+the bearing lines); the fit and the window correction: :mod:`~hdd_spindle_sim.analysis.modal_fit`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from hdd_spindle_sim.analysis.frf_estimate import FrfEstimate
+from hdd_spindle_sim.analysis.modal_fit import fit_poles
+from hdd_spindle_sim.analysis.mode_tracking import visible_modes
+from hdd_spindle_sim.errors import ConfigError
+from hdd_spindle_sim.model.bearings import defect_frequencies
+from hdd_spindle_sim.model.spindle import SpindleModel
+from hdd_spindle_sim.units import TWO_PI
+
+__all__ = ["StepModes", "identify_step_modes", "BANDWIDTHS_PER_SIDE", "MIN_LINES_PER_SIDE"]
+
+BANDWIDTHS_PER_SIDE = 1.0   # fit band half width in half-power bandwidths (2 zeta f) of the mode
+MIN_LINES_PER_SIDE = 3      # ... and at least this many lines each side
+DISK_MODE_MARGIN = 1.15     # modes up to this factor above the highest (0,n) disk mode are identified
+
+
+@dataclass(frozen=True, eq=False)
+class StepModes:
+    """Identified against model modes at one sweep step, one entry per visible mode (ascending).
+
+    Attributes
+    ----------
+    step_index : int
+    speed_rad_s : float [rad/s]
+    labels : tuple of str
+        Model mode labels (:func:`~hdd_spindle_sim.solve.modal.modes`).
+    model_frequency_hz, model_damping_ratio : (n,) ndarray [Hz], [-]
+        The model's eigenvalues at the step's speed.
+    frequency_hz, damping_ratio : (n,) ndarray [Hz], [-]
+        Identified (window-corrected); NaN where no pole was found.
+    min_coherence : (n,) ndarray [-]
+        Lowest coherence over the mode's fit band.
+    crossing_lines : tuple of str
+        Per mode: the bearing line near it (``""``: none), see the module notes.
+    exponential_tau_s : float or None
+        The exponential window undone on the poles [s].
+    """
+
+    step_index: int
+    speed_rad_s: float
+    labels: tuple[str, ...]
+    model_frequency_hz: np.ndarray
+    model_damping_ratio: np.ndarray
+    frequency_hz: np.ndarray
+    damping_ratio: np.ndarray
+    min_coherence: np.ndarray
+    crossing_lines: tuple[str, ...]
+    exponential_tau_s: float | None = None
+
+    def __len__(self) -> int:
+        return len(self.labels)
+
+    @property
+    def near_crossing(self) -> np.ndarray:
+        """``(n,)`` bool: a bearing line is near the mode."""
+        return np.array([bool(name) for name in self.crossing_lines], dtype=bool)
+
+    @property
+    def frequency_error(self) -> np.ndarray:
+        """``f_identified / f_model - 1`` [-]."""
+        return self.frequency_hz / self.model_frequency_hz - 1.0
+
+    @property
+    def damping_error(self) -> np.ndarray:
+        """``zeta_identified / zeta_model - 1`` [-]."""
+        return self.damping_ratio / self.model_damping_ratio - 1.0
+
+
+def _max_frequency_hz(model: SpindleModel, md_labels, md_freq) -> float:
+    disk = [f for f, lab in zip(md_freq, md_labels) if lab.startswith("(0,")]
+    return DISK_MODE_MARGIN * (max(disk) if disk else float(np.max(md_freq)))
+
+
+def identify_step_modes(model: SpindleModel, step_index: int, speed_rad_s: float, estimate: FrfEstimate, *,
+                        visible_threshold: float = 0.01, max_frequency_hz: float | None = None) -> StepModes:
+    """Identify the poles of the visible model modes in one step's FRF (module notes).
+
+    Parameters
+    ----------
+    model : SpindleModel
+        The rig's model (its config gives the bearing lines and the waviness margin).
+    step_index : int
+    speed_rad_s : float
+        The step's measured speed [rad/s].
+    estimate : FrfEstimate
+        The step's FRF (receptance, ``H[0, 0]``, its coherence and ``exponential_tau_s``).
+    visible_threshold : float, optional
+        :func:`~hdd_spindle_sim.analysis.mode_tracking.visible_modes`' ``relative_threshold``.
+    max_frequency_hz : float, optional
+        Highest mode considered [Hz]; default 1.15 times the highest (0,n) disk mode below the
+        FRF's Nyquist frequency.
+
+    Returns
+    -------
+    StepModes
+    """
+    f = np.asarray(estimate.frequency_hz, dtype=float)
+    if f.size < 8:
+        raise ConfigError(f"estimate.frequency_hz: {f.size} lines; need >= 8 for a modal fit")
+    df = float(f[1] - f[0])
+    h = np.asarray(estimate.H)[0, 0]
+    coh = np.asarray(estimate.coherence)[0, 0]
+    tau = estimate.exponential_tau_s
+    if max_frequency_hz is None:
+        from hdd_spindle_sim.solve.modal import modes
+
+        md = modes(model, speed_rad_s, max_frequency_hz=float(f[-1]))
+        max_frequency_hz = min(float(f[-1]), _max_frequency_hz(model, md.labels, md.frequency_hz))
+    vis = visible_modes(model, speed_rad_s, max_frequency_hz=max_frequency_hz, relative_threshold=visible_threshold)
+    fm, zm = vis.frequency_hz, vis.damping_ratio
+    n = len(fm)
+    zeta_seen = zm + (0.0 if tau is None else 1.0 / (tau * TWO_PI * np.maximum(fm, 1e-9)))
+    half = np.maximum(BANDWIDTHS_PER_SIDE * 2.0 * zeta_seen * fm, MIN_LINES_PER_SIDE * df)
+    groups: list[list[int]] = []
+    for k in range(n):
+        if groups and fm[k] - half[k] <= fm[groups[-1][-1]] + half[groups[-1][-1]]:
+            groups[-1].append(k)
+        else:
+            groups.append([k])
+    freq, damp = np.full(n, np.nan), np.full(n, np.nan)
+    for g in groups:
+        lo = max(float(f[1]), float(fm[g[0]] - half[g[0]]))
+        hi = min(float(f[-1]), float(fm[g[-1]] + half[g[-1]]))
+        try:
+            fit = fit_poles(f, h, band_hz=(lo, hi), n_modes=len(g), weights=np.maximum(coh, 1e-6),
+                            exponential_tau_s=tau)
+        except ConfigError:
+            continue   # too few lines in the band (a coarse FRF) or a pole the window correction refuses
+        free = list(g)
+        for fp, zp in sorted(zip(fit.frequency_hz, fit.damping_ratio), key=lambda p: min(abs(p[0] - fm[free]))
+                             if free else 0.0):
+            if not free:
+                break
+            j = min(free, key=lambda i: abs(fp - fm[i]))
+            free.remove(j)
+            freq[j], damp[j] = fp, zp
+    lines = []
+    cfg = model.config
+    if cfg.waviness.enabled:
+        lines = [(ln.name, ln.frequency_hz) for ln in
+                 defect_frequencies(cfg.bearings, speed_rad_s).lines(cfg.waviness.lines, cfg.waviness.n_harmonics)]
+    crossing, min_coh = [], np.full(n, np.nan)
+    for k in range(n):
+        reach = max(half[k], cfg.waviness.window_margin_fraction * fm[k])
+        near = [name for name, fl in lines if abs(fl - fm[k]) <= reach]
+        crossing.append(near[0] if near else "")
+        band = np.abs(f - fm[k]) <= half[k]
+        if np.any(band):
+            min_coh[k] = float(np.min(coh[band]))
+    return StepModes(step_index=int(step_index), speed_rad_s=float(speed_rad_s), labels=tuple(vis.labels),
+                     model_frequency_hz=np.asarray(fm, dtype=float), model_damping_ratio=np.asarray(zm, dtype=float),
+                     frequency_hz=freq, damping_ratio=damp, min_coherence=min_coh, crossing_lines=tuple(crossing),
+                     exponential_tau_s=tau)
+
+
+def step_modes_from_message(msg: Any) -> StepModes:
+    """Rebuild :class:`StepModes` from a decoded ``StepModes`` message."""
+    tau = float(msg.exponential_tau_s)
+    return StepModes(step_index=int(msg.step_index), speed_rad_s=float(msg.speed_rad_s), labels=tuple(msg.labels),
+                     model_frequency_hz=np.asarray(msg.model_frequency_hz, dtype=float),
+                     model_damping_ratio=np.asarray(msg.model_damping_ratio, dtype=float),
+                     frequency_hz=np.asarray(msg.frequency_hz, dtype=float),
+                     damping_ratio=np.asarray(msg.damping_ratio, dtype=float),
+                     min_coherence=np.asarray(msg.min_coherence, dtype=float),
+                     crossing_lines=tuple(msg.crossing_lines), exponential_tau_s=tau if tau > 0 else None)

@@ -1,0 +1,122 @@
+"""Issue 8: a run never reports a success it did not have, and the replay repeats the live FRF settings.
+
+Real bags written with BagWriter (the recorder's writer) from the simulator's blocks; the FRFs of the
+/frf topic are the in-memory SpinupAnalyzer's (the reference for the replay, tests/analysis/test_replay.py).
+collect_results is what run_rig applies to the bag of every run.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+from hdd_spindle_sim.analysis.spinup import TOPICS, SpinupAnalyzer
+from hdd_spindle_sim.config import config_to_dict
+from hdd_spindle_sim.io.bag import QOS_LATCHED, BagWriter
+from hdd_spindle_sim.rig.launcher import collect_results
+from hdd_spindle_sim.rig.replay import analyze_bag
+
+from ._offline_rig import offline_messages, short_config
+
+TYPES = {"/ldv": "LdvBlock", "/hammer/force": "ForceBlock", "/spindle/state": "SpindleState",
+         "/sweep/status": "SweepStatus"}
+
+
+class _Obj:
+    def __init__(self, d):
+        for k, v in d.items():
+            setattr(self, k, _Obj(v) if isinstance(v, dict) else v)
+
+
+def _frf_dict(step, config, window: str = "rectangular") -> dict:
+    est = step.estimate
+    ns = int(round(step.trigger_time_s * 1e9))
+    return {"header": {"stamp": {"sec": ns // 10**9, "nanosec": ns % 10**9}, "frame_id": "rig"},
+            "speed_rad_s": step.speed_rad_s, "step_index": step.step_index,
+            "frequency_hz": est.frequency_hz.tolist(), "n_averages": est.n_averages,
+            "response_real_m_per_n": est.H[0, 0].real.tolist(), "response_imag_m_per_n": est.H[0, 0].imag.tolist(),
+            "coherence": est.coherence[0, 0].tolist(), "estimator": est.estimator,
+            "response_quantity": "displacement", "frequency_resolution_hz": float(est.frequency_hz[1]),
+            "n_records": step.n_records, "n_rejected": step.n_rejected, "rejection_reasons": "; ".join(step.reasons),
+            "window": window, "exponential_tau_s": est.exponential_tau_s or 0.0,
+            "exponential_end_value": config.frf.exponential_end_value, "force_window_s": 0.0,
+            "hv_noise_ratio_m2_per_n2": config.frf.hv_noise_ratio, "record_length_s": config.sweep.record_length_s,
+            "pre_trigger_s": config.sweep.pre_trigger_s, "impacts_per_step": config.sweep.impacts_per_step}
+
+
+def write_bag(path, config, *, frf_steps=None, live_config=None):
+    """A rig bag of ``config``'s sweep; with ``frf_steps`` a /frf topic holding those steps' FRFs as
+    analysed live with ``live_config`` (default ``config``). Returns the live FRFs."""
+    live_config = live_config or config
+    analyzer = SpinupAnalyzer.from_config(live_config)
+    kinds = {t: k for k, t in TOPICS.items()}
+    frfs = []
+    with BagWriter(path, custom_data={"config_name": config.name, "seed": config.seed,
+                                      "config_text": yaml.safe_dump(config_to_dict(config))}) as bag:
+        for topic, type_name in TYPES.items():
+            latched = topic in ("/spindle/state", "/sweep/status")
+            bag.add_topic(topic, f"hdd_spindle_sim/msg/{type_name}", **({"qos": QOS_LATCHED} if latched else {}))
+        if frf_steps is not None:
+            bag.add_topic("/frf", "hdd_spindle_sim/msg/Frf", qos=QOS_LATCHED)
+        for topic, t_s, msg in offline_messages(config):
+            bag.write_message(topic, msg, log_time_ns=int(round(t_s * 1e9)))
+            for step in analyzer.feed(kinds[topic], _Obj(msg)):
+                frfs.append(step)
+                if frf_steps is not None and step.step_index in frf_steps:
+                    bag.write_message("/frf", _frf_dict(step, live_config, live_config.frf.window),
+                                      log_time_ns=int(round(t_s * 1e9)))
+    return frfs
+
+
+@pytest.fixture(scope="module")
+def config():
+    return short_config(records_s=0.05, sweep__impacts_per_step=2, frf__modal_fit="false")
+
+
+def test_bag_without_frf_topic_fails(config, tmp_path):
+    """No /frf topic at all (the recorder always adds it): status "failed", the reason named."""
+    write_bag(tmp_path / "bag", config)
+    frfs, _, status, message = collect_results(tmp_path / "bag", config)
+    assert (frfs, status) == ([], "failed")
+    assert "no FRF results" in message and "/frf" in message
+
+
+def test_missing_step_frf_is_incomplete(config, tmp_path):
+    """/frf without step 1 (of 3 planned): "incomplete", naming the step and what the sweep said."""
+    write_bag(tmp_path / "bag", config, frf_steps={0, 2})
+    frfs, _, status, message = collect_results(tmp_path / "bag", config,
+                                               sweep_message="3 steps; no /frf of step 2 within 10 s")
+    assert [s.step_index for s in frfs] == [0, 2]
+    assert status == "incomplete"
+    assert message.startswith("2 of 3 planned steps have an FRF; no FRF for step_index 1")
+    assert "no /frf of step 2" in message
+
+
+def test_complete_bag_is_ok_and_carries_rejections(config, tmp_path):
+    """Every step's /frf present: "ok"; n_records / n_rejected come from the messages."""
+    live = write_bag(tmp_path / "bag", config, frf_steps={0, 1, 2})
+    frfs, _, status, message = collect_results(tmp_path / "bag", config)
+    assert (status, message) == ("ok", "")
+    assert [(s.n_records, s.n_rejected) for s in frfs] == [(s.n_records, s.n_rejected) for s in live]
+    assert all(s.n_records == 2 for s in frfs)
+
+
+def test_replay_repeats_the_live_settings_bit_for_bit(config, tmp_path):
+    """An analyzer run with its own settings (force_exponential, H2, 1 average; parameters, not the bag's
+    config): the replay takes them from the /frf messages and gives the live FRFs bit for bit; an explicit
+    setting overrides them."""
+    live_config = config.with_frf_settings(window="force_exponential", estimator="H2", impacts_per_step=1)
+    live = write_bag(tmp_path / "bag", config, frf_steps={0, 1, 2}, live_config=live_config)
+    replayed = analyze_bag(tmp_path / "bag", tmp_path / "out")
+    assert [s.step_index for s in replayed] == [0, 1, 2]
+    for a, b in zip(replayed, live):
+        assert np.array_equal(a.estimate.H, b.estimate.H)
+        assert a.estimate.exponential_tau_s == b.estimate.exponential_tau_s > 0
+        assert a.estimate.n_averages == 1 and a.estimate.estimator == "H2"
+    report = json.loads((tmp_path / "out" / "report.json").read_text())
+    assert report["frf_settings"]["window"] == "force_exponential"
+    rect = analyze_bag(tmp_path / "bag", settings={"window": "rectangular", "impacts_per_step": 2})
+    assert rect[0].estimate.exponential_tau_s is None and rect[0].estimate.n_averages == 2
