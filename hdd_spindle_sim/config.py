@@ -9,6 +9,11 @@ converted here, through :mod:`hdd_spindle_sim.units`, and nowhere else.
 Errors are :class:`~hdd_spindle_sim.errors.ConfigError` with one line naming the YAML key, the value
 and what is allowed, e.g. ``bearings.contact_angle_deg=95.0: must be > 0 and < 90``.
 
+A config file may define named **variants** (``variants: {NAME: {SECTION.FIELD: VALUE, ...}}``);
+``variant: NAME`` in the file or ``--set variant=NAME`` applies one over the file's values, and every
+other ``--set`` applies over the variant (the example configs' ``as_measured``: the paper's one 0.1 s
+record per step).
+
 Reference: J.P. Yang, S.X. Chen, Vibration predictions and verifications of disk drive spindle system
 with ball bearings, Computers & Structures 80 (2002) 1409-1418.
 """

@@ -4,7 +4,8 @@ At each sweep step the modes the hammer/vibrometer pair sees at the step's speed
 (:func:`~hdd_spindle_sim.analysis.mode_tracking.visible_modes`) tell where to look. Each gets a
 band ``f_k +/- w_k`` with ``w_k = BANDWIDTHS_PER_SIDE * zeta_k f_k`` (its half-power half width times
 ``2 * BANDWIDTHS_PER_SIDE``, with the damping the exponential window adds, and at least
-``MIN_LINES_PER_SIDE`` lines); modes whose bands overlap are fitted together, with one pole each, by
+``MIN_LINES_PER_SIDE`` lines); modes closer than ``GROUP_REACH`` band half widths (whose skirts
+would bias each other's band) are fitted together over the union of their bands, one pole each, by
 the rational-fraction fit :func:`~hdd_spindle_sim.analysis.modal_fit.fit_poles` weighted by the
 coherence. The exponential window's pole shift is undone exactly (``lambda = lambda_w + 1/tau``). Each
 identified pole is paired with the model mode nearest to it; a mode left without a pole is NaN.
@@ -13,7 +14,7 @@ A mode is **near a crossing** when a configured bearing defect line (``waviness.
 ``waviness.n_harmonics``; only with waviness on) lies in its fit band or within
 ``waviness.window_margin_fraction`` of its frequency: the waviness response there is not caused by
 the hammer, so the FRF and the fit are disturbed and the coherence drops. The lowest coherence over
-the mode's fit band is given for every mode.
+the mode's fit band (near a crossing: up to and over the line) is given for every mode.
 
 The model's frequency is the damped frequency ``Im(lambda) / 2 pi``, the identified one likewise
 (:class:`~hdd_spindle_sim.analysis.modal_fit.ModalFit`), so the two compare directly.
@@ -41,6 +42,7 @@ __all__ = ["StepModes", "identify_step_modes", "BANDWIDTHS_PER_SIDE", "MIN_LINES
 
 BANDWIDTHS_PER_SIDE = 1.0   # fit band half width in half-power bandwidths (2 zeta f) of the mode
 MIN_LINES_PER_SIDE = 3      # ... and at least this many lines each side
+GROUP_REACH = 2.0           # modes closer than GROUP_REACH times their band half widths are fitted together
 DISK_MODE_MARGIN = 1.15     # modes up to this factor above the highest (0,n) disk mode are identified
 
 
@@ -59,7 +61,7 @@ class StepModes:
     frequency_hz, damping_ratio : (n,) ndarray [Hz], [-]
         Identified (window-corrected); NaN where no pole was found.
     min_coherence : (n,) ndarray [-]
-        Lowest coherence over the mode's fit band.
+        Lowest coherence over the mode's fit band (near a crossing: extended over the line).
     crossing_lines : tuple of str
         Per mode: the bearing line near it (``""``: none), see the module notes.
     exponential_tau_s : float or None
@@ -143,7 +145,7 @@ def identify_step_modes(model: SpindleModel, step_index: int, speed_rad_s: float
     half = np.maximum(BANDWIDTHS_PER_SIDE * 2.0 * zeta_seen * fm, MIN_LINES_PER_SIDE * df)
     groups: list[list[int]] = []
     for k in range(n):
-        if groups and fm[k] - half[k] <= fm[groups[-1][-1]] + half[groups[-1][-1]]:
+        if groups and fm[k] - GROUP_REACH * half[k] <= fm[groups[-1][-1]] + GROUP_REACH * half[groups[-1][-1]]:
             groups[-1].append(k)
         else:
             groups.append([k])
@@ -175,6 +177,9 @@ def identify_step_modes(model: SpindleModel, step_index: int, speed_rad_s: float
         near = [name for name, fl in lines if abs(fl - fm[k]) <= reach]
         crossing.append(near[0] if near else "")
         band = np.abs(f - fm[k]) <= half[k]
+        for _, fl in lines:   # near a crossing: over the mode's band and the line
+            if abs(fl - fm[k]) <= reach:
+                band |= (f >= min(fm[k] - half[k], fl - df)) & (f <= max(fm[k] + half[k], fl + df))
         if np.any(band):
             min_coh[k] = float(np.min(coh[band]))
     return StepModes(step_index=int(step_index), speed_rad_s=float(speed_rad_s), labels=tuple(vis.labels),

@@ -119,7 +119,7 @@ class AnalyzerNode(RigNode):
         msg.estimator, msg.response_quantity = est.estimator, est.frf_quantity
         msg.frequency_resolution_hz = float(f[1] - f[0]) if f.size > 1 else 0.0
         msg.n_records, msg.n_rejected = step.n_records, step.n_rejected
-        msg.rejection_reasons = "; ".join(step.reasons)
+        msg.rejection_reasons = "\n".join(step.reasons)
         cfg = self.config
         msg.window, msg.exponential_tau_s = cfg.frf.window, float(est.exponential_tau_s or 0.0)
         msg.exponential_end_value = float(cfg.frf.exponential_end_value)
@@ -136,7 +136,7 @@ class AnalyzerNode(RigNode):
         self.n_frfs += 1
         self.get_logger().info(f"FRF step {step.step_index}: {step.speed_rad_s:.1f} rad/s, "
                                f"{est.n_averages} averages, {step.n_rejected} rejected"
-                               + (f" ({msg.rejection_reasons})" if step.n_rejected else ""))
+                               + (f" ({' / '.join(step.reasons)})" if step.n_rejected else ""))
 
 
 def step_modes_message(sm, t_s: float):

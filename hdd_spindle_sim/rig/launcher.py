@@ -189,7 +189,7 @@ def frf_from_message(msg: Any) -> StepFrf:
     return StepFrf(step_index=int(msg.step_index), speed_rad_s=float(msg.speed_rad_s),
                    trigger_time_s=stamp_ns(msg) / 1e9, estimate=est,
                    n_records=int(getattr(msg, "n_records", 0)) or int(msg.n_averages) + n_rejected,
-                   n_rejected=n_rejected, reasons=tuple(reasons.split("; ")) if reasons else ())
+                   n_rejected=n_rejected, reasons=tuple(reasons.split("\n")) if reasons else ())
 
 
 def collect_results(bag: Path, config: Any, status: str = "ok", message: str = "", *,

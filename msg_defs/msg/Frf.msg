@@ -33,7 +33,7 @@ float64 frequency_resolution_hz
 # Impact records cut in this step, and those rejected (double hit, clipping) and left out of the average.
 uint32 n_records
 uint32 n_rejected
-# Why each rejected record was rejected, "; "-separated ("" if none).
+# Why each rejected record was rejected, one line per record ("" if none).
 string rejection_reasons
 # The settings the FRF was estimated with (the analyzer's parameters), so a replay can repeat them:
 # window "rectangular" or "force_exponential", the exponential window's time constant [s] (0: none),

@@ -20,16 +20,7 @@ from hdd_spindle_sim.rig.launcher import collect_results
 from hdd_spindle_sim.rig.replay import analyze_bag
 
 from ._offline_rig import offline_messages, short_config
-
-TYPES = {"/ldv": "LdvBlock", "/hammer/force": "ForceBlock", "/spindle/state": "SpindleState",
-         "/sweep/status": "SweepStatus"}
-
-
-class _Obj:
-    def __init__(self, d):
-        for k, v in d.items():
-            setattr(self, k, _Obj(v) if isinstance(v, dict) else v)
-
+from .test_replay import TYPES, _Obj
 
 def _frf_dict(step, config, window: str = "rectangular") -> dict:
     est = step.estimate
@@ -40,7 +31,7 @@ def _frf_dict(step, config, window: str = "rectangular") -> dict:
             "response_real_m_per_n": est.H[0, 0].real.tolist(), "response_imag_m_per_n": est.H[0, 0].imag.tolist(),
             "coherence": est.coherence[0, 0].tolist(), "estimator": est.estimator,
             "response_quantity": "displacement", "frequency_resolution_hz": float(est.frequency_hz[1]),
-            "n_records": step.n_records, "n_rejected": step.n_rejected, "rejection_reasons": "; ".join(step.reasons),
+            "n_records": step.n_records, "n_rejected": step.n_rejected, "rejection_reasons": "\n".join(step.reasons),
             "window": window, "exponential_tau_s": est.exponential_tau_s or 0.0,
             "exponential_end_value": config.frf.exponential_end_value, "force_window_s": 0.0,
             "hv_noise_ratio_m2_per_n2": config.frf.hv_noise_ratio, "record_length_s": config.sweep.record_length_s,
@@ -120,3 +111,24 @@ def test_replay_repeats_the_live_settings_bit_for_bit(config, tmp_path):
     assert report["frf_settings"]["window"] == "force_exponential"
     rect = analyze_bag(tmp_path / "bag", settings={"window": "rectangular", "impacts_per_step": 2})
     assert rect[0].estimate.exponential_tau_s is None and rect[0].estimate.n_averages == 2
+
+
+def test_double_hits_rejected_per_step_travel_to_the_report(config, tmp_path):
+    """An analyzer whose records (0.1 s) are longer than the hits' spacing (0.06 s): each step's first
+    record holds the second hit and is rejected as a double hit. The count and reason travel in each
+    /frf to the run's results and report."""
+    cfg3 = config.with_frf_settings(impacts_per_step=3)
+    live_config = cfg3.with_frf_settings(record_length_s=0.1)
+    live = write_bag(tmp_path / "bag", cfg3, frf_steps={0, 1, 2}, live_config=live_config)
+    assert any(s.n_rejected for s in live)
+    frfs, _, status, _ = collect_results(tmp_path / "bag", cfg3)
+    assert [(s.n_records, s.n_rejected, s.reasons) for s in frfs] == [(s.n_records, s.n_rejected, s.reasons)
+                                                                     for s in live]
+    assert all("double hit" in r for s in frfs for r in s.reasons)
+    from hdd_spindle_sim.model.spindle import assemble_spindle
+    from hdd_spindle_sim.rig.report import build_report, write_report
+
+    report = build_report(cfg3, assemble_spindle(cfg3), frfs, exit_status=status)
+    assert report["n_rejected"] == sum(s.n_rejected for s in live) > 0
+    _, md = write_report(tmp_path, report)
+    assert f"of which {report['n_rejected']} rejected" in md.read_text()
