@@ -56,7 +56,7 @@ def _from_bag(path: Path, topics: dict[str, str] | None) -> Measurement:
 
     topics = dict(topics or {})
     frf_topic = topics.pop("frf", "/frf")
-    messages = live_frfs(path, frf_topic)
+    messages = live_frfs(path, frf_topic, missing_ok=True)   # no FRF topic: replay the samples
     if messages:
         steps, source = [frf_from_message(m) for m in messages], f"bag {frf_topic}"
     else:

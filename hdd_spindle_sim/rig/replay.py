@@ -38,7 +38,22 @@ def bag_config(bag_path: str | os.PathLike[str]) -> Any:
         raise BagError(f"bag path={str(bag_path)!r}: bad custom_data config_text: {err}") from None
 
 
-def live_frfs(bag_path: str | os.PathLike[str], topic: str = "/frf") -> list[Any]:
+def _first_per_step(bag_path: str | os.PathLike[str], topic: str, missing_ok: bool) -> list[Any]:
+    """The decoded messages of ``topic``, the first per ``step_index``, in the order published."""
+    from hdd_spindle_sim.io.bag import BagWarning, bag_summary, read_bag
+
+    if missing_ok:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", BagWarning)
+            if topic not in bag_summary(bag_path).topics:
+                return []
+    first: dict[int, Any] = {}
+    for _, _, msg in read_bag(bag_path, [topic]):
+        first.setdefault(msg.step_index, msg)
+    return list(first.values())
+
+
+def live_frfs(bag_path: str | os.PathLike[str], topic: str = "/frf", *, missing_ok: bool = False) -> list[Any]:
     """Return the decoded ``Frf`` messages the live analyzer published, one per step in the order
     published (empty if the topic holds none). A step published again, by an analyzer restarted in
     the run that re-analyzed it from the sample history, keeps its first message.
@@ -46,30 +61,19 @@ def live_frfs(bag_path: str | os.PathLike[str], topic: str = "/frf") -> list[Any
     Raises
     ------
     BagError
-        The bag is missing, corrupt, or has no ``topic`` at all (a rig bag always has it).
+        The bag is missing or corrupt, or has no ``topic`` at all (a rig bag always has it; with
+        ``missing_ok``, e.g. for another rig's bag, that gives an empty list).
     """
-    from hdd_spindle_sim.io.bag import read_bag
-
-    first: dict[int, Any] = {}
-    for _, _, msg in read_bag(bag_path, [topic]):
-        first.setdefault(msg.step_index, msg)
-    return list(first.values())
+    return _first_per_step(bag_path, topic, missing_ok)
 
 
 def live_step_modes(bag_path: str | os.PathLike[str], topic: str = "/frf/modes") -> list[Any]:
     """The live analyzer's per-step modal identification (``StepModes`` messages as
-    :class:`~hdd_spindle_sim.analysis.step_modes.StepModes`), first per step; empty if the bag has none."""
+    :class:`~hdd_spindle_sim.analysis.step_modes.StepModes`), first per step; empty if the bag has none
+    (a run with ``frf.modal_fit`` off, or a bag from before it)."""
     from hdd_spindle_sim.analysis.step_modes import step_modes_from_message
-    from hdd_spindle_sim.io.bag import BagWarning, bag_summary, read_bag
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", BagWarning)
-        if topic not in bag_summary(bag_path).topics:
-            return []
-        first: dict[int, Any] = {}
-        for _, _, msg in read_bag(bag_path, [topic]):
-            first.setdefault(msg.step_index, msg)
-    return [step_modes_from_message(m) for m in first.values()]
+    return [step_modes_from_message(m) for m in _first_per_step(bag_path, topic, True)]
 
 
 def frf_settings_of_message(msg: Any) -> dict[str, Any]:
@@ -136,16 +140,13 @@ def analyze_bag(bag_path: str | os.PathLike[str], out_dir: str | os.PathLike[str
         A bad setting (one line).
     """
     from hdd_spindle_sim.io.atomic import check_output_dir
-    from hdd_spindle_sim.io.bag import BagWarning, bag_summary, read_bag
+    from hdd_spindle_sim.io.bag import BagWarning, read_bag
 
     if out_dir is not None:
         check_output_dir(out_dir, "out_dir")
     topics = dict(TOPICS if topics is None else topics)
     config = bag_config(bag_path)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", BagWarning)
-        has_frf = "/frf" in bag_summary(bag_path).topics
-    live = live_frfs(bag_path) if has_frf else []
+    live = live_frfs(bag_path, missing_ok=True)
     chosen = frf_settings_of_message(live[0]) if live else {}
     chosen.update(settings or {})
     if estimator is not None:

@@ -70,24 +70,35 @@ class _Obj:
             setattr(self, k, _Obj(v) if isinstance(v, dict) else v)
 
 
-def _frf_message(step, top_disk: int) -> dict:
-    """The /frf message the live analyzer publishes for ``step`` (nodes/analyzer.py, publish_frf)."""
+def _frf_message(step, top_disk: int, config=None) -> dict:
+    """The /frf message the live analyzer publishes for ``step`` (nodes/analyzer.py, publish_frf); with
+    ``config`` (the analyzer's) also the rejected records and the FRF settings it carries."""
     est = step.estimate
     f, h = est.frequency_hz, est.H[0, 0]
-    return {"header": _stamp(step.trigger_time_s), "speed_rad_s": step.speed_rad_s, "step_index": step.step_index,
-            "frequency_hz": f.tolist(), "n_averages": est.n_averages, "response_real_m_per_n": h.real.tolist(),
-            "input_disk_index": top_disk, "response_imag_m_per_n": h.imag.tolist(), "output_disk_index": top_disk,
-            "coherence": est.coherence[0, 0].tolist(), "estimator": est.estimator,
-            "response_quantity": est.frf_quantity, "frequency_resolution_hz": float(f[1] - f[0])}
+    msg = {"header": _stamp(step.trigger_time_s), "speed_rad_s": step.speed_rad_s, "step_index": step.step_index,
+           "frequency_hz": f.tolist(), "n_averages": est.n_averages, "response_real_m_per_n": h.real.tolist(),
+           "input_disk_index": top_disk, "response_imag_m_per_n": h.imag.tolist(), "output_disk_index": top_disk,
+           "coherence": est.coherence[0, 0].tolist(), "estimator": est.estimator,
+           "response_quantity": est.frf_quantity, "frequency_resolution_hz": float(f[1] - f[0])}
+    if config is not None:
+        msg.update(n_records=step.n_records, n_rejected=step.n_rejected, rejection_reasons="\n".join(step.reasons),
+                   window=config.frf.window, exponential_tau_s=est.exponential_tau_s or 0.0,
+                   exponential_end_value=config.frf.exponential_end_value,
+                   force_window_s=config.frf.force_window_s or 0.0, hv_noise_ratio_m2_per_n2=config.frf.hv_noise_ratio,
+                   record_length_s=config.sweep.record_length_s, pre_trigger_s=config.sweep.pre_trigger_s,
+                   impacts_per_step=config.sweep.impacts_per_step)
+    return msg
 
 
 def write_offline_bag(path, config, *, recorded_config=None, with_frf: bool = False, latched: bool = False,
-                      **writer_kwargs):
+                      analyzer_config=None, frf_steps=None, **writer_kwargs):
     """Write the offline sweep of ``config`` to a bag with BagWriter; return the in-memory analyzer's FRFs.
 
     ``recorded_config`` is the config stored in the bag's custom_data (default ``config``), so a test
     can keep the simulated spindle's values out of the bag; ``with_frf`` also writes one ``/frf`` per
     step as the live analyzer publishes it; ``latched`` gives state and status the latched QoS.
+    ``analyzer_config``: the live analyzer's config (its FRF settings; default ``config``), whose settings
+    the /frf messages then carry; ``frf_steps``: only these steps get a /frf.
     """
     import yaml
 
@@ -97,9 +108,16 @@ def write_offline_bag(path, config, *, recorded_config=None, with_frf: bool = Fa
 
     recorded = config if recorded_config is None else recorded_config
     kinds = {t: k for k, t in TOPICS.items()}
-    analyzer = SpinupAnalyzer.from_config(config)
+    analyzer = SpinupAnalyzer.from_config(analyzer_config or config)
     frfs = []
     top = config.stack.n_disks - 1
+
+    def frf_message(step):
+        return _frf_message(step, top, analyzer_config)
+
+    def wanted(steps):
+        return [s for s in steps if frf_steps is None or s.step_index in frf_steps] if with_frf else []
+
     with BagWriter(path, custom_data={"config_name": recorded.name, "seed": recorded.seed,
                                       "config_text": yaml.safe_dump(config_to_dict(recorded))}, **writer_kwargs) as bag:
         for topic, type_name in TYPES.items():
@@ -110,10 +128,10 @@ def write_offline_bag(path, config, *, recorded_config=None, with_frf: bool = Fa
         for topic, t_s, msg in offline_messages(config):
             bag.write_message(topic, msg, log_time_ns=int(round(t_s * 1e9)))
             new = analyzer.feed(kinds[topic], _Obj(msg))
-            for step in new if with_frf else ():
-                bag.write_message("/frf", _frf_message(step, top), log_time_ns=int(round(t_s * 1e9)))
+            for step in wanted(new):
+                bag.write_message("/frf", frf_message(step), log_time_ns=int(round(t_s * 1e9)))
             frfs += new
         last = analyzer.finish()
-        for step in last if with_frf else ():
-            bag.write_message("/frf", _frf_message(step, top), log_time_ns=int(round(t_s * 1e9)) + 1)
+        for step in wanted(last):
+            bag.write_message("/frf", frf_message(step), log_time_ns=int(round(t_s * 1e9)) + 1)
     return frfs + last

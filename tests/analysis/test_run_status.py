@@ -11,55 +11,18 @@ import json
 
 import numpy as np
 import pytest
-import yaml
 
-from hdd_spindle_sim.analysis.spinup import TOPICS, SpinupAnalyzer
-from hdd_spindle_sim.config import config_to_dict
-from hdd_spindle_sim.io.bag import QOS_LATCHED, BagWriter
 from hdd_spindle_sim.rig.launcher import collect_results
 from hdd_spindle_sim.rig.replay import analyze_bag
 
-from ._offline_rig import offline_messages, short_config
-from .test_replay import TYPES, _Obj
-
-def _frf_dict(step, config, window: str = "rectangular") -> dict:
-    est = step.estimate
-    ns = int(round(step.trigger_time_s * 1e9))
-    return {"header": {"stamp": {"sec": ns // 10**9, "nanosec": ns % 10**9}, "frame_id": "rig"},
-            "speed_rad_s": step.speed_rad_s, "step_index": step.step_index,
-            "frequency_hz": est.frequency_hz.tolist(), "n_averages": est.n_averages,
-            "response_real_m_per_n": est.H[0, 0].real.tolist(), "response_imag_m_per_n": est.H[0, 0].imag.tolist(),
-            "coherence": est.coherence[0, 0].tolist(), "estimator": est.estimator,
-            "response_quantity": "displacement", "frequency_resolution_hz": float(est.frequency_hz[1]),
-            "n_records": step.n_records, "n_rejected": step.n_rejected, "rejection_reasons": "\n".join(step.reasons),
-            "window": window, "exponential_tau_s": est.exponential_tau_s or 0.0,
-            "exponential_end_value": config.frf.exponential_end_value, "force_window_s": 0.0,
-            "hv_noise_ratio_m2_per_n2": config.frf.hv_noise_ratio, "record_length_s": config.sweep.record_length_s,
-            "pre_trigger_s": config.sweep.pre_trigger_s, "impacts_per_step": config.sweep.impacts_per_step}
+from ._offline_rig import short_config, write_offline_bag
 
 
 def write_bag(path, config, *, frf_steps=None, live_config=None):
     """A rig bag of ``config``'s sweep; with ``frf_steps`` a /frf topic holding those steps' FRFs as
     analysed live with ``live_config`` (default ``config``). Returns the live FRFs."""
-    live_config = live_config or config
-    analyzer = SpinupAnalyzer.from_config(live_config)
-    kinds = {t: k for k, t in TOPICS.items()}
-    frfs = []
-    with BagWriter(path, custom_data={"config_name": config.name, "seed": config.seed,
-                                      "config_text": yaml.safe_dump(config_to_dict(config))}) as bag:
-        for topic, type_name in TYPES.items():
-            latched = topic in ("/spindle/state", "/sweep/status")
-            bag.add_topic(topic, f"hdd_spindle_sim/msg/{type_name}", **({"qos": QOS_LATCHED} if latched else {}))
-        if frf_steps is not None:
-            bag.add_topic("/frf", "hdd_spindle_sim/msg/Frf", qos=QOS_LATCHED)
-        for topic, t_s, msg in offline_messages(config):
-            bag.write_message(topic, msg, log_time_ns=int(round(t_s * 1e9)))
-            for step in analyzer.feed(kinds[topic], _Obj(msg)):
-                frfs.append(step)
-                if frf_steps is not None and step.step_index in frf_steps:
-                    bag.write_message("/frf", _frf_dict(step, live_config, live_config.frf.window),
-                                      log_time_ns=int(round(t_s * 1e9)))
-    return frfs
+    return write_offline_bag(path, config, with_frf=frf_steps is not None, frf_steps=frf_steps, latched=True,
+                             analyzer_config=live_config or config)
 
 
 @pytest.fixture(scope="module")
