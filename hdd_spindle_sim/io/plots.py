@@ -105,8 +105,12 @@ def _bearing_overlay(ax, speeds_rad_s: npt.NDArray[np.float64], bearing_lines_fn
 
 
 def plot_campbell(path: str | Path, campbell_result, *, bearing_lines_fn: BearingLinesFn | None = None,
-                  title: str = "Campbell diagram", max_frequency_hz: float | None = None) -> Path:
-    """Modal frequencies [Hz] against speed [rpm], coloured by family, with bearing defect lines dashed."""
+                  title: str = "Campbell diagram", max_frequency_hz: float | None = None,
+                  orders: Sequence[int] = (), unsafe_ranges_rpm: Sequence[tuple[float, float]] = (),
+                  crossings: Sequence[tuple[float, float]] = ()) -> Path:
+    """Modal frequencies [Hz] against speed [rpm], coloured by family, with bearing defect lines dashed,
+    ``orders`` (1x, 2x running speed) dotted, all labelled at the right without overlap; ``crossings``
+    ``(speed_rpm, frequency_hz)`` marked and ``unsafe_ranges_rpm`` hatched."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(8, 5.5))
     speed_rpm = rad_s_to_rpm(campbell_result.speed_rad_s)
@@ -119,7 +123,13 @@ def plot_campbell(path: str | Path, campbell_result, *, bearing_lines_fn: Bearin
         face = "none" if "balanced" in label and "unbalanced" not in label else None
         ax.scatter(speed_rpm[sel], freq[sel], s=9, marker=marker, label=label,
                    color=_FAMILY_COLOURS.get(family, "tab:olive"), facecolors=face)
-    ends = _bearing_overlay(ax, campbell_result.speed_rad_s, bearing_lines_fn, y_is_speed=False)
+    ends = _bearing_overlay(ax, campbell_result.speed_rad_s, bearing_lines_fn, y_is_speed=False, orders=orders)
+    for a, b in unsafe_ranges_rpm:
+        ax.axvspan(a, b, facecolor="none", edgecolor="r", hatch="//", lw=0.0, alpha=0.4,
+                   label="unsafe speeds" if a == unsafe_ranges_rpm[0][0] else None)
+    if crossings:
+        ax.plot([c[0] for c in crossings], [c[1] for c in crossings], "x", color="r", ms=7, mew=1.5,
+                label="crossing: bearing line x excitable mode")
     ax.set_xlabel("spindle speed [rpm]")
     ax.set_ylabel("frequency [Hz]")
     if max_frequency_hz:

@@ -114,14 +114,14 @@ def write_plots(out_dir: str | os.PathLike[str], config: SpindleConfig, model: S
 
     written = []
     speeds = np.asarray(config.sweep.speeds_rad_s(), dtype=float)
+    window = safe_window if safe_window is not None else safe_window_section(config, model)
+    crossings = [(c["speed_rpm"], c["frequency_hz"]) for c in window["crossings"]]
     if frfs:
         s, f, mag, coh = waterfall_matrix(frfs)
         limit = disk_mode_limit_hz(model, float(s.max())) * 1.3
-        window = safe_window if safe_window is not None else safe_window_section(config, model)
         rpm = rad_s_to_rpm(s)
         unsafe = unsafe_ranges_rpm(window["safe_ranges_rpm"], float(rpm.min()), float(rpm.max())) \
             if len(rpm) > 1 else []
-        crossings = [(c["speed_rpm"], c["frequency_hz"]) for c in window["crossings"]]
         written.append(plot_waterfall(out / "waterfall.png", s, f, magnitude_db(mag), bearing_lines=lines,
                                       title=f"{config.name}: spin-up waterfall |H|", max_frequency_hz=limit,
                                       coherence=coh, unsafe_ranges_rpm=unsafe, crossings=crossings))
@@ -131,9 +131,13 @@ def write_plots(out_dir: str | os.PathLike[str], config: SpindleConfig, model: S
         speeds = s
     grid = np.linspace(float(speeds.min()), float(speeds.max()), min(60, max(2, speeds.size)))
     result = campbell(model, grid)
+    grid_rpm = rad_s_to_rpm(grid)
+    unsafe = unsafe_ranges_rpm(window["safe_ranges_rpm"], float(grid_rpm.min()), float(grid_rpm.max())) \
+        if grid_rpm.max() > grid_rpm.min() else []
     written.append(plot_campbell(out / "campbell.png", result, bearing_lines_fn=lines,
                                  title=f"{config.name}: Campbell diagram",
-                                 max_frequency_hz=disk_mode_limit_hz(model, float(grid.max())) * 1.3))
+                                 max_frequency_hz=disk_mode_limit_hz(model, float(grid.max())) * 1.3,
+                                 orders=(1, 2), unsafe_ranges_rpm=unsafe, crossings=crossings))
     return written
 
 
