@@ -11,8 +11,8 @@ coherence. The exponential window's pole shift is undone exactly (``lambda = lam
 identified pole is paired with the model mode nearest to it; a mode left without a pole is NaN.
 
 A mode is **near a crossing** when a configured bearing defect line (``waviness.lines`` with
-``waviness.n_harmonics``; only with waviness on) lies in its fit band or within
-``waviness.window_margin_fraction`` of its frequency: the waviness response there is not caused by
+``waviness.n_harmonics``; only with waviness on) lies in the band it was fitted in or within
+``waviness.window_margin_fraction`` of its frequency, or of a mode fitted together with it: the waviness response there is not caused by
 the hammer, so the FRF and the fit are disturbed and the coherence drops. The lowest coherence over
 the mode's fit band (near a crossing: up to and over the line) is given for every mode.
 
@@ -98,9 +98,10 @@ class StepModes:
         return self.damping_ratio / self.model_damping_ratio - 1.0
 
 
-def _max_frequency_hz(model: SpindleModel, md_labels, md_freq) -> float:
-    disk = [f for f, lab in zip(md_freq, md_labels) if lab.startswith("(0,")]
-    return DISK_MODE_MARGIN * (max(disk) if disk else float(np.max(md_freq)))
+def _max_frequency_hz(labels, frequency_hz) -> float:
+    """``DISK_MODE_MARGIN`` times the highest (0,n) disk mode among ``labels`` (else the highest mode) [Hz]."""
+    disk = [f for f, lab in zip(frequency_hz, labels) if lab.startswith("(0,")]
+    return DISK_MODE_MARGIN * (max(disk) if disk else float(np.max(frequency_hz)))
 
 
 def identify_step_modes(model: SpindleModel, step_index: int, speed_rad_s: float, estimate: FrfEstimate, *,
@@ -119,8 +120,8 @@ def identify_step_modes(model: SpindleModel, step_index: int, speed_rad_s: float
     visible_threshold : float, optional
         :func:`~hdd_spindle_sim.analysis.mode_tracking.visible_modes`' ``relative_threshold``.
     max_frequency_hz : float, optional
-        Highest mode considered [Hz]; default 1.15 times the highest (0,n) disk mode below the
-        FRF's Nyquist frequency.
+        Highest mode considered [Hz]; default 1.15 times the highest visible (0,n) disk mode below
+        the FRF's Nyquist frequency.
 
     Returns
     -------
@@ -133,13 +134,13 @@ def identify_step_modes(model: SpindleModel, step_index: int, speed_rad_s: float
     h = np.asarray(estimate.H)[0, 0]
     coh = np.asarray(estimate.coherence)[0, 0]
     tau = estimate.exponential_tau_s
-    if max_frequency_hz is None:
-        from hdd_spindle_sim.solve.modal import modes
-
-        md = modes(model, speed_rad_s, max_frequency_hz=float(f[-1]))
-        max_frequency_hz = min(float(f[-1]), _max_frequency_hz(model, md.labels, md.frequency_hz))
-    vis = visible_modes(model, speed_rad_s, max_frequency_hz=max_frequency_hz, relative_threshold=visible_threshold)
-    fm, zm = vis.frequency_hz, vis.damping_ratio
+    vis = visible_modes(model, speed_rad_s, max_frequency_hz=float(f[-1]) if max_frequency_hz is None
+                        else min(float(f[-1]), max_frequency_hz), relative_threshold=visible_threshold)
+    keep = np.ones(len(vis.frequency_hz), dtype=bool)
+    if max_frequency_hz is None and len(keep):
+        keep = vis.frequency_hz <= _max_frequency_hz(vis.labels, vis.frequency_hz)
+    fm, zm = vis.frequency_hz[keep], vis.damping_ratio[keep]
+    labels = tuple(lab for lab, k in zip(vis.labels, keep) if k)
     n = len(fm)
     zeta_seen = zm + (0.0 if tau is None else 1.0 / (tau * TWO_PI * np.maximum(fm, 1e-9)))
     half = np.maximum(BANDWIDTHS_PER_SIDE * 2.0 * zeta_seen * fm, MIN_LINES_PER_SIDE * df)
@@ -150,9 +151,11 @@ def identify_step_modes(model: SpindleModel, step_index: int, speed_rad_s: float
         else:
             groups.append([k])
     freq, damp = np.full(n, np.nan), np.full(n, np.nan)
+    band_of = np.zeros((n, 2))
     for g in groups:
         lo = max(float(f[1]), float(fm[g[0]] - half[g[0]]))
         hi = min(float(f[-1]), float(fm[g[-1]] + half[g[-1]]))
+        band_of[g] = (lo, hi)
         try:
             fit = fit_poles(f, h, band_hz=(lo, hi), n_modes=len(g), weights=np.maximum(coh, 1e-6),
                             exponential_tau_s=tau)
@@ -172,17 +175,21 @@ def identify_step_modes(model: SpindleModel, step_index: int, speed_rad_s: float
         lines = [(ln.name, ln.frequency_hz) for ln in
                  defect_frequencies(cfg.bearings, speed_rad_s).lines(cfg.waviness.lines, cfg.waviness.n_harmonics)]
     crossing, min_coh = [], np.full(n, np.nan)
+    near_of = [[(name, fl) for name, fl in lines if abs(fl - fm[k]) <= cfg.waviness.window_margin_fraction * fm[k]
+                or band_of[k, 0] <= fl <= band_of[k, 1]] for k in range(n)]
+    for g in groups:   # a joint fit shares the disturbance: every mode of the group is near the line
+        shared = [x for k in g for x in near_of[k]]
+        for k in g:
+            near_of[k] = near_of[k] or shared
     for k in range(n):
-        reach = max(half[k], cfg.waviness.window_margin_fraction * fm[k])
-        near = [name for name, fl in lines if abs(fl - fm[k]) <= reach]
-        crossing.append(near[0] if near else "")
+        near = near_of[k]
+        crossing.append(near[0][0] if near else "")
         band = np.abs(f - fm[k]) <= half[k]
-        for _, fl in lines:   # near a crossing: over the mode's band and the line
-            if abs(fl - fm[k]) <= reach:
-                band |= (f >= min(fm[k] - half[k], fl - df)) & (f <= max(fm[k] + half[k], fl + df))
+        for _, fl in near:   # near a crossing: over the mode's band and the line
+            band |= (f >= min(fm[k] - half[k], fl - df)) & (f <= max(fm[k] + half[k], fl + df))
         if np.any(band):
             min_coh[k] = float(np.min(coh[band]))
-    return StepModes(step_index=int(step_index), speed_rad_s=float(speed_rad_s), labels=tuple(vis.labels),
+    return StepModes(step_index=int(step_index), speed_rad_s=float(speed_rad_s), labels=labels,
                      model_frequency_hz=np.asarray(fm, dtype=float), model_damping_ratio=np.asarray(zm, dtype=float),
                      frequency_hz=freq, damping_ratio=damp, min_coherence=min_coh, crossing_lines=tuple(crossing),
                      exponential_tau_s=tau)
