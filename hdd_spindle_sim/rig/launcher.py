@@ -239,6 +239,7 @@ def _stats(out: Path, wall_s: float) -> dict[str, Any]:
     busy = {"simulation": stats["simulation"].get("busy_s", {}).get("simulation", 0.0),
             "transport": stats["simulation"].get("busy_s", {}).get("transport", 0.0),
             "analysis": stats["analyzer"].get("busy_s", {}).get("analysis", 0.0),
+            "modal_fit": stats["analyzer"].get("busy_s", {}).get("modal_fit", 0.0),
             "recording": stats["recorder"].get("busy_s", {}).get("recording", 0.0),
             "rerun": stats["recorder"].get("busy_s", {}).get("rerun", 0.0),
             "sweep": stats["sweep"].get("busy_s", {}).get("sweep", 0.0)}

@@ -38,3 +38,26 @@ def test_analyze_rejects_a_bad_topic_option_and_writes_nothing(offline_bag, tmp_
     assert capsys.readouterr().err.strip() == ("hdd-spindle-rig: error: --topic 'speed=/x': must be KIND=/topic "
                                                "with KIND one of force, ldv, state, status")
     assert not out.exists()
+
+
+def test_analyze_frf_options_reach_the_analysis(offline_bag, tmp_path, capsys):  # noqa: F811
+    """--window/--n-averages/--exponential-end-value set the replay's FRF settings (report.json says so,
+    and the FRFs carry the window's time constant: (n_record - 1) / fs / ln(1/0.05)); a bad value is one
+    line naming the setting, exit 2."""
+    import json
+
+    path, expected = offline_bag
+    out = tmp_path / "out"
+    assert main(["analyze", str(path), "--out", str(out), "--window", "force_exponential",
+                 "--exponential-end-value", "0.05", "--n-averages", "1", "--no-modal-fit"]) == 0
+    settings = json.loads((out / "report.json").read_text())["frf_settings"]
+    assert (settings["window"], settings["impacts_per_step"], settings["exponential_end_value"]) == \
+        ("force_exponential", 1, 0.05)
+    from hdd_spindle_sim.rig.replay import bag_config
+
+    n_record = round(bag_config(path).sweep.record_length_s * 16384.0)
+    assert settings["exponential_tau_s"] == pytest.approx((n_record - 1) / 16384.0 / np.log(20.0), rel=1e-6)
+    capsys.readouterr()
+    assert main(["analyze", str(path), "--out", str(tmp_path / "bad"), "--exponential-end-value", "2"]) == 2
+    assert capsys.readouterr().err.strip() == ("hdd-spindle-rig: error: frf.exponential_end_value=2: "
+                                               "must be > 0 and < 1")
