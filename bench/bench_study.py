@@ -5,8 +5,8 @@
    solved at 8 nodes with spline branches and root-found edges (``mode_nodes=8``); both against a
    2.5-rpm dense reference for the accuracy of the window edges, on the nominal config and on a
    few toleranced samples of config/study_example2.yaml.
-2. Scale-out: the same samples of config/study_example2.yaml on 1 and on 2 local workers;
-   efficiency ``T1 / (2 T2)``.
+2. Scale-out: the compute time of the same batches of config/study_example2.yaml on 1 and on 2
+   local workers (cluster start-up timed apart); efficiency ``T1 / (2 T2)``.
 3. The full Monte Carlo of config/study_example2.yaml with ``--samples`` samples (default 10,000)
    on 2 workers: wall time (target: at most 10 min on the 2-core CI machine).
 
@@ -17,21 +17,26 @@ shared, so absolute times are pessimistic; the ratios are measured side by side.
 
 from __future__ import annotations
 
-import argparse
 import os
-import shutil
-import tempfile
-import time
-from pathlib import Path
 
-import numpy as np
-import yaml
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")   # as in the study workers: one BLAS thread
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import shutil  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+import yaml  # noqa: E402
 
 from hdd_spindle_sim.analysis.safe_window import safe_operating_window
 from hdd_spindle_sim.model.spindle import assemble_spindle
 from hdd_spindle_sim.study.design import design
-from hdd_spindle_sim.study.evaluate import sample_config
-from hdd_spindle_sim.study.run import run_study
+from hdd_spindle_sim.study.engine import Engine
+from hdd_spindle_sim.study.evaluate import evaluate_sample, make_evaluator, sample_config
+from hdd_spindle_sim.study.run import collect, default_batch_size, run_study
 from hdd_spindle_sim.study.spec import load_study
 from hdd_spindle_sim.units import rpm_to_rad_s
 
@@ -84,7 +89,17 @@ def part1(n_samples: int) -> None:
     print(f"| modes at all 251 speeds, linear edges | {1e3 * t_dense / n:.1f} | {err_dense:.2g} | "
           f"{t_dense / t_nodes:.1f} |")
     print(f"| modes at 8 nodes, spline + root-finding (mode_nodes=8) | {1e3 * t_nodes / n:.1f} | {err_nodes:.2g} | 1 |")
-    print(f"  ({load()})")
+    ev, _ = make_evaluator(spec)
+    t_wall = t_cpu = 0.0
+    for row in rows[1:]:
+        w, c = time.perf_counter(), time.process_time()
+        evaluate_sample(ev, row)
+        t_wall += time.perf_counter() - w
+        t_cpu += time.process_time() - c
+    m = len(rows) - 1
+    print(f"  one whole sample of the study (evaluate_sample: model build, modes at 7200 rpm, window with "
+          f"mode_nodes=8): {1e3 * t_wall / m:.0f} ms wall, {1e3 * t_cpu / m:.0f} ms CPU; 10,000 samples on 2 "
+          f"single-threaded workers need {1e4 * t_cpu / m / 2 / 60:.1f} min of CPU each ({load()})")
 
 
 def study_file(tmp: Path, samples: int) -> Path:
@@ -104,16 +119,30 @@ def timed_study(path: Path, out: Path, workers: int) -> float:
 
 
 def part2(tmp: Path, samples: int) -> None:
+    """Compute time of the same batches on 1 and on 2 workers (cluster start-up timed apart)."""
     print(f"\n## 2. scale-out, {samples} samples of config/study_example2.yaml ({load()})")
-    path = study_file(tmp, samples)
-    t1 = timed_study(path, tmp / "w1", 1)
-    t2 = timed_study(path, tmp / "w2", 2)
-    same = (tmp / "w1" / "samples.parquet").read_bytes() == (tmp / "w2" / "samples.parquet").read_bytes()
-    print("| workers | wall [s] (cluster start, nominal sample, study, report) | samples / s |")
-    print("| ---: | ---: | ---: |")
-    print(f"| 1 | {t1:.1f} | {samples / t1:.2f} |")
-    print(f"| 2 | {t2:.1f} | {samples / t2:.2f} |")
-    print(f"  efficiency T1 / (2 T2) = {t1 / (2 * t2):.2f}; identical samples.parquet: {same} ({load()})")
+    spec = load_study(study_file(tmp, samples))
+    values = design(spec)
+    ev, _ = make_evaluator(spec)
+    rows, tables = [], {}
+    for workers in (1, 2):
+        t = time.perf_counter()
+        with Engine(workers=workers) as engine:
+            t_start = time.perf_counter() - t
+            out = tmp / f"w{workers}"
+            t = time.perf_counter()
+            engine.run(ev, values, out, default_batch_size(samples), progress=False)
+            t_run = time.perf_counter() - t
+        tables[workers] = collect(out, 0, samples)
+        rows.append((workers, t_start, t_run))
+        print(f"  {workers} worker(s) done ({load()})")
+    same = all(np.array_equal(tables[1][k], tables[2][k], equal_nan=True) for k in tables[1])
+    print("| workers | cluster start [s] | compute [s] | ms / sample |")
+    print("| ---: | ---: | ---: | ---: |")
+    for w, t_start, t_run in rows:
+        print(f"| {w} | {t_start:.1f} | {t_run:.1f} | {1e3 * t_run / samples:.0f} |")
+    t1, t2 = rows[0][2], rows[1][2]
+    print(f"  efficiency T1 / (2 T2) = {t1 / (2 * t2):.2f}; identical samples: {same}")
 
 
 def part3(tmp: Path, samples: int) -> None:

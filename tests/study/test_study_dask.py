@@ -245,3 +245,20 @@ def test_optimise_finds_the_ishigami_maximum(tmp_path, scheduler):
     t = table(tmp_path / "out")
     assert t.num_rows == best["n_evaluations"] and max(t.column("y").to_pylist()) == best["best_value"]
     assert (tmp_path / "out" / "objective.png").stat().st_size > 1000
+
+
+def test_cli_json_prints_the_summary(tmp_path, scheduler, capsys):
+    import json
+
+    from hdd_spindle_sim import cli
+
+    u = {"dist": "uniform", "low": -math.pi, "high": math.pi}
+    path = write_study(tmp_path, "cli", model="ishigami", method="monte_carlo", samples=6, seed=9,
+                       parameters={"x1": u, "x2": u, "x3": u})
+    assert cli.main(["study", str(path), "--out", str(tmp_path / "out"), "--scheduler", scheduler, "--json",
+                     "--no-progress"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    y = table(tmp_path / "out").column("y").to_numpy()
+    assert summary["n_samples"] == 6 and summary["engine"]["scheduler"] == scheduler
+    assert abs(summary["statistics"]["y"]["mean"] - y.mean()) < 1e-12
+    assert summary["statistics"]["y"]["quantiles"]["q50"] == pytest.approx(np.median(y), abs=1e-12)
