@@ -265,9 +265,11 @@ def safe_operating_window(model: SpindleModel, speeds_rad_s: npt.ArrayLike, *,
     if len(speeds) < 2 or np.any(np.diff(speeds) <= 0):
         raise ConfigError(f"speeds_rad_s: {len(speeds)} speeds; need >= 2, strictly ascending")
     bearing = model.config.bearings
-    line_table = [defect_frequencies(bearing, float(s)).lines(lines, int(n_harmonics)) for s in speeds]
-    line_names = [ln.name for ln in line_table[0]]
-    f_lines = np.array([[ln.frequency_hz for ln in row] for row in line_table])      # (n_speeds, n_lines)
+    # every line is proportional to the speed (eq. 22-28): its frequency per rad/s, scaled to the grid
+    unit = defect_frequencies(bearing, 1.0).lines(lines, int(n_harmonics))
+    line_names = [ln.name for ln in unit]
+    line_rate = np.array([ln.frequency_hz for ln in unit])
+    f_lines = np.outer(speeds, line_rate)                                              # (n_speeds, n_lines)
     if max_frequency_hz is None:
         max_frequency_hz = 1.5 * float(np.max(f_lines)) + (margin_hz or 0.0)
     if mode_nodes is not None and (int(mode_nodes) != mode_nodes or mode_nodes < 4):
@@ -281,8 +283,6 @@ def safe_operating_window(model: SpindleModel, speeds_rad_s: npt.ArrayLike, *,
     else:
         splines = {key: _branch_interpolant(nodes, f) for key, f in node_branches.items()}
         branches = {key: fn(speeds) for key, fn in splines.items()}
-    # every line is proportional to the speed (eq. 22-28): its frequency per rad/s, for root-finding
-    line_rate = f_lines[-1] / speeds[-1] if speeds[-1] > 0 else np.zeros(len(line_names))
     rpm = np.asarray(rad_s_to_rpm(speeds))
     clearance = np.full(len(speeds), np.inf)
     crossings: list[Crossing] = []
@@ -292,18 +292,20 @@ def safe_operating_window(model: SpindleModel, speeds_rad_s: npt.ArrayLike, *,
         for i, name in enumerate(line_names):
             diff = f_lines[:, i] - f_mode
             clearance = np.fmin(clearance, np.abs(diff) - margin)
-            for s in range(len(speeds) - 1):
+            with np.errstate(invalid="ignore"):
+                change = np.isfinite(diff[:-1]) & np.isfinite(diff[1:]) & (
+                    (diff[:-1] == 0) | (diff[:-1] * diff[1:] < 0))
+            for s in np.flatnonzero(change):
                 d0, d1 = diff[s], diff[s + 1]
-                if np.isfinite(d0) and np.isfinite(d1) and (d0 == 0 or d0 * d1 < 0):
-                    if splines is None:
-                        x = _zero_crossing(rpm[s], rpm[s + 1], d0, d1)
-                        fx = f_mode[s] + (f_mode[s + 1] - f_mode[s]) * (x - rpm[s]) / (rpm[s + 1] - rpm[s])
-                    else:
-                        spline, rate = splines[key], line_rate[i]
-                        xs = _brent(lambda v: rate * v - float(spline(v)), speeds[s], speeds[s + 1], d0, d1)
-                        x, fx = float(rad_s_to_rpm(xs)), float(spline(xs))
-                    crossings.append(Crossing(speed_rpm=float(x), line_name=name, mode_label=label,
-                                              frequency_hz=float(fx)))
+                if splines is None:
+                    x = _zero_crossing(rpm[s], rpm[s + 1], d0, d1)
+                    fx = f_mode[s] + (f_mode[s + 1] - f_mode[s]) * (x - rpm[s]) / (rpm[s + 1] - rpm[s])
+                else:
+                    spline, rate = splines[key], line_rate[i]
+                    xs = _brent(lambda v: rate * v - float(spline(v)), speeds[s], speeds[s + 1], d0, d1)
+                    x, fx = float(rad_s_to_rpm(xs)), float(spline(xs))
+                crossings.append(Crossing(speed_rpm=float(x), line_name=name, mode_label=label,
+                                          frequency_hz=float(fx)))
 
     def clearance_at(v: float) -> float:
         """Interpolated clearance [Hz] at speed ``v`` [rad/s] (mode-node path only)."""

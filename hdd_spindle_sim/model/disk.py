@@ -11,6 +11,7 @@ modes (eq. 15-16) are the clamped-disk modes ``(p, n)``, ``p`` nodal circles and
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -105,6 +106,34 @@ def assemble_disk(disk: DiskConfig, *, max_nodal_diameters: int | None = None,
             mass=basis.T @ ring.mass @ basis, stiffness=basis.T @ ring.bending @ basis,
             spin=basis.T @ ring.spin @ basis, omega_clamped_sq=cb.omega_sq))
     return DiskComponent(config=disk, nodes_m=nodes, harmonics=tuple(blocks))
+
+
+def rescale_disk(component: DiskComponent, disk: DiskConfig) -> DiskComponent:
+    """The reduced disk of ``disk`` from an assembled one that differs only in E, rho, h or the damping.
+
+    Exact, not an approximation: the kinetic energy scales with ``rho h``, the bending energy with
+    ``D = E h^3 / (12 (1 - nu^2))`` and the spin-stress energy with ``h sigma``, ``sigma`` proportional
+    to ``rho`` (eq. 14-16; plate_fe module notes). The Craig-Bampton subspace (constraint modes from
+    the stiffness alone, fixed-interface eigenvectors) does not change under these scalings, so the
+    reduced matrices scale by the same factors and the clamped eigenvalues by their ratio. Used by
+    design studies, where the finite-element assembly would dominate each sample's cost.
+
+    Raises
+    ------
+    ValueError
+        ``disk`` differs from ``component.config`` in the geometry, nu, or the mesh and mode counts.
+    """
+    ref = component.config
+    scaled = ("youngs_modulus_pa", "density_kg_m3", "thickness_m", "modal_damping_ratio")
+    if any(getattr(disk, f.name) != getattr(ref, f.name) for f in dataclasses.fields(disk) if f.name not in scaled):
+        raise ValueError("rescale_disk: the disks differ in more than E, rho, h and damping")
+    new, old = plate_section(disk), plate_section(ref)
+    a = new.areal_density / old.areal_density
+    b = new.flexural_rigidity / old.flexural_rigidity
+    blocks = tuple(dataclasses.replace(bl, mass=a * bl.mass, stiffness=b * bl.stiffness, spin=a * bl.spin,
+                                       omega_clamped_sq=(b / a) * bl.omega_clamped_sq)
+                   for bl in component.harmonics)
+    return DiskComponent(config=disk, nodes_m=component.nodes_m, harmonics=blocks)
 
 
 def clamped_frequencies_rad_s(component: DiskComponent, n: int, speed_rad_s: float = 0.0) -> FloatArray:

@@ -106,7 +106,7 @@ class Engine:
         with dask.config.set({"distributed.nanny.pre-spawn-environ": SINGLE_THREAD_ENV,
                               "distributed.worker.daemon": False}):
             self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                        memory_limit=self.memory_limit, dashboard_address=None,
+                                        memory_limit=self.memory_limit, dashboard_address=":0",
                                         env=SINGLE_THREAD_ENV, silence_logs=logging.ERROR)
         self.client = Client(self.cluster)
         return self

@@ -22,6 +22,7 @@ Homma 1990), the analytic reference for the sampling and Sobol pipeline.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 from collections import Counter
 from dataclasses import dataclass, replace
@@ -30,13 +31,14 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..config import SpindleConfig, apply_overrides, config_from_dict, config_to_dict
+from ..errors import ConfigError
 from ..units import rad_s_to_rpm, rpm_to_rad_s
 from .spec import StudySpec, WindowSpec
 
 __all__ = ["Evaluator", "make_evaluator", "evaluate_sample", "evaluate_batch", "sample_config", "ishigami"]
 
 ISHIGAMI_A, ISHIGAMI_B = 7.0, 0.1
-_DISKS: dict[Any, Any] = {}          # per process: assembled disks by DiskConfig (bearing/hub-only studies)
+_DISKS: dict[Any, Any] = {}          # per process: one assembled disk per geometry and mesh
 
 
 @dataclass(frozen=True)
@@ -54,6 +56,7 @@ class Evaluator:
     max_frequency_hz: float = 2500.0
     window: WindowSpec | None = None
     columns: tuple[str, ...] = ()
+    disk_reference: tuple[float, ...] = ()       # the base config's E, rho, h, damping (see _disk)
 
 
 def ishigami(x1: float, x2: float, x3: float) -> float:
@@ -81,15 +84,33 @@ def nominal_values(spec: StudySpec) -> list[float]:
     return [float(data[k.split(".")[0]][k.split(".")[1]]) for k in spec.keys]
 
 
-def _disk(cfg: SpindleConfig):
-    from ..model.disk import assemble_disk
+SCALED_DISK_FIELDS = ("youngs_modulus_pa", "density_kg_m3", "thickness_m", "modal_damping_ratio")
 
-    disk = _DISKS.get(cfg.disk)
-    if disk is None:
+
+def _disk(cfg: SpindleConfig, reference: tuple[float, ...]):
+    """The assembled disk of ``cfg``, rescaled exactly (:func:`~hdd_spindle_sim.model.disk.rescale_disk`)
+    from the disk of the same geometry with the ``reference`` (base config) E, rho, h and damping.
+
+    The reference does not depend on which samples a worker saw before, so the result is the same
+    to the last bit whatever the worker count or order; a geometry the reference values do not fit
+    is assembled from scratch.
+    """
+    from ..model.disk import assemble_disk, rescale_disk
+
+    key = tuple((f.name, getattr(cfg.disk, f.name)) for f in dataclasses.fields(cfg.disk)
+                if f.name not in SCALED_DISK_FIELDS)
+    if key not in _DISKS:
         if len(_DISKS) >= 8:
             _DISKS.pop(next(iter(_DISKS)))
-        disk = _DISKS[cfg.disk] = assemble_disk(cfg.disk)
-    return disk
+        try:
+            base = dataclasses.replace(cfg.disk, **dict(zip(SCALED_DISK_FIELDS, reference)))
+        except ConfigError:
+            base = None
+        _DISKS[key] = None if base is None else assemble_disk(base)
+    ref = _DISKS[key]
+    if ref is None:
+        return assemble_disk(cfg.disk)
+    return ref if ref.config == cfg.disk else rescale_disk(ref, cfg.disk)
 
 
 def _spindle_outputs(ev: Evaluator, cfg: SpindleConfig) -> dict[str, float]:
@@ -97,7 +118,7 @@ def _spindle_outputs(ev: Evaluator, cfg: SpindleConfig) -> dict[str, float]:
     from ..model.spindle import assemble_spindle
     from ..solve.modal import modes
 
-    model = assemble_spindle(cfg, disk=_disk(cfg))
+    model = assemble_spindle(cfg, disk=_disk(cfg, ev.disk_reference))
     out: dict[str, float] = {}
     for rpm in ev.modes_at_rpm:
         md = modes(model, float(rpm_to_rad_s(rpm)), max_frequency_hz=ev.max_frequency_hz)
@@ -161,8 +182,12 @@ def make_evaluator(spec: StudySpec) -> tuple[Evaluator, dict[str, float]]:
 
     Without ``safe_window.target_rpm`` the target is the middle of the nominal widest safe range.
     """
+    disk_reference = ()
+    if spec.model == "spindle":
+        disk = config_from_dict(spec.base_data).disk
+        disk_reference = tuple(float(getattr(disk, name)) for name in SCALED_DISK_FIELDS)
     ev = Evaluator(model=spec.model, keys=spec.keys, base_data=spec.base_data, modes_at_rpm=spec.modes_at_rpm,
-                   max_frequency_hz=spec.max_frequency_hz, window=spec.window)
+                   max_frequency_hz=spec.max_frequency_hz, window=spec.window, disk_reference=disk_reference)
     nominal = nominal_values(spec)
     raw = raw_outputs(ev, nominal)
     if ev.window is not None and ev.window.target_rpm is None:
