@@ -77,28 +77,37 @@ def resonance_bands(waterfall: Waterfall, model: SpindleModel, *, min_frequency_
     return out
 
 
-def band_misfit(waterfall: Waterfall, model: SpindleModel, bands: list[Band]) -> np.ndarray:
-    """``rms |H_model - H_measured| / rms |H_measured|`` of each band, ``H_model`` the analytic receptance."""
-    from hdd_spindle_sim.solve.frf import frf
+def band_misfit(waterfall: Waterfall, model: SpindleModel, bands: list[Band], *,
+                exponential_tau_s: float | None = None) -> np.ndarray:
+    """``rms |H_model - H_measured| / rms |H_measured|`` of each band, ``H_model`` the analytic receptance
+    (windowed as the measurement, ``exponential_tau_s``)."""
+    from hdd_spindle_sim.solve.frf import hammer_point, modal_receptance, vibrometer_point
 
+    hp, vp = hammer_point(model), vibrometer_point(model)
+    b = model.point_vector(hp.disk_index, hp.radius_m, hp.angle_rad)[0]
+    c = model.point_vector(vp.disk_index, vp.radius_m, vp.angle_rad)[0]
     f = waterfall.frequency_hz
     out = np.empty(len(bands))
-    for k, b in enumerate(bands):
-        h_meas = waterfall.H[b.speed_index, b.lines]
-        h = frf(model, float(waterfall.speed_rad_s[b.speed_index]), f[b.lines]).H[0, 0]
+    receptances: dict[int, object] = {}
+    for k, band in enumerate(bands):
+        i = band.speed_index
+        if i not in receptances:
+            receptances[i] = modal_receptance(model, float(waterfall.speed_rad_s[i]), b, c)
+        h_meas = waterfall.H[i, band.lines]
+        h = receptances[i].H(f[band.lines], exponential_tau_s=exponential_tau_s)
         out[k] = np.sqrt(np.mean(np.abs(h - h_meas) ** 2) / np.mean(np.abs(h_meas) ** 2))
     return out
 
 
 def consistent_bands(waterfall: Waterfall, model: SpindleModel, bands: list[Band], *, factor: float = 3.0,
-                     floor: float = 0.02) -> tuple[list[Band], np.ndarray]:
+                     floor: float = 0.02, exponential_tau_s: float | None = None) -> tuple[list[Band], np.ndarray]:
     """The bands whose misfit against ``model`` is at most ``max(factor * median, floor)``, and all misfits.
 
     With ``model`` close to the measured spindle, a band far worse than the typical one holds
     something the receptance does not describe (a bearing tone driving a resonance leaks far
     beyond its masked lines in a single rectangular record); it is left out of the fit.
     """
-    misfit = band_misfit(waterfall, model, bands)
+    misfit = band_misfit(waterfall, model, bands, exponential_tau_s=exponential_tau_s)
     limit = max(factor * float(np.median(misfit)), floor)
     kept = [b for b, m in zip(bands, misfit) if m <= limit]
     return (kept or bands), misfit

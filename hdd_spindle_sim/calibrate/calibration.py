@@ -9,11 +9,10 @@ its plots (:mod:`.report`).
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from dataclasses import dataclass
 from typing import Callable
-
-import numpy as np
 
 from hdd_spindle_sim.config import SpindleConfig
 from hdd_spindle_sim.errors import ConfigError
@@ -104,30 +103,33 @@ def calibrate(config: SpindleConfig, measured: str | os.PathLike[str], fit_keys:
     # pass 1 on the poles alone (their residual is nearly linear in a frequency shift), multi-start; pass 2
     # identifies again with the pass-1 model (bands, pairing, reference shapes) and fits every residual asked for
     passes = [("poles",), kinds] if "poles" in kinds and kinds != ("poles",) else [kinds, kinds]
-    model_ref, result = model0, None
+    model_ref, result, starts, n_evaluations = model0, None, [], 0
     for n_pass, pass_kinds in enumerate(passes, start=1):
         bands = resonance_bands(wf, model_ref, min_frequency_hz=bottom, max_frequency_hz=top)
         if n_pass > 1:
             n_all = len(bands)
-            bands, _ = consistent_bands(wf, model_ref, bands)
+            bands, _ = consistent_bands(wf, model_ref, bands, exponential_tau_s=measurement.exponential_tau_s)
             if len(bands) < n_all:
                 say(f"pass {n_pass}: {n_all - len(bands)} of {n_all} bands left out (misfit > 3x the median)")
-        poles = identify_poles(wf, model_ref, bands, max_frequency_hz=top * 1.5) if "poles" in pass_kinds else None
+        poles = identify_poles(wf, model_ref, bands, max_frequency_hz=top * 1.5,
+                               exponential_tau_s=measurement.exponential_tau_s) if "poles" in pass_kinds else None
         say(f"pass {n_pass}: {len(bands)} resonance bands" + (f", {len(poles)} poles identified" if poles else "")
             + f"; fitting {', '.join(pass_kinds)}")
-        residual = CalibrationResidual(space, wf, bands, poles=poles, kinds=pass_kinds, max_frequency_hz=top * 1.5)
+        residual = CalibrationResidual(space, wf, bands, poles=poles, kinds=pass_kinds, max_frequency_hz=top * 1.5,
+                                       exponential_tau_s=measurement.exponential_tau_s)
         result = fit_calibration(residual, start=None if result is None else result.x,
                                  n_starts=n_starts if n_pass == 1 else 1, n_local=n_local if n_pass == 1 else 1,
                                  progress=say)
         model_ref = residual.model(result.x)
+        starts += [dict(st, pass_index=n_pass) for st in result.starts]
+        n_evaluations += result.n_evaluations
+    result = dataclasses.replace(result, starts=starts, n_evaluations=n_evaluations)
     fitted_values = {e.key: e.fitted for e in result.estimates if e.identifiable}
     fitted_config = space.config_at(fitted_values) if fitted_values else config
     cal = Calibration(config=config, fitted_config=fitted_config, initial_model=model0,
                       fitted_model=residual.model(result.x), measurement=measurement, bands=bands, poles=poles,
                       residual=residual, fit=result, kinds=tuple(kinds), wall_s=time.perf_counter() - t0)
     if out_dir is not None:
-        import dataclasses
-
         from .report import write_calibration
 
         cal = dataclasses.replace(cal, payload=write_calibration(out_dir, cal))

@@ -11,7 +11,8 @@ Procedure (:func:`fit_calibration`):
    with these weights, and so are the others.
 3. **Identifiability** at the best solution, for each parameter: *flat* when moving it alone to
    either bound changes no observation (a pole's frequency or damping, a band's FRF lines as a
-   whole: :meth:`.residuals.CalibrationResidual.observation_change`) by more than one resolution:
+   whole: :meth:`.residuals.CalibrationResidual.observation_change`; to first order, from the
+   Jacobian) by more than one resolution:
    no single measured quantity can see it inside its bounds, so only the aggregate of many
    sub-resolution changes could, which systematic error of the same size would mimic; *near-singular* when the column-scaled Jacobian
    has a singular value below ``SINGULAR_RTOL`` of the largest and the parameter dominates its
@@ -170,15 +171,12 @@ def fit_calibration(residual: CalibrationResidual, *, start: np.ndarray | None =
             if res.cost < best.cost:
                 best = res
 
-    # identifiability at the best solution
-    r_best = residual(best.full_x)
+    # identifiability at the best solution (the change to either bound from the Jacobian, to first order)
     reasons: dict[int, str] = {}
+    zero = np.zeros(best.jac.shape[0])
     for k in range(n):
-        shifts = []
-        for bound in (lo[k], hi[k]):
-            x = best.full_x.copy()
-            x[k] = bound
-            shifts.append(float(np.max(residual.observation_change(residual(x), r_best))))
+        reach = max(best.full_x[k] - lo[k], hi[k] - best.full_x[k])
+        shifts = [float(np.max(residual.observation_change(best.jac[:, k] * reach, zero)))]
         if max(shifts) < 1.0:
             reasons[k] = (f"flat: moving it alone to either bound changes no observation by more than "
                           f"{max(shifts):.2f} of its resolution")

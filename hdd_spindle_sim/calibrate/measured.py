@@ -34,11 +34,16 @@ UFF_SUFFIXES = (".uff", ".unv")
 
 @dataclass(frozen=True, eq=False)
 class Measurement:
-    """Measured receptances ``waterfall`` (rows by ascending speed) and where they came from."""
+    """Measured receptances ``waterfall`` (rows by ascending speed) and where they came from.
+
+    ``exponential_tau_s`` is the time constant of the exponential window the FRFs were estimated
+    with [s] (from a bag's FRFs; None: no window, as UFF and CSV files are taken to be).
+    """
 
     waterfall: Waterfall
     source: str
     path: str
+    exponential_tau_s: float | None = None
 
 
 class _Estimate:
@@ -64,7 +69,11 @@ def _from_bag(path: Path, topics: dict[str, str] | None) -> Measurement:
     quantities = {s.estimate.frf_quantity for s in steps}
     if quantities != {"displacement"}:
         raise BagError(f"bag path={str(path)!r}: FRF response quantity {sorted(quantities)}: must be displacement")
-    return Measurement(_waterfall(steps, str(path)), source, str(path))
+    taus = {getattr(s.estimate, "exponential_tau_s", None) or None for s in steps}
+    if len(taus) > 1:
+        raise BagError(f"bag path={str(path)!r}: FRFs estimated with different exponential windows "
+                       f"(tau {sorted(t or 0.0 for t in taus)} s); one window is needed")
+    return Measurement(_waterfall(steps, str(path)), source, str(path), exponential_tau_s=taus.pop())
 
 
 def _waterfall(steps, where: str) -> Waterfall:

@@ -7,16 +7,18 @@ when the fit kept fewer poles) and carries its label and
 its mode shape (the model's eigenvector at the initial parameters, unit modal mass). A band whose
 fit misses more than ``max_fit_error`` (relative rms) is dropped.
 
-While the parameters move, :func:`pair_modes` finds each pole's mode again: among the model's
-modes with the pole's label, the one whose shape has the largest modal assurance criterion
-``MAC = |phi_ref^H phi|^2 / (|phi_ref|^2 |phi|^2)`` with the reference shape (the nearest in
-frequency on a tie); if no mode has the label any more, the largest MAC over all modes. Shapes of
-one model are compared in one coordinate set, so the MAC is well defined.
+The label pairs a pole with a model mode once, at the parameters the identification used; while
+the parameters move, :func:`pair_modes` finds that mode again by its shape: the mode with the
+largest modal assurance criterion ``MAC = |phi_ref^H phi|^2 / (|phi_ref|^2 |phi|^2)`` against the
+reference shape, the nearest in frequency among equals (a degenerate cluster). The models share
+one coordinate set, so the MAC is well defined, and unlike a label it follows a mode through a
+veering or a crossing.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -48,6 +50,11 @@ class IdentifiedPoles:
     def __len__(self) -> int:
         return len(self.frequency_hz)
 
+    @cached_property
+    def index_of_speed(self) -> dict[int, np.ndarray]:
+        """Rows of each speed index: ``{speed_index: pole indices}``."""
+        return {int(i): np.flatnonzero(self.speed_index == i) for i in np.unique(self.speed_index)}
+
 
 def mac(reference: np.ndarray, shapes: np.ndarray) -> np.ndarray:
     """Modal assurance criterion of one ``reference`` shape against each column of ``shapes``."""
@@ -55,21 +62,25 @@ def mac(reference: np.ndarray, shapes: np.ndarray) -> np.ndarray:
     return num / (np.real(np.vdot(reference, reference)) * np.real(np.sum(np.conj(shapes) * shapes, axis=0)))
 
 
-def pair_modes(md: Modes, label: str, reference_shape: np.ndarray, frequency_hz: float) -> int:
-    """Index in ``md`` of the mode that a pole (label, reference shape, frequency) belongs to (module notes)."""
-    candidates = md.find(label)
-    if candidates.size == 0:
-        candidates = np.arange(len(md))
-    if candidates.size == 1:
-        return int(candidates[0])
-    m = mac(reference_shape, md.shapes[:, candidates])
+def pair_modes(shapes: np.ndarray, frequency_hz: np.ndarray, reference_shape: np.ndarray,
+               reference_frequency_hz: float) -> int:
+    """Index of the mode (column of ``shapes``, damped frequency ``frequency_hz``) a pole belongs to.
+
+    The largest MAC with the pole's reference shape; among modes within ``MAC_TIE`` of it (a
+    degenerate cluster, whose basis the eigensolver picks freely), the nearest in frequency.
+    """
+    m = mac(reference_shape, shapes)
     best = np.flatnonzero(m >= m.max() - MAC_TIE)
-    return int(candidates[best[np.argmin(np.abs(md.frequency_hz[candidates[best]] - frequency_hz))]])
+    return int(best[np.argmin(np.abs(frequency_hz[best] - reference_frequency_hz))])
 
 
 def identify_poles(waterfall: Waterfall, model: SpindleModel, bands: list[Band], *,
-                   max_fit_error: float = 0.05, max_frequency_hz: float | None = None) -> IdentifiedPoles:
-    """Fit the poles of every band and pair them with ``model``'s modes (module notes)."""
+                   max_fit_error: float = 0.05, max_frequency_hz: float | None = None,
+                   exponential_tau_s: float | None = None) -> IdentifiedPoles:
+    """Fit the poles of every band and pair them with ``model``'s modes (module notes).
+
+    ``exponential_tau_s``: the FRFs' exponential window [s], undone on the poles.
+    """
     f = waterfall.frequency_hz
     rows = []
     model_modes: dict[int, Modes] = {}
@@ -78,7 +89,8 @@ def identify_poles(waterfall: Waterfall, model: SpindleModel, bands: list[Band],
         weights = np.zeros(len(f))
         weights[band.lines] = np.clip(waterfall.coherence[i, band.lines], 1e-3, 1.0)
         try:
-            fit = fit_poles(f, waterfall.H[i], band_hz=band.band_hz, n_modes=band.n_modes, weights=weights)
+            fit = fit_poles(f, waterfall.H[i], band_hz=band.band_hz, n_modes=band.n_modes, weights=weights,
+                            exponential_tau_s=exponential_tau_s)
         except ConfigError:
             continue
         if fit.relative_rms_error > max_fit_error or len(fit) == 0:

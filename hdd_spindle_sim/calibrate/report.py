@@ -26,10 +26,7 @@ from hdd_spindle_sim.config import config_to_dict
 from hdd_spindle_sim.io.atomic import atomic_path
 from hdd_spindle_sim.model.spindle import SpindleModel
 from hdd_spindle_sim.rig.report import safe_window_section
-from hdd_spindle_sim.solve.modal import modes
 from hdd_spindle_sim.units import rad_s_to_rpm
-
-from .poles import pair_modes
 
 __all__ = ["calibration_payload", "fitted_yaml", "write_calibration"]
 
@@ -91,13 +88,7 @@ def calibration_payload(cal) -> dict[str, Any]:
 
 
 def _paired_frequencies(cal, model: SpindleModel) -> np.ndarray:
-    p = cal.poles
-    out = np.full(len(p), np.nan)
-    for i in np.unique(p.speed_index):
-        md = modes(model, float(cal.measurement.waterfall.speed_rad_s[i]), max_frequency_hz=cal.residual.max_frequency_hz)
-        for j in np.flatnonzero(p.speed_index == i):
-            out[j] = md.frequency_hz[pair_modes(md, p.labels[j], p.reference_shapes[:, j], p.frequency_hz[j])]
-    return out
+    return cal.residual.paired_poles(model)[0]
 
 
 def _plots(out: Path, cal) -> list[str]:

@@ -3,11 +3,12 @@
 The vector stacks up to three groups, each divided by its resolution ``sigma_g``:
 
 * ``pole_frequency``: ``f_model - f_measured`` [Hz] of every identified pole (:mod:`.poles`), the
-  model's mode found again by label and MAC (:func:`.poles.pair_modes`);
+  model's mode found again by its shape (:func:`.poles.pair_modes`);
 * ``pole_damping``: ``zeta_model / zeta_measured - 1`` of the same poles;
 * ``frf``: ``sqrt(gamma^2) (H_model - H_measured) / rms_band |H_measured|``, real and imaginary
   parts, on every line of every resonance band (:mod:`.bands`), ``H_model`` the analytic receptance
-  (:func:`~hdd_spindle_sim.solve.frf.frf`) and ``gamma^2`` the measured coherence.
+  (by modal superposition, :func:`~hdd_spindle_sim.solve.frf.modal_receptance`: one
+  eigendecomposition per speed serves the poles and every line) and ``gamma^2`` the measured coherence.
 
 A residual whose group resolution is right is of order one; :mod:`.fit` sets ``sigma_g`` from the
 rms of the group at the fit, never below the group's floor (:data:`SIGMA_FLOORS`): a pole's
@@ -33,8 +34,8 @@ from hdd_spindle_sim.analysis.waterfall import Waterfall
 from hdd_spindle_sim.config import SpindleConfig
 from hdd_spindle_sim.model.disk import DiskComponent, assemble_disk, with_density
 from hdd_spindle_sim.model.spindle import SpindleModel, assemble_spindle
-from hdd_spindle_sim.solve.frf import frf
-from hdd_spindle_sim.solve.modal import modes
+from hdd_spindle_sim.solve.frf import hammer_point, modal_receptance, vibrometer_point
+from hdd_spindle_sim.units import TWO_PI
 
 from .bands import Band
 from .parameters import ParameterSpace
@@ -88,11 +89,15 @@ class CalibrationResidual:
         Any of :data:`RESIDUAL_KINDS`.
     max_frequency_hz : float
         Highest model mode computed for the pairing [Hz].
+    exponential_tau_s : float, optional
+        Exponential window of the measured FRFs [s]; the model's receptance is windowed alike.
     """
 
     def __init__(self, space: ParameterSpace, waterfall: Waterfall, bands: list[Band], *,
-                 poles: IdentifiedPoles | None, kinds: tuple[str, ...], max_frequency_hz: float) -> None:
+                 poles: IdentifiedPoles | None, kinds: tuple[str, ...], max_frequency_hz: float,
+                 exponential_tau_s: float | None = None) -> None:
         self.space = space
+        self.tau = exponential_tau_s
         self.waterfall = waterfall
         self.bands = bands
         self.poles = poles if "poles" in kinds else None
@@ -127,29 +132,51 @@ class CalibrationResidual:
         """The spindle model at the scaled parameters ``x``."""
         return self._cache.model(self.space.config(x))
 
+    def _points(self, model: SpindleModel) -> tuple[np.ndarray, np.ndarray]:
+        hp, vp = hammer_point(model), vibrometer_point(model)
+        return (model.point_vector(hp.disk_index, hp.radius_m, hp.angle_rad)[0],
+                model.point_vector(vp.disk_index, vp.radius_m, vp.angle_rad)[0])
+
+    def paired_poles(self, model: SpindleModel) -> tuple[np.ndarray, np.ndarray]:
+        """Damped frequency [Hz] and damping ratio of the model mode paired with each identified pole."""
+        return self._evaluate(model, poles_only=True)[0]
+
+    def _evaluate(self, model: SpindleModel, poles_only: bool = False):
+        b, c = self._points(model)
+        p = self.poles
+        f_model = np.full(len(p) if p is not None else 0, np.nan)
+        z_model = np.full(len(f_model), np.nan)
+        frf_parts = []
+        speeds = set() if p is None else set(np.unique(p.speed_index).tolist())
+        if not poles_only:
+            speeds |= set(self._frf_rows)
+        top = TWO_PI * self.max_frequency_hz
+        for i in sorted(speeds):
+            mr = modal_receptance(model, float(self.waterfall.speed_rad_s[i]), b, c)
+            if p is not None and i in p.index_of_speed:
+                lam = mr.eigenvalues
+                keep = np.flatnonzero((lam.imag > 0) & (lam.imag <= top))
+                shapes, lam = mr.shapes[:, keep], lam[keep]
+                freq = lam.imag / TWO_PI
+                for j in p.index_of_speed[i]:
+                    k = pair_modes(shapes, freq, p.reference_shapes[:, j], p.frequency_hz[j])
+                    f_model[j], z_model[j] = freq[k], -lam[k].real / abs(lam[k])
+            if not poles_only and i in self._frf_rows:
+                lines, weight, h_meas = self._frf_rows[i]
+                frf_parts.append(weight * (mr.H(self.waterfall.frequency_hz[lines], exponential_tau_s=self.tau) - h_meas))
+        return (f_model, z_model), frf_parts
+
     def raw(self, x: npt.ArrayLike, model: SpindleModel | None = None) -> dict[str, np.ndarray]:
         """Unscaled residuals by group at ``x`` (module notes for the units)."""
         self.n_evaluations += 1
         model = self.model(x) if model is None else model
+        (f_model, z_model), frf_parts = self._evaluate(model, poles_only="frf" not in self.kinds)
         out: dict[str, np.ndarray] = {}
         if self.poles is not None:
-            p = self.poles
-            f_model = np.empty(len(p))
-            z_model = np.empty(len(p))
-            for i in np.unique(p.speed_index):
-                md = modes(model, float(self.waterfall.speed_rad_s[i]), max_frequency_hz=self.max_frequency_hz)
-                for j in np.flatnonzero(p.speed_index == i):
-                    k = pair_modes(md, p.labels[j], p.reference_shapes[:, j], p.frequency_hz[j])
-                    f_model[j], z_model[j] = md.frequency_hz[k], md.damping_ratio[k]
-            out["pole_frequency"] = f_model - p.frequency_hz
-            out["pole_damping"] = z_model / p.damping_ratio - 1.0
+            out["pole_frequency"] = f_model - self.poles.frequency_hz
+            out["pole_damping"] = z_model / self.poles.damping_ratio - 1.0
         if "frf" in self.kinds:
-            parts = []
-            f = self.waterfall.frequency_hz
-            for i, (lines, weight, h_meas) in self._frf_rows.items():
-                h = frf(model, float(self.waterfall.speed_rad_s[i]), f[lines]).H[0, 0]
-                parts.append(weight * (h - h_meas))
-            r = np.concatenate(parts)
+            r = np.concatenate(frf_parts)
             out["frf"] = np.concatenate([r.real, r.imag])
         return out
 

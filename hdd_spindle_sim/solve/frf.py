@@ -65,3 +65,54 @@ def frf(model: SpindleModel, speed_rad_s: float, frequency_hz: npt.ArrayLike, *,
         x = np.linalg.solve(k - w**2 * model.M + 1j * w * damp, np.broadcast_to(b, (w.shape[0],) + b.shape))
         h[:, :, start:start + _CHUNK] = np.einsum("oj,fji->oif", c, x)
     return FrfResult(speed_rad_s=float(speed_rad_s), frequency_hz=f, H=h)
+
+
+@dataclass(frozen=True, eq=False)
+class ModalReceptance:
+    """The receptance between two fixed points at one speed, by modal superposition of all ``2 n`` states.
+
+    With ``A = V diag(lambda) V^-1`` the state matrix (eq. 31 in first-order form) and
+    ``c_x = [c, 0]``, ``b_x = [0; M^-1 b]``, ``H(s) = sum_k r_k / (s - lambda_k)``,
+    ``r_k = (c_x V)_k (V^-1 b_x)_k``, at ``s = i omega``: the same function as :func:`frf`
+    (exact for a diagonalisable ``A``), but one eigendecomposition serves every frequency line.
+
+    Attributes
+    ----------
+    eigenvalues : (2 n,) complex ndarray [rad/s]
+    shapes : (n_dof, 2 n) complex ndarray
+        Displacement part of the right eigenvectors (columns, as the eigensolver scaled them).
+    residues : (2 n,) complex ndarray [m/(N s)]
+    """
+
+    eigenvalues: npt.NDArray[np.complex128]
+    shapes: npt.NDArray[np.complex128]
+    residues: npt.NDArray[np.complex128]
+
+    def H(self, frequency_hz: npt.ArrayLike, *, exponential_tau_s: float | None = None) -> npt.NDArray[np.complex128]:
+        """Receptance [m/N] at ``frequency_hz`` [Hz] (1-D).
+
+        With ``exponential_tau_s``: the receptance an estimate with that exponential window on force
+        and response gives, ``H(i omega + 1/tau)`` (:mod:`hdd_spindle_sim.analysis.windows`).
+        """
+        s = 1j * TWO_PI * np.atleast_1d(np.asarray(frequency_hz, dtype=float))
+        if exponential_tau_s:
+            s = s + 1.0 / exponential_tau_s
+        return (1.0 / (s[:, None] - self.eigenvalues[None, :])) @ self.residues
+
+
+def modal_receptance(model: SpindleModel, speed_rad_s: float, input_vector: npt.ArrayLike,
+                     output_vector: npt.ArrayLike) -> ModalReceptance:
+    """Eigendecomposition of the state matrix at ``speed_rad_s`` and the residues between two points.
+
+    ``input_vector`` and ``output_vector`` are the generalised force vector of a unit force and the
+    output row (:meth:`~hdd_spindle_sim.model.spindle.SpindleModel.point_vector`), computed once per model.
+    """
+    import scipy.linalg
+
+    a, m_inv = model.state_space(speed_rad_s)
+    lam, vec = scipy.linalg.eig(a)
+    n = model.n_dof
+    bx = np.concatenate([np.zeros(n), m_inv @ np.asarray(input_vector, dtype=float)])
+    left_b = np.linalg.solve(vec, bx)
+    residues = (np.asarray(output_vector, dtype=float) @ vec[:n]) * left_b
+    return ModalReceptance(eigenvalues=lam, shapes=vec[:n], residues=residues)
