@@ -3,7 +3,7 @@
 Run: ``python bench/bench_calibrate.py [--bag runs/example2/bag] [--record-s 0.5] [--repeat 3]``.
 
 The bag: ``hdd-spindle-rig run config/paper_example2.yaml`` (6400-7800 rpm in 15-rpm steps, 94 steps)
-with ``sweep.record_length_s`` set to ``--record-s`` (made once into ``--bag`` when it is missing;
+with ``sweep.record_length_s`` set to ``--record-s`` and one hit per step (made once into ``--bag`` when it is missing;
 not timed). The calibration starts from Example 2 with the bearing stiffnesses and the disk density
 moved (``START``) and fits those three keys back (:func:`hdd_spindle_sim.calibrate.calibrate`, the
 default residuals: poles, then poles + FRF bands); its wall time is the number to hold against 60 s,
@@ -48,7 +48,8 @@ def make_bag(bag: Path, record_s: float) -> None:
 
     out = bag.parent
     t0 = time.perf_counter()
-    run_rig(ROOT / "config/paper_example2.yaml", out, overrides=[f"sweep.record_length_s={record_s}"], progress=False)
+    run_rig(ROOT / "config/paper_example2.yaml", out, overrides=[f"sweep.record_length_s={record_s}",
+                                                                 "sweep.impacts_per_step=1"], progress=False)
     print(f"made {bag} in {time.perf_counter() - t0:.0f} s (hdd-spindle-rig run, record {record_s} s)")
 
 

@@ -12,12 +12,12 @@ Procedure (:func:`fit_calibration`):
 3. **Identifiability** at the best solution, for each parameter: *flat* when moving it alone to
    either bound changes no observation (a pole's frequency or damping, a band's FRF lines as a
    whole: :meth:`.residuals.CalibrationResidual.observation_change`; to first order, from the
-   Jacobian) by more than one resolution:
-   no single measured quantity can see it inside its bounds, so only the aggregate of many
-   sub-resolution changes could, which systematic error of the same size would mimic; *near-singular* when the column-scaled Jacobian
-   has a singular value below ``SINGULAR_RTOL`` of the largest and the parameter dominates its
-   singular vector; *undetermined* when its standard error exceeds half its bound range. Such a
-   parameter is fixed at its initial value and the others are solved again.
+   Jacobian) by more than one resolution: no single measured quantity can see it inside its
+   bounds, so only the aggregate of many sub-resolution changes could, which systematic error of
+   the same size would mimic; *near-singular* when the column-scaled Jacobian has a singular value
+   below ``SINGULAR_RTOL`` of the largest and the parameter dominates its singular vector;
+   *undetermined* when its standard error exceeds half its bound range. Such a parameter is fixed
+   at its initial value and the others are solved again.
 4. **Standard errors**: ``cov = s^2 (J^T J)^-1`` with ``J`` the Jacobian of the scaled residual at
    the solution (``OptimizeResult.jac``) and ``s^2 = 2 cost / (m - n)``, the residual variance
    per degree of freedom; the correlation matrix is ``cov_ij / sqrt(cov_ii cov_jj)``.

@@ -107,7 +107,8 @@ def identify_poles(waterfall: Waterfall, model: SpindleModel, bands: list[Band],
             j = n if len(fit) == len(ordered) else min(free, key=lambda k: abs(fit.frequency_hz[k] - fm))
             free.remove(j)
             k = md.find(label)
-            k = k[np.argmin(np.abs(md.frequency_hz[k] - fm))] if k.size else int(np.argmin(np.abs(md.frequency_hz - fm)))
+            k = k if k.size else np.arange(len(md))
+            k = k[np.argmin(np.abs(md.frequency_hz[k] - fm))]
             rows.append((i, float(fit.frequency_hz[j]), float(fit.damping_ratio[j]), label, md.shapes[:, k],
                          fit.relative_rms_error))
     if not rows:

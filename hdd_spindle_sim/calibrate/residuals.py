@@ -163,7 +163,8 @@ class CalibrationResidual:
                     f_model[j], z_model[j] = freq[k], -lam[k].real / abs(lam[k])
             if not poles_only and i in self._frf_rows:
                 lines, weight, h_meas = self._frf_rows[i]
-                frf_parts.append(weight * (mr.H(self.waterfall.frequency_hz[lines], exponential_tau_s=self.tau) - h_meas))
+                h = mr.H(self.waterfall.frequency_hz[lines], exponential_tau_s=self.tau)
+                frf_parts.append(weight * (h - h_meas))
         return (f_model, z_model), frf_parts
 
     def raw(self, x: npt.ArrayLike, model: SpindleModel | None = None) -> dict[str, np.ndarray]:

@@ -6,7 +6,7 @@ never sees them: the bag records the nominal Example 2 config, and the calibrati
 config/paper_example2.yaml. Bearing radial and axial stiffness and the disk density must come back
 within 1 %, the disk modal damping within 10 % (issue 12); the disk pitch, which moves the bearing-
 excitable modes by less than 0.2 Hz between 2 and 4 mm (docs/paper_comparison.md), must be reported
-as not identifiable. Accurate FRF settings: 1 s records (1 Hz lines), three speeds.
+as not identifiable. Accurate FRF settings: 1 s records (1 Hz lines), one hit, three speeds.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ TRUTH = {"bearings.radial_stiffness_n_m": 3.24e7,    # +8 %
 TOLERANCE = {"bearings.radial_stiffness_n_m": 0.01, "bearings.axial_stiffness_n_m": 0.01,
              "disk.density_kg_m3": 0.01, "disk.modal_damping_ratio": 0.10}
 SETTINGS = ["sweep.start_speed_rpm=6400", "sweep.stop_speed_rpm=7800", "sweep.step_speed_rpm=700",
-            "sweep.record_length_s=1.0", "sweep.ramp_rate_rpm_per_s=1e6"]
+            "sweep.record_length_s=1.0", "sweep.impacts_per_step=1", "sweep.ramp_rate_rpm_per_s=1e6"]
 
 
 @pytest.fixture(scope="module")
