@@ -2,7 +2,11 @@
 
 A bag is a directory ``<dir>/`` holding ``<name>_0.mcap`` (profile ``ros2``; schemas
 ``pkg/msg/Type`` in ``ros2msg`` encoding; channels in ``cdr`` with the rosbag2 channel metadata
-``offered_qos_profiles`` and ``topic_type_hash``) and a rosbag2 ``metadata.yaml`` (version 9).
+``offered_qos_profiles`` and ``topic_type_hash``; zstd-compressed chunks) and a rosbag2
+``metadata.yaml`` (version 9). Split as rosbag2 splits (by size or duration), it holds
+``<name>_0.mcap``, ``<name>_1.mcap`` ..., each a complete MCAP file with every schema and channel,
+all listed in ``metadata.yaml`` (``relative_file_paths`` and ``files`` with each file's start,
+duration and message count).
 
 Crash safety
 ------------
@@ -255,6 +259,29 @@ class _CheckpointStream:
 
 
 @dataclass
+class _BagFile:
+    """One file of a (split) bag: its path and what it holds, for metadata.yaml ``files``."""
+
+    path: Path
+    start_ns: int | None = None
+    end_ns: int | None = None
+    message_count: int = 0
+    channel_counts: dict[int, int] = field(default_factory=dict)   # for the file's summary statistics
+
+    def add(self, channel_id: int, log_time_ns: int) -> None:
+        self.start_ns = log_time_ns if self.start_ns is None else min(self.start_ns, log_time_ns)
+        self.end_ns = log_time_ns if self.end_ns is None else max(self.end_ns, log_time_ns)
+        self.message_count += 1
+        self.channel_counts[channel_id] = self.channel_counts.get(channel_id, 0) + 1
+
+    def as_dict(self) -> dict[str, Any]:
+        start = self.start_ns or 0
+        duration = (self.end_ns - self.start_ns) if self.start_ns is not None else 0
+        return {"path": self.path.name, "starting_time": {"nanoseconds_since_epoch": start},
+                "duration": {"nanoseconds": duration}, "message_count": self.message_count}
+
+
+@dataclass
 class _Topic:
     name: str
     type_name: str
@@ -271,11 +298,21 @@ class BagWriter:
     Parameters
     ----------
     path : str or Path
-        The bag directory to create; its name also names the file ``<name>_0.mcap``.
+        The bag directory to create; its name also names the files ``<name>_0.mcap``,
+        ``<name>_1.mcap`` ...
     chunk_size : int
         Uncompressed chunk size [bytes] past which a chunk is closed.
     compression : Compression
-        Chunk compression.
+        Chunk compression (each chunk compressed on its own, as rosbag2's MCAP storage does with
+        its ``zstd_fast`` / ``zstd_small`` presets; metadata.yaml ``compression_format`` stays
+        empty, as rosbag2 writes it for storage-level compression).
+    max_bag_size_bytes : int
+        Split the bag as rosbag2's ``--max-bag-size`` does: a message that finds the current
+        file at this size or larger goes into a new file (0 = no split). The size counts the
+        chunks already closed, so a file can grow past it by up to one chunk.
+    max_bag_duration_s : float
+        Split as rosbag2's ``--max-bag-duration``: a message stamped more than this past the first
+        message of the current file goes into a new file (log time; sim time in the rig; 0 = no split).
     flush_interval_s : float
         Wall-clock interval [s] between checkpoints (chunk closed, file fsynced, metadata.yaml
         updated). A killed writer loses at most the data of the last interval. 0 checkpoints
@@ -304,6 +341,8 @@ class BagWriter:
         overwrite: bool = False,
         custom_data: Mapping[str, Any] | None = None,
         ros_distro: str = "kilted",
+        max_bag_size_bytes: int = 0,
+        max_bag_duration_s: float = 0.0,
     ):
         if not isinstance(compression, Compression):
             raise BagError(f"compression={compression!r}: must be a Compression member")
@@ -311,11 +350,16 @@ class BagWriter:
             raise BagError(f"chunk_size={chunk_size!r}: must be > 0 bytes")
         if not flush_interval_s >= 0:
             raise BagError(f"flush_interval_s={flush_interval_s!r}: must be >= 0 s")
-        from mcap.writer import CompressionType, Writer  # lazy: optional dependency
+        if not (isinstance(max_bag_size_bytes, int) and max_bag_size_bytes >= 0):
+            raise BagError(f"max_bag_size_bytes={max_bag_size_bytes!r}: must be a whole number of bytes >= 0 (0 = no split)")
+        if not 0 <= max_bag_duration_s < float("inf"):
+            raise BagError(f"max_bag_duration_s={max_bag_duration_s!r}: must be a finite number of seconds >= 0 (0 = no split)")
 
         self.path = Path(path)
         self.name = self.path.name
-        self.mcap_path = self.path / f"{self.name}_0.mcap"
+        self._max_size = int(max_bag_size_bytes)
+        self._max_duration_ns = int(round(max_bag_duration_s * 1e9))
+        self._files: list[_BagFile] = []
         self._chunk_size = chunk_size
         self._flush_interval_s = float(flush_interval_s)
         self._custom_data = {str(k): str(v) for k, v in (custom_data or {}).items()}
@@ -330,27 +374,67 @@ class BagWriter:
         self._fd: int | None = None
 
         self._prepare_directory(overwrite)
+        self._open_file()
+        self._last_checkpoint = time.monotonic()
+
+    @property
+    def mcap_path(self) -> Path:
+        """The file being written (the last one of a split bag)."""
+        return self._files[-1].path
+
+    @property
+    def files(self) -> list[Path]:
+        """Every file of the bag so far, in order."""
+        return [f.path for f in self._files]
+
+    # -- opening ---------------------------------------------------------------------------------
+    def _open_file(self) -> None:
+        """Start ``<name>_<i>.mcap`` (the next file) with every topic added so far, checkpointed."""
+        from mcap.writer import CompressionType, Writer  # lazy: optional dependency
+
+        bag_file = _BagFile(self.path / f"{self.name}_{len(self._files)}.mcap")
         try:
-            self._fd = os.open(self.mcap_path, os.O_RDWR | os.O_CREAT | os.O_TRUNC, 0o644)
+            self._fd = os.open(bag_file.path, os.O_RDWR | os.O_CREAT | os.O_TRUNC, 0o644)
         except OSError as err:
-            raise BagError(f"bag path={str(self.path)!r}: cannot create {self.mcap_path.name}: {err.strerror}") from None
+            self._closed = True
+            raise BagError(f"bag path={str(self.path)!r}: cannot create {bag_file.path.name}: {err.strerror}") from None
+        self._files.append(bag_file)
         self._stream = _CheckpointStream(self._fd)
         self._summary = _Summary()
         mcap_compression = {
             Compression.NONE: CompressionType.NONE,
             Compression.ZSTD: CompressionType.ZSTD,
             Compression.LZ4: CompressionType.LZ4,
-        }[compression]
+        }[self._compression]
         try:
-            self._writer = Writer(self._stream, chunk_size=chunk_size, compression=mcap_compression)
+            self._writer = Writer(self._stream, chunk_size=self._chunk_size, compression=mcap_compression)
         except Exception as err:  # UnsupportedCompressionError
             self._abort()
-            raise BagError(f"compression={compression.name}: {err}") from None
+            raise BagError(f"compression={self._compression.name}: {err}") from None
         self._writer.start(profile="ros2", library="hdd_spindle_sim")
+        self._schema_ids = {}
+        for entry in self._topics.values():
+            entry.channel_id = self._register(entry.name, entry.type_name, entry.qos)
         self._checkpoint()
-        self._last_checkpoint = time.monotonic()
 
-    # -- opening ---------------------------------------------------------------------------------
+    def _split_due(self, log_time_ns: int) -> bool:
+        """rosbag2's split rule (``SequentialWriter::should_split_bagfile``) for the next message."""
+        current = self._files[-1]
+        if not current.message_count:
+            return False
+        if self._max_size and self._stream.tell() >= self._max_size:
+            return True
+        return bool(self._max_duration_ns) and log_time_ns - current.start_ns > self._max_duration_ns
+
+    def _split(self) -> None:
+        """Finish the current file (summary, footer) and go on in the next one."""
+        try:
+            self._finish_file()
+        except BagError:
+            self._abort()
+            raise
+        self._open_file()
+
     def _prepare_directory(self, overwrite: bool) -> None:
         path = self.path
         if path.exists() and not path.is_dir():
@@ -392,6 +476,11 @@ class BagWriter:
             return
         if not topic.startswith("/"):
             raise BagError(f"topic={topic!r}: must be an absolute name starting with '/'")
+        self._topics[topic] = _Topic(topic, full, qos, self._register(topic, full, qos))
+        self._write_metadata()
+
+    def _register(self, topic: str, full: str, qos: Qos) -> int:
+        """Register the schema (once per file) and the channel of ``topic`` in the current file."""
         if full not in self._schema_ids:
             data = msg_schema.schema_text(full).encode("utf-8")
             self._schema_ids[full] = self._writer.register_schema(name=full, encoding="ros2msg", data=data)
@@ -404,8 +493,7 @@ class BagWriter:
             topic=topic, message_encoding="cdr", schema_id=self._schema_ids[full], metadata=metadata
         )
         self._summary.add_channel(channel_id, topic, "cdr", self._schema_ids[full], metadata)
-        self._topics[topic] = _Topic(topic, full, qos, channel_id)
-        self._write_metadata()
+        return channel_id
 
     @property
     def topics(self) -> dict[str, str]:
@@ -429,6 +517,8 @@ class BagWriter:
         publish_time_ns = log_time_ns if publish_time_ns is None else int(publish_time_ns)
         if log_time_ns < 0 or publish_time_ns < 0:
             raise BagError(f"log_time_ns={log_time_ns}: must be >= 0")
+        if self._split_due(log_time_ns):
+            self._split()
         self._writer.add_message(
             channel_id=entry.channel_id,
             log_time=log_time_ns,
@@ -439,6 +529,7 @@ class BagWriter:
         entry.sequence += 1
         entry.message_count += 1
         self._n_messages += 1
+        self._files[-1].add(entry.channel_id, log_time_ns)
         self._start_ns = log_time_ns if self._start_ns is None else min(self._start_ns, log_time_ns)
         self._end_ns = log_time_ns if self._end_ns is None else max(self._end_ns, log_time_ns)
         self._maybe_checkpoint()
@@ -480,8 +571,8 @@ class BagWriter:
     def _checkpoint(self) -> None:
         self._writer.flush()  # closes the open chunk and its message indexes: only complete records pending
         self._summary.scan(*reversed(self._stream.pending()))
-        counts = {t.channel_id: t.message_count for t in self._topics.values()}
-        trailer = self._summary.trailer(self._stream.tell(), counts, self._start_ns, self._end_ns)
+        current = self._files[-1]   # each file of a split bag has its own summary
+        trailer = self._summary.trailer(self._stream.tell(), current.channel_counts, current.start_ns, current.end_ns)
         try:
             self._stream.checkpoint(trailer)
         except OSError as err:
@@ -515,15 +606,8 @@ class BagWriter:
                 ],
                 "compression_format": "",
                 "compression_mode": "",
-                "relative_file_paths": [self.mcap_path.name],
-                "files": [
-                    {
-                        "path": self.mcap_path.name,
-                        "starting_time": {"nanoseconds_since_epoch": start},
-                        "duration": {"nanoseconds": duration},
-                        "message_count": self._n_messages,
-                    }
-                ],
+                "relative_file_paths": [f.path.name for f in self._files],
+                "files": [f.as_dict() for f in self._files],
                 "custom_data": dict(self._custom_data) or None,
                 "ros_distro": self._ros_distro,
             }
@@ -557,13 +641,22 @@ class BagWriter:
             return
         self._closed = True
         try:
+            self._finish_file()
+            self._write_metadata()
+        finally:
+            if self._fd is not None:
+                os.close(self._fd)
+                self._fd = None
+
+    def _finish_file(self) -> None:
+        """Write the current file's summary and footer, fsync and close it."""
+        try:
             self._writer.finish()
             try:
                 self._stream.checkpoint()
             except OSError as err:
                 raise BagError(f"bag path={str(self.path)!r}: cannot finish {self.mcap_path.name}: {err.strerror} "
                                f"(kept up to the last checkpoint)") from None
-            self._write_metadata()
         finally:
             if self._fd is not None:
                 os.close(self._fd)
@@ -712,6 +805,27 @@ def _warn_truncated(mcap_path: Path, state: dict[str, Any]) -> None:
         )
 
 
+def _bag_records(path: str | os.PathLike[str], topics: Iterable[str] | None) -> Iterator[tuple[Path, Any, Any, Any]]:
+    """Yield ``(mcap_path, schema, channel, message_record)`` of the wanted topics, file after file."""
+    root = Path(path)
+    files = _mcap_files(root)
+    wanted = None if topics is None else set(topics)
+    if wanted is not None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", BagWarning)
+            present = set(bag_summary(root).topics) if wanted else set()
+        if not wanted & present:
+            raise BagError(
+                f"bag path={str(root)!r}: none of topics={sorted(wanted)} present (has {sorted(present)})"
+            )
+    for mcap_path in files:
+        state: dict[str, Any] = {}
+        for schema, channel, message in _iter_records(mcap_path, state):
+            if wanted is None or channel.topic in wanted:
+                yield mcap_path, schema, channel, message
+        _warn_truncated(mcap_path, state)
+
+
 def read_bag(
     path: str | os.PathLike[str], topics: Iterable[str] | None = None
 ) -> Iterator[tuple[str, int, Any]]:
@@ -720,7 +834,8 @@ def read_bag(
     Parameters
     ----------
     path : str or Path
-        A bag directory (metadata.yaml and/or .mcap files) or one .mcap file.
+        A bag directory (metadata.yaml and/or .mcap files; a split bag's files in the order
+        metadata.yaml lists them) or one .mcap file.
     topics : iterable of str, optional
         Only these topics. If none of them is in the bag, raise BagError.
 
@@ -733,40 +848,59 @@ def read_bag(
     """
     from mcap_ros2.decoder import DecoderFactory  # lazy: optional dependency
 
-    root = Path(path)
-    files = _mcap_files(root)
-    wanted = None if topics is None else set(topics)
-    if wanted is not None:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", BagWarning)
-            present = set(bag_summary(root).topics) if wanted else set()
-        if not wanted & present:
-            raise BagError(
-                f"bag path={str(root)!r}: none of topics={sorted(wanted)} present (has {sorted(present)})"
-            )
     factory = DecoderFactory()
-    decoders: dict[int, Any] = {}
-    for mcap_path in files:
-        state: dict[str, Any] = {}
-        for schema, channel, message in _iter_records(mcap_path, state):
-            if wanted is not None and channel.topic not in wanted:
-                continue
-            decoder = decoders.get(channel.id)
+    decoders: dict[tuple[Path, int], Any] = {}   # channel ids are per file (a split bag registers them anew)
+    for mcap_path, schema, channel, message in _bag_records(path, topics):
+        decoder = decoders.get((mcap_path, channel.id))
+        if decoder is None:
+            if schema is None or channel.message_encoding != "cdr":
+                raise BagError(f"topic={channel.topic!r}: no ros2msg schema / not cdr, cannot decode")
+            decoder = factory.decoder_for(channel.message_encoding, schema)
             if decoder is None:
-                if schema is None or channel.message_encoding != "cdr":
-                    raise BagError(f"topic={channel.topic!r}: no ros2msg schema / not cdr, cannot decode")
-                decoder = factory.decoder_for(channel.message_encoding, schema)
-                if decoder is None:
-                    raise BagError(f"topic={channel.topic!r}: no decoder for schema {schema.name!r} ({schema.encoding})")
-                decoders[channel.id] = decoder
-            try:
-                decoded = decoder(message.data)
-            except Exception as err:  # the CDR reader raises assorted errors on bad bytes
-                raise BagError(
-                    f"topic={channel.topic!r} log_time_ns={message.log_time}: cannot decode {schema.name}: {type(err).__name__}"
-                ) from None
-            yield channel.topic, message.log_time, decoded
-        _warn_truncated(mcap_path, state)
+                raise BagError(f"topic={channel.topic!r}: no decoder for schema {schema.name!r} ({schema.encoding})")
+            decoders[(mcap_path, channel.id)] = decoder
+        try:
+            decoded = decoder(message.data)
+        except Exception as err:  # the CDR reader raises assorted errors on bad bytes
+            raise BagError(
+                f"topic={channel.topic!r} log_time_ns={message.log_time}: cannot decode {schema.name}: {type(err).__name__}"
+            ) from None
+        yield channel.topic, message.log_time, decoded
+
+
+@dataclass(frozen=True)
+class RawMessage:
+    """One message of a bag as recorded: CDR bytes, type, log time [ns] and the offered QoS."""
+
+    topic: str
+    type_name: str
+    log_time_ns: int
+    data: bytes
+    qos: Qos | None   # from the channel's ``offered_qos_profiles`` (None where absent or unreadable)
+
+
+def _offered_qos(channel: Any) -> Qos | None:
+    """The first ``offered_qos_profiles`` entry of a rosbag2 channel, or None."""
+    try:
+        profiles = yaml.safe_load(channel.metadata.get("offered_qos_profiles", "")) or []
+        p = profiles[0]
+        return Qos(reliability=p["reliability"], durability=p["durability"], history=p["history"],
+                   depth=int(p["depth"]))
+    except (yaml.YAMLError, AttributeError, IndexError, KeyError, TypeError, ValueError, BagError):
+        return None
+
+
+def read_bag_raw(path: str | os.PathLike[str], topics: Iterable[str] | None = None) -> Iterator[RawMessage]:
+    """Iterate over the bag's messages undecoded (:class:`RawMessage`), in file order, as
+    :func:`read_bag` reads them (salvaging, split bags): what a player republishes."""
+    qos: dict[tuple[Path, int], Qos | None] = {}
+    for mcap_path, schema, channel, message in _bag_records(path, topics):
+        key = (mcap_path, channel.id)
+        if key not in qos:
+            if schema is None or channel.message_encoding != "cdr":
+                raise BagError(f"topic={channel.topic!r}: no ros2msg schema / not cdr, cannot play")
+            qos[key] = _offered_qos(channel)
+        yield RawMessage(channel.topic, schema.name, message.log_time, message.data, qos[key])
 
 
 def bag_summary(path: str | os.PathLike[str]) -> BagSummary:

@@ -28,12 +28,19 @@ PACKAGE = "hdd_spindle_sim"
 #: The separator line rosbag2 puts between concatenated definitions.
 SEPARATOR = "=" * 80
 
-# Upstream definitions (std_msgs 5.5, builtin_interfaces 2.3, rosgraph_msgs 2.3), comments stripped.
+# Upstream definitions (std_msgs 5.5, builtin_interfaces 2.3, rosgraph_msgs 2.3, diagnostic_msgs 5.5),
+# comments stripped.
 STANDARD_MSGS: dict[str, str] = {
     "std_msgs/msg/Header": "builtin_interfaces/Time stamp\nstring frame_id\n",
     "builtin_interfaces/msg/Time": "int32 sec\nuint32 nanosec\n",
     "builtin_interfaces/msg/Duration": "int32 sec\nuint32 nanosec\n",
     "rosgraph_msgs/msg/Clock": "builtin_interfaces/Time clock\n",
+    # diagnostic_msgs 5.5 (/diagnostics)
+    "diagnostic_msgs/msg/DiagnosticArray": "std_msgs/Header header\ndiagnostic_msgs/DiagnosticStatus[] status\n",
+    "diagnostic_msgs/msg/DiagnosticStatus": "byte OK=0\nbyte WARN=1\nbyte ERROR=2\nbyte STALE=3\nbyte level\n"
+                                            "string name\nstring message\nstring hardware_id\n"
+                                            "diagnostic_msgs/KeyValue[] values\n",
+    "diagnostic_msgs/msg/KeyValue": "string key\nstring value\n",
 }
 
 # FieldType ids (type_description_interfaces/msg/FieldType.msg).
