@@ -17,7 +17,7 @@ disk:
                                  # disk keeps whole pairs, so the 8th (half a (0,4) pair) is left out
   n_nodal_circles: 1             # paper Sec. 6.1: p = 0 only
   n_elements: 24                 # radial ring elements (frequency error < 1e-5 against the exact plate)
-stack:
+stack:                           # disks are indexed upward: 0 = lowest, n_disks - 1 = top (LDV + hammer)
   n_disks: 4                     # paper Sec. 6.1: four disks
   pitch_m: 0.003                 # not in the paper: disk centre-to-centre spacing (0.8 mm disk + 2.2 mm spacer)
   center_offset_m: 0.0           # not in the paper: stack centred on the bearing-span midpoint

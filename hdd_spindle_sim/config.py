@@ -170,6 +170,9 @@ class DiskConfig(_Checked):
 class StackConfig(_Checked):
     """The disk stack on the hub. Positions are axial, measured up from the bearing-span midpoint.
 
+    Disks are indexed upward: 0 is the lowest disk, ``n_disks - 1`` the top disk, which the LDV
+    sees and the hammer strikes (``disk_index`` of LdvBlock, ForceBlock and Frf).
+
     The paper gives the number of disks (Example 1: 4, Example 2: 3) but not their pitch or where the
     stack sits between the bearings: both are parameters here.
     """

@@ -15,7 +15,8 @@ float64 sample_rate_hz
 float64 point_radius_m
 # Angular position of the impact point, ground-fixed [rad].
 float64 point_angle_rad
-# Which disk of the spindle stack is struck (0 = top disk).
+# Which disk of the spindle stack is struck, counted upward along the spin axis: 0 = the
+# lowest disk, n_disks - 1 = the top disk (config stack.n_disks; the rig uses the top disk).
 uint8 disk_index
 # Axial force samples applied to the disk [N].
 float64[] force_n

@@ -16,7 +16,8 @@ float64 sample_rate_hz
 float64 spot_radius_m
 # Angular position of the laser spot, ground-fixed [rad].
 float64 spot_angle_rad
-# Which disk of the spindle stack is measured (0 = top disk).
+# Which disk of the spindle stack is measured, counted upward along the spin axis: 0 = the
+# lowest disk, n_disks - 1 = the top disk (config stack.n_disks; the rig uses the top disk).
 uint8 disk_index
 # Axial displacement samples [m].
 float64[] displacement_m
