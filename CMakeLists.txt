@@ -21,6 +21,7 @@ find_package(ament_cmake_python REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(builtin_interfaces REQUIRED)
+find_package(action_msgs REQUIRED)
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
 set(_msg_defs "${CMAKE_CURRENT_SOURCE_DIR}/msg_defs")
@@ -36,10 +37,11 @@ set(_interfaces
   "${_msg_defs}:msg/StepModes.msg"
   "${_msg_defs}:srv/TriggerImpact.srv"
   "${_msg_defs}:srv/RunSweep.srv"
+  "${_msg_defs}:action/Sweep.action"
 )
 rosidl_generate_interfaces(${PROJECT_NAME}
   ${_interfaces}
-  DEPENDENCIES std_msgs builtin_interfaces
+  DEPENDENCIES std_msgs builtin_interfaces action_msgs
 )
 
 # The dev venv (tools/setup.sh) lives in the source tree (.venv/), and with it Python's and
@@ -79,6 +81,7 @@ set(_nodes
   "sweep=hdd_spindle_sim.nodes.sweep"
   "analyzer=hdd_spindle_sim.nodes.analyzer"
   "recorder=hdd_spindle_sim.nodes.recorder"
+  "player=hdd_spindle_sim.nodes.player"
 )
 set(_launcher_dir "${CMAKE_CURRENT_BINARY_DIR}/launchers")
 # file(WRITE) makes a 644 file and a --symlink-install links to it as is: stage, then copy with +x.

@@ -11,6 +11,7 @@ NODES = {
     "sweep": "hdd_spindle_sim.nodes.sweep:main",
     "analyzer": "hdd_spindle_sim.nodes.analyzer:main",
     "recorder": "hdd_spindle_sim.nodes.recorder:main",
+    "player": "hdd_spindle_sim.nodes.player:main",
 }
 
 setup(

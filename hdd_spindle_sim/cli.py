@@ -12,6 +12,7 @@ Commands (each takes a config YAML and ``--set SECTION.KEY=VALUE`` overrides)::
     hdd-spindle-rig calibrate CONFIG --measured PATH --fit KEY[=LOW:HIGH][,KEY...] --out DIR [--json]
     hdd-spindle-rig study    STUDY.yaml --out DIR [--workers N | --scheduler ADDRESS] [--json]
                                                      (tolerance Monte Carlo, Sobol, grid, optimisation on Dask)
+    hdd-spindle-rig play     BAG [--rate R] [--topics T ...] [--loop]   (a bag onto its ROS topics + /clock)
 
 ``--json`` prints machine-readable results whose field names carry their units (``frequency_hz``,
 ``speed_rpm``, ``damping_ratio``). A user's mistake prints one line, ``hdd-spindle-rig: error: ...``,
@@ -280,6 +281,14 @@ def cmd_study(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_play(args: argparse.Namespace) -> int:
+    from .nodes.player import play
+
+    play(args.bag, rate=args.rate, topics=args.topics, loop=args.loop, topic_pairs=args.topic,
+         clock_hz=args.clock_hz, ack_topics=args.ack_topic)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog=PROG, description="Virtual HDD spindle test rig (Yang & Chen 2002).")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -364,6 +373,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print summary.json")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_study)
+
+    p = sub.add_parser("play", help="play a bag onto its ROS topics as ros2 bag play does, publishing /clock",
+                       description="play a bag onto its ROS topics as ros2 bag play does, publishing /clock")
+    p.add_argument("bag", metavar="BAG")
+    p.add_argument("--rate", default="1.0", help="playback rate (2 = twice as fast as recorded)")
+    p.add_argument("--topics", nargs="+", metavar="TOPIC", help="play only these bag topics")
+    p.add_argument("--loop", action="store_true", help="start over at the end of the bag")
+    p.add_argument("--topic", action="append", metavar="KIND=/NAME",
+                   help="play the bag's /NAME onto the rig topic of KIND (force, ldv, state, status), as in analyze")
+    p.add_argument("--clock-hz", default="100", help="/clock publications per second (0: the bag's own /clock)")
+    p.add_argument("--ack-topic", action="append", metavar="TOPIC",
+                   help="wait for a consumer's LDV acknowledgements, e.g. /analyzer/ldv_ack (no block is lost)")
+    p.set_defaults(func=cmd_play)
     return parser
 
 
@@ -377,6 +399,10 @@ def _normalise(args: argparse.Namespace) -> None:
         args.n_freq = _positive("--n-freq", args.n_freq, int, high=MAX_POINTS)
     if getattr(args, "workers", None) is not None:
         args.workers = _positive("--workers", args.workers, int)
+    if getattr(args, "rate", None) is not None:
+        args.rate = _positive("--rate", args.rate)
+    if getattr(args, "clock_hz", None) is not None:
+        args.clock_hz = _positive("--clock-hz", args.clock_hz) if args.clock_hz.strip() not in ("0", "0.0") else 0.0
     if getattr(args, "ros_domain_id", None) is not None:
         text = args.ros_domain_id
         if not (text.strip().isdigit() and int(text) <= 232):

@@ -51,7 +51,7 @@ def test_imports_point_downward():
         here = _layer(".".join(path.relative_to(PKG).with_suffix("").parts))
         for target in _imports(path):
             there = _layer(target)
-            if there in ("msg", "srv"):
+            if there in ("msg", "srv", "action"):
                 continue  # generated interfaces, used by nodes only
             if LAYERS[there] > LAYERS[here]:
                 bad.append(f"{path.relative_to(PKG)} imports {target} ({here} -> {there})")

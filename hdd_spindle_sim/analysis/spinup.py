@@ -18,7 +18,7 @@ FRFs of a replay equal the live ones bit for bit. It therefore depends only on m
   :func:`~hdd_spindle_sim.analysis.impacts.cut_impact_records` (double hit, clipping);
 * a step's FRF (:func:`~hdd_spindle_sim.analysis.frf_estimate.estimate_frf` over its accepted
   records) is emitted when ``impacts_per_step`` records of the step are finalized, when a record of
-  a later step is finalized, or when the analysis has passed a ``done``/``failed`` sweep status
+  a later step is finalized, or when the analysis has passed a ``done``/``failed``/``canceled`` sweep status
   (and on :meth:`SpinupAnalyzer.finish`).
 
 Messages are read by attribute (``msg.header.stamp.sec``, ``msg.force_n`` ...), which rclpy
@@ -42,7 +42,7 @@ from hdd_spindle_sim.errors import ConfigError
 __all__ = ["StepFrf", "SpinupAnalyzer", "default_trigger_level_n", "frf_window", "stamp_ns", "TOPICS"]
 
 TOPICS = {"force": "/hammer/force", "ldv": "/ldv", "state": "/spindle/state", "status": "/sweep/status"}
-END_STATES = ("done", "failed")
+END_STATES = ("done", "failed", "canceled")
 
 
 def default_trigger_level_n(config: Any) -> float:
@@ -183,7 +183,8 @@ class SpinupAnalyzer:
     pre_trigger_s : float
         Samples kept before the trigger [s].
     impacts_per_step : int
-        Records that complete a step.
+        Records that complete a step; a sweep status with ``impacts_per_step`` > 0 (a sweep
+        started by a service or action request with its own count) replaces it.
     trigger_level_n : float
         Force trigger level [N]; re-arms below half of it.
     estimator : {"H1", "H2", "Hv"}
@@ -270,8 +271,11 @@ class SpinupAnalyzer:
             self._state_speed.append(float(speed_rad_s))
         return self._update()
 
-    def add_status(self, t_ns: int, step_index: int, state: str) -> list[StepFrf]:
-        """Add a sweep status: step ``step_index`` in ``state`` from sim time ``t_ns``."""
+    def add_status(self, t_ns: int, step_index: int, state: str, impacts_per_step: int = 0) -> list[StepFrf]:
+        """Add a sweep status: step ``step_index`` in ``state`` from sim time ``t_ns`` (with the sweep's
+        ``impacts_per_step``, if > 0)."""
+        if impacts_per_step > 0:
+            self.impacts_per_step = int(impacts_per_step)
         idx = self._index(t_ns)
         pos = bisect.bisect_right(self._status_idx, idx)
         self._status_idx.insert(pos, idx)
@@ -291,7 +295,7 @@ class SpinupAnalyzer:
         if kind == "state":
             return self.add_state(stamp_ns(msg), msg.speed_rad_s)
         if kind == "status":
-            return self.add_status(stamp_ns(msg), msg.step_index, msg.state)
+            return self.add_status(stamp_ns(msg), msg.step_index, msg.state, getattr(msg, "impacts_per_step", 0))
         raise ConfigError(f"kind={kind!r}: must be one of {', '.join(TOPICS)}")
 
     def stream_faults(self) -> dict[str, int]:
@@ -304,6 +308,11 @@ class SpinupAnalyzer:
         out.update({f"force_{k}": v for k, v in self._force.faults().items()})
         out["n_records_lost_to_gaps"] = self.n_records_lost_to_gaps
         return out
+
+    def held_blocks(self) -> dict[str, tuple[int, int]]:
+        """Per stream (``ldv``, ``force``): blocks waiting behind a hole not yet declared a gap, and the
+        first missing sample index (``(0, end)`` when none wait)."""
+        return {"ldv": (len(self._disp.pending), self._disp.end), "force": (len(self._force.pending), self._force.end)}
 
     def finish(self) -> list[StepFrf]:
         """Emit every step that still holds records (end of a run or of a bag)."""

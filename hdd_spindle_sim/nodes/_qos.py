@@ -31,6 +31,9 @@ EVENTS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=SAMPLE_DEPTH,
 FRF_HISTORY = 4096
 RESULTS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=FRF_HISTORY,
                      reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# /diagnostics as diagnostic_updater publishes it (reliable, volatile)
+DIAGNOSTICS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE)
 ACKS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 # topic -> (type name, QoS); what the recorder records
@@ -45,6 +48,7 @@ TOPICS: dict[str, tuple[str, QoSProfile]] = {
     "/frf": ("hdd_spindle_sim/msg/Frf", RESULTS),
     "/frf/modes": ("hdd_spindle_sim/msg/StepModes", RESULTS),
     "/clock": ("rosgraph_msgs/msg/Clock", EVENTS),
+    "/diagnostics": ("diagnostic_msgs/msg/DiagnosticArray", DIAGNOSTICS),
 }
 # the simulator waits for these acknowledgements (last LDV sample index + 1 consumed)
 ACK_TOPICS = {"analyzer": "/analyzer/ldv_ack", "recorder": "/recorder/ldv_ack"}

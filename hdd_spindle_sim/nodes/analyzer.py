@@ -20,9 +20,11 @@ from ..analysis.spinup import SpinupAnalyzer, StepFrf, default_trigger_level_n
 from ..analysis.step_modes import identify_step_modes
 from ..config import FRF_WINDOWS
 from ..errors import ConfigError
+from ..units import rad_s_to_rpm
 from ._main import run_node
 from ._params import BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks
 from ._ack import BlockAcknowledger
+from ._diagnostics import WARN, Diagnostics, Health, StreamWatch
 from ._qos import ACK_TOPICS, RESULTS, SAMPLES, STATE
 from ._msg import float_array, stamp, stamp_s
 
@@ -82,8 +84,25 @@ class AnalyzerNode(RigNode):
         self.create_subscription(ForceBlock, "/hammer/force", lambda m: self.on_block("force", m), SAMPLES)
         self.create_subscription(SpindleState, "/spindle/state", self.on_state, STATE)
         self.create_subscription(SweepStatus, "/sweep/status", lambda m: self.feed("status", m), STATE)
+        self.watch, self.t_last_s = StreamWatch(), 0.0
+        self.diagnostics = Diagnostics(self, self.health, lambda: self.t_last_s)
+
+    def health(self) -> list[Health]:
+        """/diagnostics: the sample streams as the analysis sees them, FRFs published."""
+        faults = self.analysis.stream_faults()
+        h = self.watch.health("streams", faults)
+        h.values.update(n_frfs=self.n_frfs, n_triggers=self.analysis.n_triggers)
+        for kind, (n_held, hole) in self.analysis.held_blocks().items():
+            h.values[f"{kind}_n_held_blocks"] = n_held
+            if n_held:
+                h.worse(WARN, f"{'/ldv' if kind == 'ldv' else '/hammer/force'}: {n_held} blocks wait behind missing "
+                              f"samples from {hole} (a gap once more arrive)")
+        if faults["n_records_lost_to_gaps"]:
+            h.worse(WARN, f"{faults['n_records_lost_to_gaps']} impact records lost to gaps")
+        return [h]
 
     def on_block(self, kind: str, msg) -> None:
+        self.watch.block()
         self.feed(kind, msg)
         faults = self.analysis.stream_faults()
         seen = (faults[f"{kind}_n_gaps"], faults[f"{kind}_n_duplicate_blocks"])
@@ -95,6 +114,7 @@ class AnalyzerNode(RigNode):
         self.acks.consumed(kind, msg.first_sample_index + len(msg.force_n if kind == "force" else msg.displacement_m))
 
     def on_state(self, msg) -> None:
+        self.t_last_s = max(self.t_last_s, stamp_s(msg))
         self.acks.joined(round(stamp_s(msg) * self.config.vibrometer.sample_rate_hz))
         self.feed("state", msg)
 
@@ -126,7 +146,7 @@ class AnalyzerNode(RigNode):
         msg.force_window_s = float(cfg.frf.force_window_s or 0.0)
         msg.hv_noise_ratio_m2_per_n2 = float(cfg.frf.hv_noise_ratio)
         msg.record_length_s, msg.pre_trigger_s = float(cfg.sweep.record_length_s), float(cfg.sweep.pre_trigger_s)
-        msg.impacts_per_step = cfg.sweep.impacts_per_step
+        msg.impacts_per_step = self.analysis.impacts_per_step   # the sweep's (its /sweep/status), else the config's
         if self.model is not None:   # before the /frf: a run ends when the last step's /frf is recorded
             with self.busy("modal_fit"):
                 sm = identify_step_modes(self.model, step.step_index, step.speed_rad_s, est,
@@ -134,8 +154,9 @@ class AnalyzerNode(RigNode):
             self.pub_modes.publish(step_modes_message(sm, step.trigger_time_s))
         self.pub_frf.publish(msg)
         self.n_frfs += 1
-        self.get_logger().info(f"FRF step {step.step_index}: {step.speed_rad_s:.1f} rad/s, "
-                               f"{est.n_averages} averages, {step.n_rejected} rejected"
+        self.get_logger().info(f"FRF step_index {step.step_index}: {rad_s_to_rpm(step.speed_rad_s):.0f} rpm, "
+                               f"{est.n_averages} averages, {step.n_rejected} rejected, "
+                               f"{msg.frequency_resolution_hz:.2f} Hz resolution to {f[-1] if f.size else 0.0:.0f} Hz"
                                + (f" ({' / '.join(step.reasons)})" if step.n_rejected else ""))
 
 

@@ -2,16 +2,23 @@
 
 Raw subscriptions (``raw=True``) with the QoS each topic is offered; log time = publish time = the
 message's header stamp (sim time; /clock: its value), read from the CDR bytes. The bag is
-checkpointed every ``flush_interval_s`` (MCAP chunks of ``chunk_size_bytes``). The .rrd gets the
+checkpointed every ``flush_interval_s`` (MCAP chunks of ``chunk_size_bytes``, ``compression`` zstd by
+default) and split as rosbag2 splits (``max_bag_size_bytes``, ``max_bag_duration_s``; every file is
+listed in the bag's metadata.yaml). The .rrd gets the
 LDV displacement and hammer force on sim time, the speed, each FRF, and at the end the waterfall
 of all FRFs. SIGINT/SIGTERM: both files are closed properly before the process exits.
+/diagnostics: the sample streams' gaps, duplicates and stalls, and the free disk at the bag (an error
+below ``min_free_disk_bytes`` or a minute of recording at the current rate, a warning below ten times
+that).
 """
 
 from __future__ import annotations
 
 import json
 import os
+import shutil
 import struct
+import time
 
 import numpy as np
 import yaml
@@ -20,10 +27,11 @@ from rclpy.serialization import deserialize_message
 from ..config import config_to_dict
 from ..errors import ConfigError, SpindleSimError
 from ..io import rerun_log
-from ..io.bag import BagWriter
+from ..io.bag import BagWriter, Compression
 from ._main import run_node
 from ._params import WALL, BusyClock, RigNode, declare, declare_config, declare_stats_file
 from ._ack import BlockAcknowledger
+from ._diagnostics import ERROR, WARN, Diagnostics, Health, StreamWatch
 from ._qos import ACK_TOPICS, TOPICS, bag_qos, message_class
 
 
@@ -35,6 +43,7 @@ def header_time_ns(cdr: bytes) -> int:
 
 
 SAMPLE_TOPICS = ("/ldv", "/hammer/force")
+COMPRESSIONS = {"zstd": Compression.ZSTD, "lz4": Compression.LZ4, "none": Compression.NONE}
 RERUN_PATHS = {"/ldv": "/ldv/displacement_m", "/hammer/force": "/force/force_n"}
 
 
@@ -104,6 +113,16 @@ class RecorderNode(RigNode):
                                         low=0.0, high=60.0, read_only=True)
         self.chunk_size_bytes = declare(self, "chunk_size_bytes", 1 << 20, "MCAP chunk size [bytes] (a chunk "
                                         "is also closed at each checkpoint)", low=4096, high=1 << 30, read_only=True)
+        compression = declare(self, "compression", "zstd", "MCAP chunk compression: zstd, lz4 or none",
+                              read_only=True)
+        max_size = declare(self, "max_bag_size_bytes", 0, "start a new bag file once the current one has "
+                           "this size (rosbag2 --max-bag-size; 0 = no split)", low=0, high=1 << 62, read_only=True)
+        max_duration = declare(self, "max_bag_duration_s", 0.0, "start a new bag file for a message more than "
+                               "this past the current file's first one (sim time; rosbag2 --max-bag-duration; "
+                               "0 = no split)", low=0.0, high=1e9, read_only=True)
+        self.min_free = declare(self, "min_free_disk_bytes", 100 << 20, "free disk at the bag below which "
+                                "/diagnostics reports an error (a warning below 10 times that)", low=0, high=1 << 62,
+                                read_only=True)
         self.stats_file = declare_stats_file(self)
         self.frf_file = declare(self, "frf_file", "", "JSON file listing the step_index of every /frf and "
                                 "/frf/modes written to the bag (for a launcher without ROS; '' = none)",
@@ -111,9 +130,12 @@ class RecorderNode(RigNode):
         self.frf_steps: dict[str, list[int]] = {}
         if not bag_path:
             raise ConfigError("bag_path='': must name the bag directory to write")
+        if compression not in COMPRESSIONS:
+            raise ConfigError(f"compression={compression!r}: must be one of {', '.join(COMPRESSIONS)}")
         cfg = self.config
         self.bag = BagWriter(bag_path, overwrite=True, flush_interval_s=self.flush_interval_s,
-                             chunk_size=self.chunk_size_bytes, custom_data={
+                             chunk_size=self.chunk_size_bytes, compression=COMPRESSIONS[compression],
+                             max_bag_size_bytes=max_size, max_bag_duration_s=max_duration, custom_data={
             "config_name": cfg.name, "seed": cfg.seed, "config_text": yaml.safe_dump(config_to_dict(cfg))})
         self.rrd_path = rrd_path
         self.rec = rerun_log.open_recording(rrd_path, handle_sigterm=False) if rrd_path else None
@@ -133,6 +155,32 @@ class RecorderNode(RigNode):
         self.create_timer(max(self.flush_interval_s, 0.05), self.flush, clock=WALL)
         self.checks = {topic: BlockCheck() for topic in SAMPLE_TOPICS}
         self.closed = False
+        self.watch, self.t_last_ns, self._disk_sample = StreamWatch(), 0, (time.monotonic(), 0)
+        self.diagnostics = Diagnostics(self, self.health, lambda: self.t_last_ns / 1e9)
+
+    def health(self) -> list[Health]:
+        """/diagnostics: the streams as recorded, and the disk the bag is written to."""
+        disk = Health("disk")
+        try:
+            free = shutil.disk_usage(self.bag.path).free
+            size = sum(p.stat().st_size for p in self.bag.files if p.exists())
+        except OSError as err:
+            disk.worse(ERROR, f"bag path={str(self.bag.path)!r}: {err.strerror}")
+            return [self.watch.health("streams", self.stream_stats()["stream_faults"]), disk]
+        now = time.monotonic()
+        t0, size0 = self._disk_sample
+        rate = (size - size0) / (now - t0) if now > t0 else 0.0
+        self._disk_sample = (now, size)
+        left_s = free / rate if rate > 0 else float("inf")
+        disk.values = {"free_disk_bytes": free, "bag_bytes": size, "bag_files": len(self.bag.files),
+                       "write_rate_bytes_per_s": rate, "recording_left_s": left_s}
+        if free < self.min_free or left_s < 60.0:
+            disk.worse(ERROR, f"{free / 1e6:.0f} MB free at the bag ({left_s:.0f} s of recording left)")
+        elif free < 10 * self.min_free or left_s < 600.0:
+            disk.worse(WARN, f"{free / 1e6:.0f} MB free at the bag ({left_s:.0f} s of recording left)")
+        else:
+            disk.message = f"{free / 1e9:.1f} GB free at the bag"
+        return [self.watch.health("streams", self.stream_stats()["stream_faults"]), disk]
 
     def flush(self) -> None:
         with self.busy("recording"):
@@ -140,6 +188,7 @@ class RecorderNode(RigNode):
 
     def on_raw(self, topic: str, raw: bytes) -> None:
         t_ns = header_time_ns(raw)
+        self.t_last_ns = max(self.t_last_ns, t_ns)
         with self.busy("recording"):
             self.bag.write(topic, raw, log_time_ns=t_ns)
         if topic == "/spindle/state":
@@ -151,6 +200,7 @@ class RecorderNode(RigNode):
             if topic in SAMPLE_TOPICS:
                 values = msg.displacement_m if topic == "/ldv" else msg.force_n
                 self.acks.consumed(topic, msg.first_sample_index + len(values))
+                self.watch.block()
                 fault = self.checks[topic].add(msg.first_sample_index, len(values))
                 if fault:
                     c = self.checks[topic]

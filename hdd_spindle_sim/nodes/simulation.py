@@ -42,6 +42,7 @@ from ..errors import ConfigError
 from ..model.bearings import defect_frequencies
 from ..rig.simulator import SpindleSimulator
 from ._ack import PACING_WINDOW_BLOCKS
+from ._diagnostics import Diagnostics, PacingWatch
 from ._main import run_node
 from ._params import BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks
 from ._msg import NS, float_array, stamp, stamp_s
@@ -104,6 +105,13 @@ class SimulationNode(RigNode):
         self.create_service(TriggerImpact, "/hammer/trigger_impact", self.on_trigger)
         self.publish_state()   # the initial state (t = 0) tells the sweep the rig is up
         on_set_checks(self, {"sample_rate_hz": self._check_rate, "noise_floor_m": self._check_noise}, self._apply)
+        self.pacing = PacingWatch()   # /diagnostics: real-time factor, lag behind the wall clock, who holds it
+        Diagnostics(self, lambda: [self.pacing.health(
+            sim_time_s=self.sim.time_s, wall_paced=self.real_time, wall_origin=self._t_start, waiting=self.waiting,
+            acks=self._acks, sample_index=self.sim.sample_index, block_size=self.sim.config.vibrometer.block_size,
+            status_hold=bool(self._lead) and (self._status_index is None
+                                              or self.sim.sample_index > self._status_index + self._lead))],
+            lambda: self.sim.time_s)
 
     # -- parameters and commands -----------------------------------------------------------------
     def _check_rate(self, value: float) -> None:

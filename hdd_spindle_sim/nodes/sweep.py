@@ -11,6 +11,16 @@ analyzer's /frf of the last step arrives (or that many wall seconds pass), so a 
 under a consumer that is still catching up (a restarted analyzer). It answers no spindle state in
 the meantime, which holds the simulator within ``command_lead_blocks`` of the last answered one:
 the end of the run stays at a fixed sim time.
+
+A sweep starts in one of three ways: at once with ``autostart`` (the configured sweep), by the
+``/sweep/run`` service (RunSweep.srv), or as a goal of the ``/sweep`` action (Sweep.action: a list
+or range of speeds in rpm and the impacts per step; feedback at every change of step or state and
+twice a second during ramps; the result gives the status and the number of FRFs). An action goal
+waits for the last step's /frf like ``wait_for_last_frf_s`` (``stall_timeout_s`` when that is 0
+and an analyzer publishes /frf). Cancelling a goal ends the sweep at once with a "canceled"
+status, which the analysis treats as the end of the sweep (the FRF of a step cut short is
+estimated from its recorded impacts, live and in the offline replay alike); no further command
+is sent, so the spindle holds its speed. Every step is logged (rpm and Hz).
 """
 
 from __future__ import annotations
@@ -20,18 +30,53 @@ import os
 import time
 
 
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.task import Future
+
+from hdd_spindle_sim.action import Sweep
 from hdd_spindle_sim.msg import Frf, ImpactCommand, SpeedCommand, SpindleState, SweepStatus
 from hdd_spindle_sim.srv import RunSweep
 
 from ..config import SweepConfig
 from ..errors import ConfigError
+from ..units import rad_s_to_hz, rad_s_to_rpm, rpm_to_rad_s
+from ._diagnostics import ERROR, WARN, Diagnostics, Health
 from ._main import run_node
 from ._params import WALL, BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks
 from ._qos import LATCHED, RESULTS, STATE
 from ._msg import stamp, stamp_s
 
 
-_STATES = ("idle", "ramping", "settling", "impacting", "analyzing", "done", "failed")
+_STATES = ("idle", "ramping", "settling", "impacting", "analyzing", "done", "failed", "canceled")
+_IDLE = ("idle", "done", "failed", "canceled")   # no sweep running: a new one may start
+MAX_STEPS = 100000
+FEEDBACK_PERIOD_S = 0.5   # wall seconds between feedback messages that report only a new speed
+
+
+def goal_speeds_rad_s(goal, max_speed_rad_s: float) -> list[float]:
+    """The speed steps [rad/s] of a Sweep goal: its ``speeds_rpm`` list, else its rpm range (ConfigError if bad)."""
+    if len(goal.speeds_rpm):
+        max_rpm = rad_s_to_rpm(max_speed_rad_s)
+        for i, rpm in enumerate(goal.speeds_rpm):
+            if not 0.0 <= rpm <= max_rpm:
+                raise ConfigError(f"speeds_rpm[{i}]={rpm:g}: must be in [0, {max_rpm:g}] (sweep.max_speed_rpm)")
+        if len(goal.speeds_rpm) > MAX_STEPS:
+            raise ConfigError(f"speeds_rpm: {len(goal.speeds_rpm)} speeds; at most {MAX_STEPS} are allowed")
+        return [float(rpm_to_rad_s(rpm)) for rpm in goal.speeds_rpm]
+    values = {"start_speed_rpm": goal.start_speed_rpm, "stop_speed_rpm": goal.stop_speed_rpm,
+              "step_speed_rpm": goal.step_speed_rpm}
+    for name, rpm in values.items():
+        if not (rpm >= 0.0 and rpm < float("inf")):
+            raise ConfigError(f"{name}={rpm:g}: must be a finite number of rpm >= 0")
+    if goal.step_speed_rpm <= 0.0:
+        raise ConfigError(f"step_speed_rpm={goal.step_speed_rpm:g}: must be > 0 (or give speeds_rpm)")
+    n = (goal.stop_speed_rpm - goal.start_speed_rpm) / goal.step_speed_rpm
+    if n >= MAX_STEPS:
+        raise ConfigError(f"step_speed_rpm={goal.step_speed_rpm:g}: gives more than {MAX_STEPS} steps")
+    return SweepConfig(start_speed_rad_s=float(rpm_to_rad_s(goal.start_speed_rpm)),
+                       stop_speed_rad_s=float(rpm_to_rad_s(goal.stop_speed_rpm)),
+                       step_speed_rad_s=float(rpm_to_rad_s(goal.step_speed_rpm)),
+                       max_speed_rad_s=max_speed_rad_s).speeds_rad_s()
 
 
 class SweepNode(RigNode):
@@ -59,10 +104,15 @@ class SweepNode(RigNode):
         self.pub_impact = self.create_publisher(ImpactCommand, "/hammer/impact_command", LATCHED)
         self.pub_status = self.create_publisher(SweepStatus, "/sweep/status", STATE)
         self.create_subscription(SpindleState, "/spindle/state", self.on_state, STATE)
-        self.frf_steps: set[int] = set()
-        if self.wait_frf_s > 0:
-            self.create_subscription(Frf, "/frf", self.on_frf, RESULTS)
+        self.frf_steps: set[int] = set()   # steps of the running sweep with an /frf
+        self.sub_frf = self.create_subscription(Frf, "/frf", self.on_frf, RESULTS)
         self.create_service(RunSweep, "/sweep/run", self.on_run)
+        self.goal = None                   # the action goal being run
+        self.goal_plan: tuple[list[float], int] | None = None   # accepted, not yet executing
+        self.goal_future: Future | None = None
+        self.t_feedback_wall, self.speed_now = 0.0, 0.0
+        self.action_server = ActionServer(self, Sweep, "/sweep", execute_callback=self.execute_goal,
+                                          goal_callback=self.on_goal, cancel_callback=self.on_cancel)
         self.create_timer(0.1, self.check_stall, clock=WALL)
         self.speeds: list[float] = sw.speeds_rad_s() if self.autostart else []
         self.impacts_per_step = sw.impacts_per_step
@@ -72,9 +122,98 @@ class SweepNode(RigNode):
         self.status_file_error = False
         self.t_now, self.last_state_wall, self.got_state = 0.0, time.monotonic(), False
         self.t_analyzing_wall = 0.0
+        self.t_sweep_start = 0.0
+        self.diagnostics = Diagnostics(self, self.health, lambda: self.t_now)
 
+    def health(self) -> list[Health]:
+        """/diagnostics: the sweep's state and how long ago the last spindle state came."""
+        h = Health("sweep", message=self.phase)
+        n = len(self.speeds)
+        age = time.monotonic() - self.last_state_wall
+        h.values = {"state": self.phase, "step_index": self.step, "n_steps": n,
+                    "target_speed_rpm": rad_s_to_rpm(self.speeds[self.step]) if self.step < n else 0.0,
+                    "speed_rpm": rad_s_to_rpm(self.speed_now), "impacts_done": self.impacts,
+                    "last_state_age_s": age if self.got_state else "none yet"}
+        if self.phase == "failed":
+            h.worse(ERROR, "failed: the simulation stalled")
+        elif self.phase not in _IDLE + ("pending", "analyzing") and age > self.stall_timeout_s / 2:
+            h.worse(WARN, f"stalling: no /spindle/state for {age:.1f} s (fails at stall_timeout_s="
+                          f"{self.stall_timeout_s:g} s)")
+        return [h]
+
+    # -- the /sweep action ---------------------------------------------------------------------
+    def on_goal(self, goal) -> GoalResponse:
+        """Accept a goal when no sweep runs and its speeds are valid (a refusal is logged with the reason)."""
+        if self.phase not in _IDLE or self.goal is not None or self.goal_plan is not None:
+            self.get_logger().error(f"refused a /sweep goal: sweep state={self.phase!r}, a sweep is running")
+            return GoalResponse.REJECT
+        try:
+            speeds = goal_speeds_rad_s(goal, self.config.sweep.max_speed_rad_s)
+        except ConfigError as err:
+            self.get_logger().error(f"refused a /sweep goal: {err}")
+            return GoalResponse.REJECT
+        if goal.impacts_per_step > 100:
+            self.get_logger().error(f"refused a /sweep goal: impacts_per_step={goal.impacts_per_step}: must be "
+                                    f"in [0, 100] (0 = sweep.impacts_per_step)")
+            return GoalResponse.REJECT
+        self.goal_plan = (speeds, goal.impacts_per_step or self.config.sweep.impacts_per_step)
+        return GoalResponse.ACCEPT
+
+    def on_cancel(self, _goal_handle) -> CancelResponse:
+        return CancelResponse.ACCEPT
+
+    async def execute_goal(self, goal_handle):
+        """Run the goal's sweep; the state machine completes ``goal_future`` with the result."""
+        self.speeds, self.impacts_per_step = self.goal_plan
+        self.goal_plan, self.goal = None, goal_handle
+        self.goal_future = Future()
+        self.phase, self.step, self.impacts = "pending", 0, 0
+        self.get_logger().info(f"/sweep goal accepted: {len(self.speeds)} steps, {self.impacts_per_step} impacts "
+                               f"per step")
+        return await self.goal_future
+
+    def end_goal(self, status: str, message: str = "") -> None:
+        """Send the action result (``status`` done, canceled or failed) of the goal being run, if any."""
+        if self.goal is None:
+            return
+        done = len(self.speeds) if status == "done" else self.step
+        result = Sweep.Result(status=status, message=message, n_steps=len(self.speeds), n_steps_done=done,
+                              n_frfs=len(self.frf_steps))
+        {"done": self.goal.succeed, "canceled": self.goal.canceled}.get(status, self.goal.abort)()
+        self.goal, future, self.goal_future = None, self.goal_future, None
+        future.set_result(result)
+
+    def check_cancel(self) -> None:
+        if self.goal is not None and self.goal.is_cancel_requested and self.phase not in _IDLE:
+            self.phase = "canceled"
+            note = f"canceled by the /sweep client at {self.step_text()}" if self.speeds else "canceled"
+            self.get_logger().info(f"sweep {note} (sim time {self.t_now:.3f} s)")
+            self.publish_status("canceled", note)
+            self.end_goal("canceled", note)
+
+    def feedback(self, state: str, heartbeat: bool) -> None:
+        if self.goal is None or not self.speeds:
+            return
+        now = time.monotonic()
+        if heartbeat and now - self.t_feedback_wall < FEEDBACK_PERIOD_S:
+            return
+        self.t_feedback_wall = now
+        n = len(self.speeds)
+        self.goal.publish_feedback(Sweep.Feedback(
+            step_index=self.step, n_steps=n, target_speed_rpm=float(rad_s_to_rpm(self.speeds[self.step])),
+            speed_rpm=float(rad_s_to_rpm(self.speed_now)), state=state, impacts_done=self.impacts,
+            progress=min(1.0, 1.0 if state == "done" else (self.step + self.impacts / self.impacts_per_step) / n)))
+
+    def frf_wait_s(self) -> float:
+        """Wall seconds to wait for the last step's /frf: ``wait_for_last_frf_s``; for an action goal
+        ``stall_timeout_s`` if that is 0 and an analyzer publishes /frf."""
+        if self.wait_frf_s > 0 or self.goal is None:
+            return self.wait_frf_s
+        return self.stall_timeout_s if self.sub_frf.get_publisher_count() > 0 else 0.0
+
+    # -- the /sweep/run service ----------------------------------------------------------------
     def on_run(self, request, response):
-        if self.phase not in ("idle", "done", "failed"):
+        if self.phase not in _IDLE or self.goal is not None or self.goal_plan is not None:
             response.accepted, response.message = False, f"sweep state={self.phase!r}: a sweep is running"
             return response
         try:
@@ -85,8 +224,7 @@ class SweepNode(RigNode):
         except ConfigError as err:
             response.accepted, response.message = False, str(err)
             return response
-        self.impacts_per_step, self.phase = sw.impacts_per_step, "pending"
-        self.frf_steps.clear()
+        self.impacts_per_step, self.phase, self.step, self.impacts = sw.impacts_per_step, "pending", 0, 0
         response.accepted, response.n_steps = True, len(self.speeds)
         return response
 
@@ -98,6 +236,7 @@ class SweepNode(RigNode):
                           impacts_done=self.impacts, impacts_per_step=self.impacts_per_step, state=state,
                           message=message, progress=min(done, 1.0))
         self.pub_status.publish(stamp(msg, self.t_now))
+        self.feedback(state, heartbeat)
         if self.status_file and not heartbeat:
             tmp = f"{self.status_file}.tmp"
             try:
@@ -110,7 +249,20 @@ class SweepNode(RigNode):
                     self.get_logger().error(f"status_file={self.status_file!r}: cannot write: {err.strerror}")
                 self.status_file_error = True
 
+    def step_text(self) -> str:
+        """``step 4/21 (step_index 3, 5850 rpm = 97.5 Hz)`` for the log."""
+        speed = self.speeds[self.step]
+        return (f"step {self.step + 1}/{len(self.speeds)} (step_index {self.step}, {rad_s_to_rpm(speed):.0f} rpm "
+                f"= {rad_s_to_hz(speed):.2f} Hz)")
+
     def start_step(self) -> None:
+        if self.step == 0:
+            self.t_sweep_start = self.t_now
+            self.frf_steps.clear()
+            rpm = rad_s_to_rpm(self.speeds)
+            self.get_logger().info(f"sweep started: {len(self.speeds)} steps, {min(rpm):.0f}-{max(rpm):.0f} rpm, "
+                                   f"{self.impacts_per_step} impacts per step (sim time {self.t_now:.3f} s)")
+        self.get_logger().info(f"{self.step_text()}: ramping")
         self.phase, self.impacts, self.t_impact = "ramping", 0, None
         cmd = SpeedCommand(target_speed_rad_s=self.speeds[self.step],
                            ramp_rate_rad_s2=self.config.sweep.ramp_rate_rad_s2)
@@ -126,20 +278,26 @@ class SweepNode(RigNode):
         self.publish_status("impacting")
 
     def on_frf(self, msg) -> None:
+        if self.phase in ("idle", "pending") or stamp_s(msg) < self.t_sweep_start:
+            return   # an FRF of an earlier sweep (the topic keeps a whole sweep for late joiners)
         self.frf_steps.add(int(msg.step_index))
         if self.phase == "analyzing" and len(self.speeds) - 1 in self.frf_steps:
             self.finish()
 
     def finish(self, note: str = "") -> None:
         self.phase = "done"
+        self.get_logger().info(f"sweep done: {len(self.speeds)} steps{note} (sim time {self.t_now:.3f} s)")
         self.publish_status("done", f"{len(self.speeds)} steps{note}")
+        self.end_goal("done", f"{len(self.speeds)} steps{note}")
 
     def on_state(self, msg) -> None:
         if self.phase == "analyzing":   # hold the simulator (see the module docstring)
             return
         with self.busy("sweep"):
             self.t_now, self.last_state_wall, self.got_state = stamp_s(msg), time.monotonic(), True
+            self.speed_now = msg.speed_rad_s
             self.published = False
+            self.check_cancel()
             if msg.n_impacts_started > self.n_started:
                 self.n_started, self.t_impact = msg.n_impacts_started, self.t_now
             self.advance(msg)
@@ -153,18 +311,23 @@ class SweepNode(RigNode):
             self.try_start()
         elif self.phase == "ramping" and msg.settled and msg.target_speed_rad_s == self.speeds[self.step]:
             self.phase, self.t_mark = "settling", self.t_now
+            self.get_logger().info(f"{self.step_text()}: settled at sim time {self.t_now:.3f} s, "
+                                   f"{sw.settle_time_s:g} s settling, then {self.impacts_per_step} impacts")
             self.publish_status("settling")
         elif self.phase == "settling" and self.t_now >= self.t_mark + sw.settle_time_s:
             self.fire()
         elif self.phase == "impacting" and self.t_impact is not None \
                 and self.t_now >= self.t_impact + sw.record_length_s:
             self.impacts += 1
+            if self.impacts == self.impacts_per_step:
+                self.get_logger().info(f"{self.step_text()}: {self.impacts} impacts recorded "
+                                       f"(sim time {self.t_now:.3f} s)")
             if self.impacts < self.impacts_per_step:
                 self.fire()
             elif self.step + 1 < len(self.speeds):
                 self.step += 1
                 self.start_step()
-            elif self.wait_frf_s > 0 and len(self.speeds) - 1 not in self.frf_steps:
+            elif self.frf_wait_s() > 0 and len(self.speeds) - 1 not in self.frf_steps:
                 self.phase, self.t_analyzing_wall = "analyzing", time.monotonic()
                 self.publish_status("analyzing")
             else:
@@ -179,19 +342,24 @@ class SweepNode(RigNode):
             self.start_step()
 
     def check_stall(self) -> None:
+        self.check_cancel()
         if self.phase == "pending" and self.got_state:
             self.try_start()
-        if self.phase == "analyzing" and time.monotonic() - self.t_analyzing_wall > self.wait_frf_s:
-            self.finish(f"; no /frf of step {len(self.speeds) - 1} within wait_for_last_frf_s={self.wait_frf_s:g} s")
-            self.get_logger().warning(f"no /frf of the last step within wait_for_last_frf_s={self.wait_frf_s:g} s")
-        if self.phase in ("idle", "done", "failed", "pending", "analyzing"):
+        wait_s = self.frf_wait_s()
+        if self.phase == "analyzing" and time.monotonic() - self.t_analyzing_wall > wait_s:
+            self.get_logger().warning(f"no /frf of the last step within {wait_s:g} s (wait_for_last_frf_s)")
+            self.finish(f"; no /frf of step {len(self.speeds) - 1} within {wait_s:g} s")
+        if self.phase in _IDLE + ("pending", "analyzing"):
             self.last_state_wall = time.monotonic()
             return
         if time.monotonic() - self.last_state_wall > self.stall_timeout_s:
             self.phase = "failed"
             self.publish_status("failed", f"step_index={self.step}: no /spindle/state for "
                                 f"stall_timeout_s={self.stall_timeout_s:g} s (simulation stalled or dead)")
-            self.get_logger().error("sweep failed: simulation stalled")
+            self.get_logger().error(f"sweep failed at {self.step_text()}: no /spindle/state for "
+                                    f"stall_timeout_s={self.stall_timeout_s:g} s (simulation stalled)")
+            self.end_goal("failed", f"step_index={self.step}: no /spindle/state for stall_timeout_s="
+                                    f"{self.stall_timeout_s:g} s")
 
 
 def main(args=None) -> None:

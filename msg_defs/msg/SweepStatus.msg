@@ -13,7 +13,7 @@ uint32 impacts_done
 # Impacts to do per step.
 uint32 impacts_per_step
 # One of "idle", "ramping", "settling", "impacting", "analyzing" (after the last step, waiting for
-# its FRF), "done", "failed".
+# its FRF), "done", "failed", "canceled" (a /sweep action goal cancelled by its client).
 string state
 # Human-readable detail (error text when state is "failed").
 string message

@@ -85,6 +85,8 @@ def test_invalid_parameter_values_are_refused_with_one_line(nodes, which, value)
     ("sweep", "stall_timeout_s", "abc", "stall_timeout_s='abc': must be a float in [0.1, 3600]"),
     ("recorder", "flush_interval_s", "-1.0", "flush_interval_s=-1.0: must be a float in [0, 60]"),
     ("recorder", "chunk_size_bytes", "100", "chunk_size_bytes=100: must be an integer in [4096, 1073741824]"),
+    ("recorder", "compression", "gzip", "compression='gzip': must be one of zstd, lz4, none"),
+    ("recorder", "max_bag_duration_s", "-1.0", "max_bag_duration_s=-1.0: must be a float in [0, 1e+09]"),
 ])
 def test_bad_start_up_values_exit_2_with_one_line(tmp_path, node, param, value, expect):
     """A bad ``--ros-args -p`` value at start: exit code 2, the one line on stdout, nothing written."""

@@ -1,0 +1,226 @@
+"""The installed node executables started one by one with config/params_example2.yaml, as ``ros2 run``
+starts them (no launcher): the sweep finishes, the idle graph afterwards records at the real-time
+rate, /diagnostics reports each node's health, and the bag plays back into a fresh analyzer.
+
+References: the wall clock (an idle rig paces itself to it, so sim time and data may grow at most at
+the real-time rate); the bag's own data rate during the sweep; ``shutil.disk_usage`` for the
+recorder's free disk; the offline analysis (``analyze_bag``) for the FRFs of a played bag; the
+counts of a topic-renamed copy of the bag.
+"""
+
+from __future__ import annotations
+
+import shutil
+import time
+import warnings
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
+
+from _standalone import EXE, SHORT, Graph, Listener, bag_bytes  # noqa: E402
+
+from hdd_spindle_sim.io.bag import BagWarning, BagWriter, bag_summary, read_bag, read_bag_raw  # noqa: E402
+from hdd_spindle_sim.rig.domain import lease_domain  # noqa: E402
+from hdd_spindle_sim.rig.replay import analyze_bag  # noqa: E402
+
+IDLE_S = 6.0
+PLAYED = ["/ldv", "/hammer/force", "/spindle/state", "/sweep/status"]
+RENAMED = {"/ldv": "/rig2/vibrometer", "/hammer/force": "/rig2/hammer", "/spindle/state": "/rig2/spindle",
+           "/sweep/status": "/rig2/sweep"}
+KINDS = {"/ldv": "ldv", "/hammer/force": "force", "/spindle/state": "state", "/sweep/status": "status"}
+
+pytestmark = pytest.mark.skipif(not (EXE / "recorder").exists(), reason="no colcon install tree (tools/setup.sh)")
+
+
+@pytest.fixture(scope="module")
+def standalone(tmp_path_factory):
+    """Start recorder, analyzer, sweep, spindle_sim; wait for 'sweep done'; stay idle IDLE_S; stop."""
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    from hdd_spindle_sim.nodes._qos import DIAGNOSTICS
+
+    cwd = tmp_path_factory.mktemp("standalone")
+    with lease_domain() as lease:
+        graph = Graph(cwd, lease.domain_id)
+        listener = Listener(lease.domain_id)
+        diagnostics = listener.subscribe(DiagnosticArray, "/diagnostics", DIAGNOSTICS)
+        try:
+            graph.start("recorder", max_bag_duration_s=2.0)   # a split bag (rosbag2 style)
+            for node in ("analyzer", "sweep", "spindle_sim"):
+                graph.start(node)
+            graph.wait_log("sweep", "sweep done", timeout_s=240)
+            t_done = time.monotonic()
+            bag = cwd / "rig_example2" / "bag"
+            time.sleep(1.5)   # a recorder checkpoint (flush_interval_s = 1) past the end of the sweep
+            size0, t0 = bag_bytes(bag), time.monotonic()
+            n_diag0 = len(diagnostics)
+            time.sleep(IDLE_S)
+            size1, t1 = bag_bytes(bag), time.monotonic()
+            idle_diagnostics = list(diagnostics[n_diag0:])
+            free_disk = shutil.disk_usage(bag).free
+            t_stop = time.monotonic()
+            codes = graph.stop()
+        finally:
+            listener.close()
+            graph.stop()
+    return {"cwd": cwd, "bag": bag, "graph": graph, "codes": codes, "idle_growth": size1 - size0,
+            "idle_wall_s": t1 - t0, "wall_done_to_stop_s": t_stop - t_done, "diagnostics": idle_diagnostics,
+            "free_disk": free_disk}
+
+
+def test_recorder_split_the_bag_by_sim_time(standalone):
+    """max_bag_duration_s=2: metadata.yaml lists files of at most 2 s each, in order, covering the run."""
+    import yaml
+
+    info = yaml.safe_load((standalone["bag"] / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    files = info["files"]
+    assert len(files) >= 3 and info["relative_file_paths"] == [f"bag_{i}.mcap" for i in range(len(files))]
+    assert all(f["duration"]["nanoseconds"] <= 2_000_000_000 for f in files)
+    assert sum(f["message_count"] for f in files) == info["message_count"] == bag_summary(standalone["bag"]).message_count
+
+
+def test_sweep_finishes_and_every_node_logs_in_rpm_and_hz(standalone):
+    """Exit code 0 for every node; the sweep logs each of its 3 steps in rpm and Hz, the analyzer each FRF
+    in rpm; no node log mentions rad/s."""
+    graph = standalone["graph"]
+    assert set(standalone["codes"].values()) == {0}, standalone["codes"]
+    sweep = graph.log("sweep")
+    for i, rpm in enumerate((6400, 6415, 6430)):
+        assert f"step {i + 1}/3 (step_index {i}, {rpm} rpm = {rpm / 60:.2f} Hz): ramping" in sweep, sweep
+        assert f"step {i + 1}/3 (step_index {i}, {rpm} rpm = {rpm / 60:.2f} Hz): 1 impacts recorded" in sweep
+    analyzer = graph.log("analyzer")
+    for i, rpm in enumerate((6400, 6415, 6430)):
+        assert f"FRF step_index {i}: {rpm} rpm" in analyzer, analyzer
+    for node in ("recorder", "analyzer", "sweep", "spindle_sim"):
+        assert "rad/s" not in graph.log(node), node
+
+
+def test_idle_graph_records_at_most_at_the_real_time_rate(standalone):
+    """After the sweep, an idle rig paces itself to the wall clock: over the idle stretch the bag grows by
+    at most 1.5 x (its bytes per sim second) x (wall seconds) + one MCAP chunk, and the sim time
+    recorded after 'sweep done' is at most 1.2 x the wall time that passed (+ 0.5 s)."""
+    bag = standalone["bag"]
+    summary = bag_summary(bag)
+    rate = bag_bytes(bag) / (summary.duration_ns / 1e9)        # bytes per sim second, sweep + idle
+    allowed = 1.5 * rate * standalone["idle_wall_s"] + (1 << 20)
+    assert standalone["idle_growth"] <= allowed, (standalone["idle_growth"], allowed, rate)
+    done_ns = next(t for _, t, m in read_bag(bag, ["/sweep/status"]) if m.state == "done")
+    idle_sim_s = (summary.end_time_ns - done_ns) / 1e9
+    assert idle_sim_s <= 1.2 * standalone["wall_done_to_stop_s"] + 0.5, (idle_sim_s, standalone["wall_done_to_stop_s"])
+    assert idle_sim_s >= 0.5 * IDLE_S   # and the idle rig did keep recording
+
+
+def test_diagnostics_report_each_nodes_health(standalone):
+    """/diagnostics (DiagnosticArray, once a second per node) names every node's checks; the idle graph
+    is healthy (OK, no gap, no duplicate); the recorder's free disk is the disk's (within 50 MB)."""
+    latest = {}
+    for array in standalone["diagnostics"]:
+        for status in array.status:
+            latest[status.name] = status
+    names = {"recorder: streams", "recorder: disk", "analyzer: streams", "sweep: sweep", "spindle_sim: pacing"}
+    assert names <= set(latest), sorted(latest)
+    for name in names:
+        s = latest[name]
+        assert s.hardware_id == "hdd_spindle_rig" and s.level in (0, b"\x00"), (name, s.level, s.message)
+    values = {name: {kv.key: kv.value for kv in latest[name].values} for name in names}
+    for name in ("recorder: streams", "analyzer: streams"):
+        v = values[name]
+        assert v["ldv_n_gaps"] == v["ldv_n_duplicate_blocks"] == v["force_n_gaps"] == "0", v
+        assert float(v["last_block_age_s"]) < 2.0
+    assert abs(float(values["recorder: disk"]["free_disk_bytes"]) - standalone["free_disk"]) < 50e6
+    assert values["sweep: sweep"]["state"] == "done" and values["sweep: sweep"]["n_steps"] == "3"
+    assert float(values["spindle_sim: pacing"]["real_time_factor"]) < 1.2   # idle: paced by the wall clock
+
+
+def _frfs_of_fresh_analyzer(tmp_path, bag, *play_args):
+    """Play ``bag`` (hdd-spindle-rig play) into a fresh analyzer node; the /frf messages it publishes."""
+    from hdd_spindle_sim.msg import Frf
+    from hdd_spindle_sim.nodes._qos import RESULTS
+    from rosgraph_msgs.msg import Clock
+    from hdd_spindle_sim.nodes._qos import EVENTS
+
+    with lease_domain() as lease:
+        graph = Graph(tmp_path, lease.domain_id)
+        listener = Listener(lease.domain_id)
+        frfs = listener.subscribe(Frf, "/frf", RESULTS)
+        clock = listener.subscribe(Clock, "/clock", EVENTS)
+        try:
+            graph.start("analyzer")
+            played = graph.run("hdd-spindle-rig", "play", str(bag), "--rate", "4", "--ack-topic",
+                               "/analyzer/ldv_ack", *play_args, timeout_s=240)
+            assert played.returncode == 0, (played.stdout, played.stderr)
+            deadline = time.monotonic() + 20
+            while time.monotonic() < deadline and len(frfs) < 3:
+                time.sleep(0.1)
+        finally:
+            listener.close()
+            codes = graph.stop()
+    assert codes == {"analyzer": 0}, (codes, graph.log("analyzer"))
+    return list(frfs), [c.clock.sec * 10**9 + c.clock.nanosec for c in clock]
+
+
+def _assert_same_frfs(live, offline):
+    assert [m.step_index for m in live] == [f.step_index for f in offline] == [0, 1, 2]
+    for msg, frf in zip(live, offline):
+        h = np.asarray(msg.response_real_m_per_n) + 1j * np.asarray(msg.response_imag_m_per_n)
+        np.testing.assert_allclose(h, frf.estimate.H[0, 0], rtol=1e-12, atol=0)
+        np.testing.assert_allclose(msg.coherence, frf.estimate.coherence[0, 0], rtol=1e-12, atol=0)
+
+
+def test_played_bag_gives_the_offline_frfs(standalone, tmp_path):
+    """`play` of the recorded bag (its sample, state and status topics) into a fresh analyzer node: the
+    /frf it publishes equal `analyze`'s FRFs of the same bag (1e-12); /clock runs over the bag's time."""
+    bag = standalone["bag"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", BagWarning)
+        offline = analyze_bag(bag)
+    live, clock_ns = _frfs_of_fresh_analyzer(tmp_path, bag, "--topics", *PLAYED)
+    _assert_same_frfs(live, offline)
+    summary = bag_summary(bag)
+    assert len(clock_ns) > 10 and clock_ns == sorted(clock_ns)
+    assert summary.start_time_ns <= clock_ns[0] and clock_ns[-1] <= summary.end_time_ns
+
+
+def test_other_rigs_topic_names_play_through_the_topic_mapping(standalone, tmp_path):
+    """A copy of the bag with another rig's topic names: `analyze --topic KIND=/NAME` and `play --topic
+    KIND=/NAME` (into a fresh analyzer) both give the FRFs of the original bag."""
+    src = standalone["bag"]
+    dst = tmp_path / "rig2_bag"
+    meta = bag_summary(src).custom_data
+    with BagWriter(dst, custom_data=meta) as out:
+        for raw in read_bag_raw(src, PLAYED):
+            topic = RENAMED[raw.topic]
+            out.add_topic(topic, raw.type_name, qos=raw.qos)
+            out.write(topic, raw.data, log_time_ns=raw.log_time_ns)
+    pairs = [f"{KINDS[t]}={n}" for t, n in RENAMED.items()]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", BagWarning)
+        reference = analyze_bag(src)
+        renamed = analyze_bag(dst, topics={KINDS[t]: n for t, n in RENAMED.items()})
+    assert [f.step_index for f in renamed] == [f.step_index for f in reference] == [0, 1, 2]
+    for a, b in zip(reference, renamed):
+        np.testing.assert_array_equal(a.estimate.H, b.estimate.H)
+    args = [a for p in pairs for a in ("--topic", p)]
+    live, _ = _frfs_of_fresh_analyzer(tmp_path, dst, *args)
+    _assert_same_frfs(live, reference)
+
+
+@pytest.mark.parametrize("args, expect", [
+    (["/nonexistent/bag"], "bag path='/nonexistent/bag': does not exist"),
+    (["BAG", "--rate", "0"], "--rate='0': must be > 0"),
+    (["BAG", "--topics", "/nope"], "topics=['/nope']: not in the bag"),
+    (["BAG", "--topic", "ldv=/nope"], "topic_map: ['/nope'] not in the bag"),
+])
+def test_bad_play_input_is_one_line_exit_2(standalone, tmp_path, args, expect):
+    """A missing bag, a bad rate, unknown topics: exit 2, one line naming the field, no traceback."""
+    import subprocess
+
+    args = [str(standalone["bag"]) if a == "BAG" else a for a in args]
+    proc = subprocess.run(["hdd-spindle-rig", "play", *args], capture_output=True, text=True, timeout=60,
+                          cwd=tmp_path)
+    assert proc.returncode == 2, (proc.stdout, proc.stderr)
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("hdd-spindle-rig: error: ") and expect in lines[0], proc.stderr
+    assert list(tmp_path.iterdir()) == []
