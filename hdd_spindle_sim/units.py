@@ -30,3 +30,8 @@ def rpm_to_rad_s(speed_rpm: float | npt.ArrayLike) -> float | np.ndarray:
 def rad_s_to_rpm(speed_rad_s: float | npt.ArrayLike) -> float | np.ndarray:
     """Convert a spindle speed from rad/s to rev/min."""
     return _scaled(speed_rad_s, RPM_PER_RAD_S)
+
+
+def rad_s_to_hz(omega_rad_s: float | npt.ArrayLike) -> float | np.ndarray:
+    """Convert an angular frequency [rad/s] to a frequency [Hz] (a spindle speed as its rotation frequency)."""
+    return _scaled(omega_rad_s, 1.0 / TWO_PI)

@@ -31,7 +31,7 @@ RUNTIME = {
     "pyarrow": ("pyarrow", None),
 }
 ROS = {"rclpy", "rcl_interfaces", "rosgraph_msgs", "std_msgs", "builtin_interfaces", "ament_index_python",
-       "launch", "launch_ros"}
+       "diagnostic_msgs", "launch", "launch_ros"}
 # Pinned because the code relies on a version's details (see the comments at the pins).
 PINNED = ("mcap", "mcap-ros2-support", "rerun-sdk")
 

@@ -36,7 +36,7 @@ from ..io.bag import BagWarning, Qos, bag_summary, read_bag_raw
 from ._ack import PACING_WINDOW_BLOCKS
 from ._main import run_node
 from ._msg import NS
-from ._params import RigNode, declare, on_set_checks
+from ._params import RigNode, declare
 from ._qos import ACKS, EVENTS, message_class
 
 CLOCK = "/clock"
@@ -97,7 +97,6 @@ class PlayerNode(RigNode):
                              "(e.g. /analyzer/ldv_ack)", read_only=True)
         self.max_ahead = declare(self, "max_blocks_ahead", PACING_WINDOW_BLOCKS, "LDV blocks playback may run "
                                  "ahead of the acknowledging consumers", low=1, high=10000, read_only=True)
-        on_set_checks(self, {})
         if not self.bag_path:
             raise ConfigError("bag_path='': must name the bag to play")
         self.remap = topic_map(mapping)

@@ -1,7 +1,8 @@
 """recorder: every topic of the graph -> a rosbag2 MCAP bag (raw CDR bytes) and a Rerun .rrd.
 
 Raw subscriptions (``raw=True``) with the QoS each topic is offered; log time = publish time = the
-message's header stamp (sim time; /clock: its value), read from the CDR bytes. The bag is
+message's header stamp (sim time; /clock: its value), read from the CDR bytes; /diagnostics, which
+every node stamps with the sim time it last saw, at the newest stamp recorded so far. The bag is
 checkpointed every ``flush_interval_s`` (MCAP chunks of ``chunk_size_bytes``, ``compression`` zstd by
 default) and split as rosbag2 splits (``max_bag_size_bytes``, ``max_bag_duration_s``; every file is
 listed in the bag's metadata.yaml). The .rrd gets the
@@ -189,6 +190,8 @@ class RecorderNode(RigNode):
     def on_raw(self, topic: str, raw: bytes) -> None:
         t_ns = header_time_ns(raw)
         self.t_last_ns = max(self.t_last_ns, t_ns)
+        if topic == "/diagnostics":   # several nodes stamp it, each with its own latest sim time
+            t_ns = self.t_last_ns     # logged at the newest sim time seen: log times stay in order
         with self.busy("recording"):
             self.bag.write(topic, raw, log_time_ns=t_ns)
         if topic == "/spindle/state":

@@ -7,7 +7,7 @@ with ``real_time`` also by the wall clock. Bad commands are refused with the Con
 
 While no sweep is running (``idle_real_time``, on by default) the simulator is paced by the wall clock
 too, as a real rig runs on between tests: before any /sweep/status, and after one that says "idle",
-"done" or "failed". A graph started node by node (``ros2 run``) then records at the real-time rate
+"done", "failed" or "canceled". A graph started node by node (``ros2 run``) then records at the real-time rate
 once its sweep is done, instead of filling the disk as fast as the consumers can take it. Sim time
 runs on from where it is when the pacing starts; a sweep status of any other state ("ramping",
 "settling", "impacting", "analyzing") lets the simulator run as fast as its consumers again. Pacing
@@ -48,7 +48,7 @@ from ._params import BusyClock, RigNode, declare, declare_config, declare_stats_
 from ._msg import NS, float_array, stamp, stamp_s
 from ._qos import ACKS, EVENTS, LATCHED, SAMPLES, STATE
 
-IDLE_SWEEP_STATES = ("idle", "done", "failed")   # /sweep/status states in which no sweep is running
+IDLE_SWEEP_STATES = ("idle", "done", "failed", "canceled")   # /sweep/status states in which no sweep is running
 
 
 class SimulationNode(RigNode):
@@ -107,7 +107,7 @@ class SimulationNode(RigNode):
         on_set_checks(self, {"sample_rate_hz": self._check_rate, "noise_floor_m": self._check_noise}, self._apply)
         self.pacing = PacingWatch()   # /diagnostics: real-time factor, lag behind the wall clock, who holds it
         Diagnostics(self, lambda: [self.pacing.health(
-            sim_time_s=self.sim.time_s, wall_paced=self.real_time, wall_origin=self._t_start, waiting=self.waiting,
+            sim_time_s=self.sim.time_s, wall_paced=self._wall_paced, wall_origin=self._t_start, waiting=self.waiting,
             acks=self._acks, sample_index=self.sim.sample_index, block_size=self.sim.config.vibrometer.block_size,
             status_hold=bool(self._lead) and (self._status_index is None
                                               or self.sim.sample_index > self._status_index + self._lead))],

@@ -97,13 +97,32 @@ def test_sweep_finishes_and_every_node_logs_in_rpm_and_hz(standalone):
         assert "rad/s" not in graph.log(node), node
 
 
+def test_disk_index_is_the_top_disk_as_documented(standalone):
+    """One convention: every LdvBlock, ForceBlock and Frf of the run names disk n_disks - 1, the disk the
+    model places highest on the spin axis (largest z), which the .msg comments call the top disk."""
+    from hdd_spindle_sim.model.spindle import assemble_spindle
+    from hdd_spindle_sim.rig.replay import bag_config
+
+    config = bag_config(standalone["bag"])
+    top = int(np.argmax(assemble_spindle(config).disk_z_m))
+    assert top == config.stack.n_disks - 1 == 2
+    seen = set()
+    for topic, _, msg in read_bag(standalone["bag"], ["/ldv", "/hammer/force", "/frf"]):
+        seen |= {(topic, msg.input_disk_index), (topic, msg.output_disk_index)} if topic == "/frf" \
+            else {(topic, msg.disk_index)}
+    assert seen == {("/ldv", top), ("/hammer/force", top), ("/frf", top)}
+    for name in ("LdvBlock", "ForceBlock"):
+        text = (EXE.parents[1] / "share" / "hdd_spindle_sim" / "msg" / f"{name}.msg").read_text()
+        assert "0 = the\n# lowest disk, n_disks - 1 = the top disk" in text, name
+
+
 def test_idle_graph_records_at_most_at_the_real_time_rate(standalone):
     """After the sweep, an idle rig paces itself to the wall clock: over the idle stretch the bag grows by
     at most 1.5 x (its bytes per sim second) x (wall seconds) + one MCAP chunk, and the sim time
     recorded after 'sweep done' is at most 1.2 x the wall time that passed (+ 0.5 s)."""
     bag = standalone["bag"]
     summary = bag_summary(bag)
-    rate = bag_bytes(bag) / (summary.duration_ns / 1e9)        # bytes per sim second, sweep + idle
+    rate = bag_bytes(bag) / ((summary.end_time_ns - summary.start_time_ns) / 1e9)   # bytes per sim second
     allowed = 1.5 * rate * standalone["idle_wall_s"] + (1 << 20)
     assert standalone["idle_growth"] <= allowed, (standalone["idle_growth"], allowed, rate)
     done_ns = next(t for _, t, m in read_bag(bag, ["/sweep/status"]) if m.state == "done")
