@@ -33,6 +33,21 @@ def _wait(future, timeout_s: float):
     return future.result()
 
 
+def _wait_recorded(bag, state: str, timeout_s: float) -> None:
+    """Wait until the recorder's bag (read as a killed writer's would be) holds a /sweep/status ``state``."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", BagWarning)
+            try:
+                if any(m.state == state for _, _, m in read_bag(bag, ["/sweep/status"])):
+                    return
+            except Exception:  # noqa: BLE001 - between a checkpoint's writes; read again
+                pass
+        time.sleep(0.5)
+    raise TimeoutError(f"no /sweep/status {state!r} in {bag} after {timeout_s} s")
+
+
 @pytest.fixture(scope="module")
 def action_run(tmp_path_factory):
     """Goal 1 (a list, 2 impacts per step) runs to the end; goal 2 (a range) is cancelled at its 2nd step;
@@ -70,7 +85,8 @@ def action_run(tmp_path_factory):
             out["rejected"] = not _wait(client.send_goal_async(Sweep.Goal(speeds_rpm=[1000.0])), 30).accepted
             _wait(handle2.cancel_goal_async(), 30)
             out["result2"] = _wait(handle2.get_result_async(), 60)
-            time.sleep(1.5)   # a recorder checkpoint, and any FRF of the step cut short
+            _wait_recorded(cwd / "rig_example2" / "bag", "canceled", 120)   # a loaded recorder lags behind
+            time.sleep(1.5)   # any FRF of the step cut short, and a recorder checkpoint
         finally:
             listener.close()
             out["codes"] = graph.stop()
