@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from hdd_spindle_sim.analysis.block_counter import BlockCounter
 from hdd_spindle_sim.analysis.frf_estimate import ESTIMATORS, FrfEstimate, estimate_frf
 from hdd_spindle_sim.analysis.impacts import ImpactRecord, cut_impact_records
 from hdd_spindle_sim.analysis.windows import ImpactWindow, exponential_tau_for_end_value
@@ -97,28 +98,25 @@ class StepFrf:
     reasons: tuple[str, ...] = ()
 
 
-MAX_PENDING_BLOCKS = 4          # blocks waiting behind a hole before it is declared a gap
 MAX_GAP_FILL_SAMPLES = 1 << 20  # a larger jump restarts the stream instead of filling it with NaN
 
 
 class _Stream:
     """A contiguous sample stream rebuilt from blocks; ``base`` is the index of ``data[0]``.
 
-    Blocks are joined by ``first_sample_index``. A block whose samples are already there is a
-    duplicate (ignored, counted). A hole that ``MAX_PENDING_BLOCKS`` later blocks wait behind (or that
-    is still open at :meth:`close_gaps`) is a gap: its samples are filled with NaN (records over it
-    are dropped) and counted.
+    Blocks are joined by ``first_sample_index``, in the order and with the counts of
+    :class:`~hdd_spindle_sim.analysis.block_counter.BlockCounter` (the recorder's counter too): a
+    duplicate is ignored, a block past a hole waits for it, and a hole declared a gap (more than
+    ``MAX_PENDING_BLOCKS`` blocks waiting behind it, or still open at :meth:`close_gaps`) is filled
+    with NaN (records over it are dropped).
     """
 
     def __init__(self) -> None:
         self.base = 0
         self.data = np.zeros(0)
         self.started = False
-        self.pending: dict[int, np.ndarray] = {}
-        self.n_blocks = 0
-        self.n_duplicate_blocks = 0
-        self.n_gaps = 0
-        self.n_missing_samples = 0
+        self.counter = BlockCounter()
+        self.pending: dict[int, np.ndarray] = {}   # new samples of the blocks the counter holds back
 
     @property
     def end(self) -> int:
@@ -126,41 +124,36 @@ class _Stream:
 
     def add(self, first: int, values: npt.ArrayLike) -> None:
         values = np.asarray(values, dtype=np.float64)
-        self.n_blocks += 1
+        start = self.counter.add(first, values.size)
+        if start is None:
+            return
         if not self.started:
             self.base, self.data, self.started = first, values.copy(), True
-        elif first + values.size <= self.end or first in self.pending:
-            self.n_duplicate_blocks += 1
             return
-        elif first < self.end:   # overlaps the end: keep only the new samples
-            self.n_duplicate_blocks += 1
-            self.pending[self.end] = values[self.end - first:]
-        else:
-            self.pending[first] = values
+        self.pending[start] = values[start - first:]
         self._join()
-        if len(self.pending) > MAX_PENDING_BLOCKS:
-            self.close_gaps()
+        while self.counter.overfull:
+            self._fill(*self.counter.close_gap())
+            self._join()
 
     def _join(self) -> None:
-        while self.end in self.pending:
-            self.data = np.concatenate([self.data, self.pending.pop(self.end)])
+        for start in self.counter.ready():
+            self.data = np.concatenate([self.data, self.pending.pop(start)])
+
+    def _fill(self, start: int, n_missing: int) -> None:
+        if n_missing > MAX_GAP_FILL_SAMPLES:   # restart at the next block
+            self.base, self.data = start + n_missing, np.zeros(0)
+        else:
+            self.data = np.concatenate([self.data, np.full(n_missing, np.nan)])
 
     def close_gaps(self) -> None:
         """Declare every hole before the pending blocks a gap (NaN-filled, counted) and join them."""
-        while self.pending:
-            nxt = min(self.pending)
-            missing = nxt - self.end
-            self.n_gaps += 1
-            self.n_missing_samples += missing
-            if missing > MAX_GAP_FILL_SAMPLES:
-                self.base, self.data = nxt, self.pending.pop(nxt)
-            else:
-                self.data = np.concatenate([self.data, np.full(missing, np.nan)])
+        while self.counter.pending:
+            self._fill(*self.counter.close_gap())
             self._join()
 
     def faults(self) -> dict[str, int]:
-        return {"n_blocks": self.n_blocks, "n_duplicate_blocks": self.n_duplicate_blocks,
-                "n_gaps": self.n_gaps, "n_missing_samples": self.n_missing_samples}
+        return self.counter.counts()
 
     def slice(self, start: int, stop: int) -> np.ndarray:
         return self.data[start - self.base:stop - self.base]

@@ -25,6 +25,7 @@ import numpy as np
 import yaml
 from rclpy.serialization import deserialize_message
 
+from ..analysis.block_counter import BlockCounter
 from ..config import config_to_dict
 from ..errors import ConfigError, SpindleSimError
 from ..io import rerun_log
@@ -78,32 +79,6 @@ class _SampleBatch:
         return True
 
 
-class BlockCheck:
-    """Gaps and duplicates of one in-order block topic, by ``first_sample_index``."""
-
-    def __init__(self) -> None:
-        self.next_index: int | None = None
-        self.n_blocks = self.n_gaps = self.n_missing_samples = self.n_duplicate_blocks = 0
-
-    def add(self, first: int, n: int) -> str:
-        """Count one block; return '', 'gap' or 'duplicate'."""
-        self.n_blocks += 1
-        kind = ""
-        if self.next_index is not None and first < self.next_index:
-            self.n_duplicate_blocks += 1
-            return "duplicate"
-        if self.next_index is not None and first > self.next_index:
-            self.n_gaps += 1
-            self.n_missing_samples += first - self.next_index
-            kind = "gap"
-        self.next_index = first + n
-        return kind
-
-    def counts(self) -> dict[str, int]:
-        return {"n_blocks": self.n_blocks, "n_duplicate_blocks": self.n_duplicate_blocks, "n_gaps": self.n_gaps,
-                "n_missing_samples": self.n_missing_samples}
-
-
 class RecorderNode(RigNode):
     def __init__(self) -> None:
         super().__init__("recorder")
@@ -154,7 +129,7 @@ class RecorderNode(RigNode):
         # Rerun: blocks of samples are sent in batches (one send_columns per ~8 blocks, not per block)
         self.batches = {topic: _SampleBatch(8 * block) for topic in SAMPLE_TOPICS}
         self.create_timer(max(self.flush_interval_s, 0.05), self.flush, clock=WALL)
-        self.checks = {topic: BlockCheck() for topic in SAMPLE_TOPICS}
+        self.checks = {topic: BlockCounter() for topic in SAMPLE_TOPICS}
         self.closed = False
         self.watch, self.t_last_ns, self._disk_sample = StreamWatch(), 0, (time.monotonic(), 0)
         self.diagnostics = Diagnostics(self, self.health, lambda: self.t_last_ns / 1e9)
@@ -204,15 +179,27 @@ class RecorderNode(RigNode):
                 values = msg.displacement_m if topic == "/ldv" else msg.force_n
                 self.acks.consumed(topic, msg.first_sample_index + len(values))
                 self.watch.block()
-                fault = self.checks[topic].add(msg.first_sample_index, len(values))
-                if fault:
-                    c = self.checks[topic]
-                    self.get_logger().warning(f"{topic}: {fault} at first_sample_index={msg.first_sample_index} "
-                                              f"({c.n_gaps} gaps, {c.n_missing_samples} samples missing, "
-                                              f"{c.n_duplicate_blocks} duplicates so far)")
+                self.count_block(topic, msg.first_sample_index, len(values))
             if self.rec is not None:
                 with self.busy("rerun"):
                     self.log_rerun(topic, msg, t_ns / 1e9)
+
+    def count_block(self, topic: str, first: int, n: int) -> None:
+        """Count the block with the analyzer's counter (reordering tolerated); log each duplicate and gap."""
+        c = self.checks[topic]
+        n_gaps = c.n_gaps
+        if c.add(first, n) is None:
+            fault = "duplicate"
+        else:
+            c.ready()
+            while c.overfull:
+                c.close_gap()
+                c.ready()
+            fault = "gap" if c.n_gaps > n_gaps else ""
+        if fault:
+            self.get_logger().warning(f"{topic}: {fault} at first_sample_index={first} ({c.n_gaps} gaps, "
+                                      f"{c.n_missing_samples} samples missing, {c.n_duplicate_blocks} duplicates "
+                                      f"so far)")
 
     def log_rerun(self, topic: str, msg, t_s: float) -> None:
         if topic in SAMPLE_TOPICS:
@@ -255,6 +242,7 @@ class RecorderNode(RigNode):
         """``stream_faults``: gaps/duplicates per sample topic (``ldv_n_gaps``, ``force_n_duplicate_blocks`` ...)."""
         out = {}
         for topic, prefix in (("/ldv", "ldv"), ("/hammer/force", "force")):
+            self.checks[topic].close_gaps()   # the end of the stream: a hole still open is a gap
             out.update({f"{prefix}_{k}": v for k, v in self.checks[topic].counts().items()})
         return {"stream_faults": out}
 
