@@ -64,6 +64,7 @@ from hdd_spindle_sim.errors import ConfigError
 
 __all__ = [
     "ESTIMATORS",
+    "check_estimator",
     "RESPONSE_QUANTITIES",
     "AveragedSpectra",
     "FrfEstimate",
@@ -76,6 +77,13 @@ __all__ = [
 Estimator = Literal["H1", "H2", "Hv"]
 ResponseQuantity = Literal["displacement", "velocity", "acceleration"]
 ESTIMATORS: tuple[str, ...] = ("H1", "H2", "Hv")
+
+
+def check_estimator(estimator: str) -> None:
+    """Raise ConfigError unless ``estimator`` is one of :data:`ESTIMATORS` (the one check of the
+    analysis, the analyzer node's parameter and the replay's option)."""
+    if estimator not in ESTIMATORS:
+        raise ConfigError(f"estimator={estimator!r}: must be one of {', '.join(map(repr, ESTIMATORS))}")
 RESPONSE_QUANTITIES: tuple[str, ...] = ("displacement", "velocity", "acceleration")
 _DERIVATIVE_ORDER = {"displacement": 0, "velocity": 1, "acceleration": 2}
 
@@ -351,8 +359,7 @@ def estimate_frf(
     >>> est.H.shape, np.allclose(est.H, 0.5), est.n_averages
     ((1, 1, 5), True, 2)
     """
-    if estimator not in ESTIMATORS:
-        raise ConfigError(f"estimator={estimator!r}: must be one of {', '.join(map(repr, ESTIMATORS))}")
+    check_estimator(estimator)
     _check_quantity(response_quantity, "response_quantity")
     if frf_quantity is None:
         frf_quantity = response_quantity

@@ -35,7 +35,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hdd_spindle_sim.analysis.block_counter import BlockCounter
-from hdd_spindle_sim.analysis.frf_estimate import ESTIMATORS, FrfEstimate, estimate_frf
+from hdd_spindle_sim.analysis.frf_estimate import FrfEstimate, check_estimator, estimate_frf
 from hdd_spindle_sim.analysis.impacts import ImpactRecord, cut_impact_records
 from hdd_spindle_sim.analysis.windows import ImpactWindow, exponential_tau_for_end_value
 from hdd_spindle_sim.errors import ConfigError
@@ -192,8 +192,7 @@ class SpinupAnalyzer:
                  window: ImpactWindow | None = None, hv_noise_ratio: float = 1.0) -> None:
         if not (np.isfinite(sample_rate_hz) and sample_rate_hz > 0):
             raise ConfigError(f"sample_rate_hz={sample_rate_hz!r}: must be > 0")
-        if estimator not in ESTIMATORS:
-            raise ConfigError(f"estimator={estimator!r}: must be one of {', '.join(ESTIMATORS)}")
+        check_estimator(estimator)
         if estimator == "Hv" and not (np.isfinite(hv_noise_ratio) and hv_noise_ratio > 0):
             raise ConfigError(f"hv_noise_ratio={hv_noise_ratio!r}: must be a finite number > 0")
         if not (np.isfinite(trigger_level_n) and trigger_level_n > 0):

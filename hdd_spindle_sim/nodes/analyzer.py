@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from hdd_spindle_sim.msg import Frf, ForceBlock, LdvBlock, SpindleState, StepModes, SweepStatus
 
-from ..analysis.frf_estimate import ESTIMATORS
+from ..analysis.frf_estimate import check_estimator
 from ..analysis.spinup import SpinupAnalyzer, StepFrf, default_trigger_level_n
 from ..analysis.step_modes import identify_step_modes
 from ..config import FRF_WINDOWS
@@ -27,11 +27,6 @@ from ._ack import BlockAcknowledger
 from ._diagnostics import WARN, Diagnostics, Health, StreamWatch
 from ._qos import ACK_TOPICS, RESULTS, SAMPLES, STATE
 from ._msg import float_array, stamp, stamp_s
-
-
-def _check_estimator(value: str) -> None:
-    if value not in ESTIMATORS:
-        raise ConfigError(f"estimator={value!r}: must be one of {', '.join(ESTIMATORS)}")
 
 
 class AnalyzerNode(RigNode):
@@ -61,12 +56,12 @@ class AnalyzerNode(RigNode):
         }
         if settings["window"] not in FRF_WINDOWS:
             raise ConfigError(f"window={settings['window']!r}: must be one of {', '.join(FRF_WINDOWS)}")
-        _check_estimator(settings["estimator"])
+        check_estimator(settings["estimator"])
         self.config = config.with_frf_settings(**settings)
         level = declare(self, "trigger_level_n", default_trigger_level_n(self.config),
                         "force trigger level [N]", low=1e-9, high=1e4, read_only=True)
         self.stats_file = declare_stats_file(self)
-        on_set_checks(self, {"estimator": _check_estimator})
+        on_set_checks(self, {"estimator": check_estimator})
         self.analysis = SpinupAnalyzer.from_config(self.config, trigger_level_n=level)
         self.model = None
         if self.config.frf.modal_fit:

@@ -70,7 +70,7 @@ def test_bad_settings_are_refused_with_one_line():
     """Errors name the field, the value and the allowed range."""
     with pytest.raises(ConfigError, match=r"^sample_rate_hz=0: must be > 0$"):
         SpinupAnalyzer(0, 0.1, 0.0, impacts_per_step=1, trigger_level_n=0.01)
-    with pytest.raises(ConfigError, match=r"^estimator='H3': must be one of H1, H2, Hv$"):
+    with pytest.raises(ConfigError, match=r"^estimator='H3': must be one of 'H1', 'H2', 'Hv'$"):
         SpinupAnalyzer(1000.0, 0.1, 0.0, impacts_per_step=1, trigger_level_n=0.01, estimator="H3")
     with pytest.raises(ConfigError, match=r"^trigger_level_n=-1: must be > 0$"):
         SpinupAnalyzer(1000.0, 0.1, 0.0, impacts_per_step=1, trigger_level_n=-1)
