@@ -210,7 +210,7 @@ def fuzz_overrides(rng, n: int, sandbox: Path) -> Tally:
 def _cli_argv(rng, sandbox: Path, base: dict) -> list[str]:
     command = str(rng.choice(["bearing", "bearing", "bearing", "modes", "campbell", "frf", "analyze", "run"]))
     paths = [str(sandbox / "out" / "x.png"), str(sandbox / "file" / "x.png"), str(sandbox / "file"), "/proc/nope/x.png",
-             str(sandbox), "", str(sandbox / "new" / "deep" / "dir"), "/dev/null/x", "\x01"]
+             str(sandbox), "", str(sandbox / "new" / "deep" / "dir"), "/dev/null/x", str(sandbox / "\x01")]
     config = str(rng.choice([str(EX1), str(EX2), str(sandbox / "config.yaml"), str(sandbox / "missing.yaml"),
                              str(sandbox / "file"), str(sandbox)]))
     rpm = str(rng.choice(["6400", "0", "-1", "nan", "1e400", "x", "", "5000.5", "1e6", "0:100:10", "0:1e300:1e-300",

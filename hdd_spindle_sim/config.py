@@ -91,6 +91,11 @@ def _finite_real(value: Any) -> bool:
         return False
 
 
+def _shown(key: Any) -> str:
+    """A YAML key as the one-line error shows it: as written, or quoted if it has a newline or the like."""
+    return key if isinstance(key, str) and key.isprintable() else repr(key)
+
+
 def _check_field(section: str, f: dataclasses.Field, value: Any) -> None:
     """Raise ConfigError if ``value`` (SI) violates the field's type or range."""
     m = f.metadata
@@ -401,7 +406,7 @@ def _section_from_yaml(name: str, values: Any) -> Any:
     for key, value in values.items():
         f = by_key.get(key)
         if f is None:
-            raise ConfigError(f"{name}.{key}: unknown key; allowed: " + ", ".join(sorted(by_key)))
+            raise ConfigError(f"{name}.{_shown(key)}: unknown key; allowed: " + ", ".join(sorted(by_key)))
         if isinstance(f.default, tuple):
             if isinstance(value, str):
                 value = [value]
@@ -437,7 +442,7 @@ def config_from_dict(data: Mapping[str, Any]) -> SpindleConfig:
         elif key in _SECTION_CLASSES:
             kwargs[key] = _section_from_yaml(key, value)
         else:
-            raise ConfigError(f"{key}: unknown section; allowed: "
+            raise ConfigError(f"{_shown(key)}: unknown section; allowed: "
                               + ", ".join(["name", "seed", "variant", "variants", *_SECTION_CLASSES]))
     return SpindleConfig(**kwargs)
 
@@ -495,7 +500,7 @@ def field_bounds(key: str) -> tuple[float, float, bool, bool]:
     by_key = {_yaml_key(f): f for f in dataclasses.fields(cls)}
     f = by_key.get(name)
     if f is None:
-        raise ConfigError(f"{key}: unknown key; allowed: " + ", ".join(sorted(by_key)))
+        raise ConfigError(f"{_shown(key)}: unknown key; allowed: " + ", ".join(sorted(by_key)))
     if f.metadata.get("choices") or isinstance(f.default, (bool, tuple)) or not f.metadata:
         raise ConfigError(f"{key}: not a numeric field")
     m, scale = f.metadata, f.metadata.get("scale", 1.0)

@@ -81,3 +81,16 @@ def test_an_integer_too_large_for_a_float_is_refused_in_one_line(override):
     key = override.split("=")[0]
     with pytest.raises(ConfigError, match=rf"^{re.escape(key)}=-?\d{{8,12}}\.\.\.\(\d+ digits\): must be a finite number"):
         load_config(CONFIG / "paper_example1.yaml", [override])
+
+
+def test_an_unknown_key_with_a_newline_is_shown_on_one_line(tmp_path):
+    """Found by bench/fuzz_inputs.py (2 of 10,000 generated configs): a key holding a line break made the
+    'unknown key' refusal two lines. Reference: the one-line error rule."""
+    bad = tmp_path / "bad.yaml"
+    bad.write_text('sweep:\n  "a\\nb": 1\n"c\\nd": 2\n')
+    with pytest.raises(ConfigError, match=r"^sweep\.'a\\nb': unknown key; allowed: ") as err:
+        load_config(bad)
+    assert "\n" not in str(err.value)
+    bad.write_text('"c\\nd": 2\n')
+    with pytest.raises(ConfigError, match=r"^'c\\nd': unknown section; allowed: "):
+        load_config(bad)
