@@ -190,12 +190,10 @@ class SpindleSimulator:
         phase_steps = TWO_PI * np.outer(speeds, f_unit) * self.dt
         phases = self._line_phases + np.cumsum(phase_steps, axis=0) - phase_steps
         self._line_phases = np.mod(phases[-1] + phase_steps[-1], TWO_PI)
-        comps = np.empty((n, 3))
-        for k0 in range(0, n, self._update):
-            k1 = min(n, k0 + self._update)
-            comps[k0:k1] = waviness_components(lines, amp_unit * speeds[k0] ** 2, phases[k0:k1],
-                                               self.config.bearings.contact_angle_rad)
-        return comps
+        # eq. 30 amplitudes scale with the speed squared, held over each sub-block: the components are
+        # linear in the amplitudes, so those at 1 rad/s times that square
+        held_sq = np.repeat(speeds[::self._update] ** 2, self._update)[:n]
+        return waviness_components(lines, amp_unit, phases, self.config.bearings.contact_angle_rad) * held_sq[:, None]
 
     def _runs(self, speeds: FloatArray, fine: np.ndarray) -> list[tuple[int, int, float, bool]]:
         """Split a block into runs ``(k0, k1, held speed, contact)`` of one held speed and one stepping kind."""

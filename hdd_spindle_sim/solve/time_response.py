@@ -21,7 +21,6 @@ from typing import Callable
 import numpy as np
 import numpy.typing as npt
 import scipy.linalg
-import scipy.signal
 
 from ..model.spindle import SpindleModel
 
@@ -79,7 +78,8 @@ class ExactStepper:
         If given, :meth:`step` returns the outputs ``y = C x`` instead of the states, and long runs at
         one speed take the modal path: in the eigenbasis of ``A`` (``x = V z``) the recursion decouples
         into ``z_{k+1} = exp(lambda dt) z_k + V^-1 (Gamma_a u_k + Gamma_b u_{k+1})``, one first-order
-        filter per mode (``scipy.signal.lfilter``), the same exact discretisation at a fraction of the cost.
+        recursion per mode, all modes at once as a prefix scan: the same exact discretisation at a fraction
+        of the cost.
     cache_size : int
         Number of speeds whose discretisation is kept.
 
@@ -174,10 +174,14 @@ class ExactStepper:
         lam_d, v, v_inv, g_a, g_b, cv = self._modal()
         u_prev = np.vstack([self.u_last[None, :], u[:-1]])
         drive = u_prev @ g_a.T + u @ g_b.T            # (n, n_modes) complex
-        z_last = v_inv @ self.x
-        z = np.empty_like(drive)
-        for m, lam in enumerate(lam_d):
-            z[:, m], _ = scipy.signal.lfilter([1.0], [1.0, -lam], drive[:, m], zi=[lam * z_last[m]])
+        z = drive
+        z[0] += lam_d * (v_inv @ self.x)
+        # z_k = lam z_(k-1) + drive_k for every mode at once, as a prefix scan (Hillis-Steele): after the
+        # pass with shift s, z_k holds sum_(j = k-2s+1..k) lam^(k-j) drive_j; log2(n) vector passes
+        shift, power = 1, lam_d
+        while shift < len(z):
+            z[shift:] += power * z[:-shift]
+            shift, power = 2 * shift, power * power
         self.x = np.real(v @ z[-1])
         self.u_last = u[-1].copy()
         return np.real(z @ cv.T)
