@@ -1,7 +1,10 @@
-"""Benchmark: the full Example 1 sweep (118 steps) through the rig graph with recording on.
+"""Benchmark: the full Example 2 sweep (94 steps) through the rig graph with recording on, side by side
+with the settings the rig had before the speed work (1024-sample blocks, commands acting 2 blocks after
+their stamp).
 
-Prints the real-time factor and each component's busy time (as measured by the nodes themselves)
-as a share of the wall time. Run: tools/env.sh python bench/bench_rig.py [--out DIR] [--set k=v ...]
+Prints, per variant, the real-time factor of the whole run and of the sweep phase, the wall time, the
+CPU of each node process and each component's own work (as the nodes measure it), then the ratios.
+Run: tools/env.sh python bench/bench_rig.py [--config FILE] [--variants defaults before] [--set k=v ...]
 """
 
 from __future__ import annotations
@@ -9,34 +12,69 @@ from __future__ import annotations
 import argparse
 import os
 import tempfile
+import time
 from pathlib import Path
 
 from hdd_spindle_sim.rig.launcher import run_rig
 
 ROOT = Path(__file__).resolve().parents[1]
+# name -> (config overrides, node parameters): the same config and seed, only the transport settings differ
+VARIANTS = {
+    "defaults": ([], {}),
+    "before": (["vibrometer.block_size=1024"], {"spindle_sim": {"command_lead_blocks": 2}}),
+}
+
+
+def load_average() -> str:
+    try:
+        return " ".join(Path("/proc/loadavg").read_text().split()[:3])
+    except OSError:
+        return "?"
+
+
+def run_variant(name: str, config: str, overrides: list[str]) -> dict:
+    extra, node_params = VARIANTS[name]
+    out = tempfile.mkdtemp(prefix=f"bench_rig_{name}_")
+    load = load_average()
+    t0 = time.monotonic()
+    result = run_rig(config, out, overrides=[*extra, *overrides], node_params=node_params, progress=False)
+    launcher_wall = time.monotonic() - t0
+    stats = result.report["stats"]
+    print(f"\n== {name}: {' '.join(extra) or 'config as is'} {node_params or ''}  (load average before: {load}, "
+          f"after: {load_average()})")
+    print(f"steps: {result.report['n_steps']} of {result.report['n_steps_planned']}  out: {out}")
+    print(f"wall {stats['wall_s']:.2f} s (run_rig with report and plots {launcher_wall:.2f} s), simulated "
+          f"{stats['sim_time_s']:.2f} s, real-time factor {stats['real_time_factor']:.2f}")
+    print(f"start-up (processes, imports, discovery) {stats['startup_wall_s']:.2f} s; sweep {stats['sweep_wall_s']:.2f} s "
+          f"wall -> sweep real-time factor {stats['sweep_real_time_factor']:.2f}")
+    total_cpu = sum(stats["process_cpu_s"].values())
+    print(f"CPU of the node processes: {total_cpu:.2f} s on {os.cpu_count()} cores "
+          f"({total_cpu / stats['wall_s']:.2f} cores busy on average), {total_cpu / stats['sim_time_s']:.3f} s "
+          f"CPU per simulated second; {stats['n_blocks']} blocks")
+    for proc, cpu in stats["process_cpu_s"].items():
+        print(f"  process {proc:<11} {cpu:7.2f} s CPU")
+    for part, share in stats["busy_share_of_cpu"].items():
+        print(f"  {part:<11} own work {stats['busy_s'][part]:7.2f} s CPU = {100 * share:5.1f} % of all node CPU")
+    return {"rtf": stats["real_time_factor"], "sweep_rtf": stats["sweep_real_time_factor"],
+            "wall": launcher_wall, "cpu_per_sim_s": total_cpu / stats["sim_time_s"]}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--config", default=str(ROOT / "config" / "paper_example1.yaml"))
-    parser.add_argument("--out", default=None)
-    parser.add_argument("--set", action="append", default=[], dest="overrides")
+    parser.add_argument("--config", default=str(ROOT / "config" / "paper_example2.yaml"))
+    parser.add_argument("--variants", nargs="+", default=list(VARIANTS), choices=list(VARIANTS))
+    parser.add_argument("--set", action="append", default=[], dest="overrides",
+                        help="config override for every variant")
     args = parser.parse_args()
-    out = args.out or tempfile.mkdtemp(prefix="bench_rig_")
-    result = run_rig(args.config, out, overrides=args.overrides, progress=True)
-    stats = result.report["stats"]
-    print(f"steps: {result.report['n_steps']} of {result.report['n_steps_planned']}  out: {out}")
-    print(f"wall {stats['wall_s']:.2f} s, simulated {stats['sim_time_s']:.2f} s, "
-          f"real-time factor {stats['real_time_factor']:.2f}")
-    print(f"start-up (processes, imports, discovery) {stats['startup_wall_s']:.2f} s; sweep {stats['sweep_wall_s']:.2f} s "
-          f"wall -> sweep real-time factor {stats['sweep_real_time_factor']:.2f}")
-    total_cpu = sum(stats["process_cpu_s"].values())
-    print(f"CPU of the four node processes: {total_cpu:.2f} s on {os.cpu_count()} cores "
-          f"({total_cpu / stats['wall_s']:.2f} cores busy on average)")
-    for name, cpu in stats["process_cpu_s"].items():
-        print(f"  process {name:<11} {cpu:7.2f} s CPU")
-    for name, share in stats["busy_share_of_cpu"].items():
-        print(f"  {name:<11} own work {stats['busy_s'][name]:7.2f} s CPU = {100 * share:5.1f} % of all node CPU")
+    results = {name: run_variant(name, args.config, args.overrides) for name in args.variants}
+    if len(results) > 1:
+        base, *others = args.variants
+        print()
+        for other in others:
+            a, b = results[base], results[other]
+            print(f"{base} / {other}: real-time factor x{a['rtf'] / b['rtf']:.2f} (whole run), "
+                  f"x{a['sweep_rtf'] / b['sweep_rtf']:.2f} (sweep phase); wall time x{a['wall'] / b['wall']:.2f}; "
+                  f"CPU per simulated second x{a['cpu_per_sim_s'] / b['cpu_per_sim_s']:.2f}")
 
 
 if __name__ == "__main__":
