@@ -1,10 +1,9 @@
 """Benchmark: the full Example 2 sweep (94 steps) through the rig graph with recording on, side by side
-with the settings the rig had before the speed work (1024-sample blocks, commands acting 2 blocks after
-their stamp).
+with the sweep settings of the paper's measurement (one 0.1 s record per step).
 
 Prints, per variant, the real-time factor of the whole run and of the sweep phase, the wall time, the
 CPU of each node process and each component's own work (as the nodes measure it), then the ratios.
-Run: tools/env.sh python bench/bench_rig.py [--config FILE] [--variants defaults before] [--set k=v ...]
+Run: tools/env.sh python bench/bench_rig.py [--config FILE] [--variants defaults paper_record] [--set k=v ...]
 """
 
 from __future__ import annotations
@@ -18,10 +17,10 @@ from pathlib import Path
 from hdd_spindle_sim.rig.launcher import run_rig
 
 ROOT = Path(__file__).resolve().parents[1]
-# name -> (config overrides, node parameters): the same config and seed, only the transport settings differ
+# name -> (config overrides, node parameters): the same config and seed
 VARIANTS = {
     "defaults": ([], {}),
-    "before": (["vibrometer.block_size=1024"], {"spindle_sim": {"command_lead_blocks": 2}}),
+    "paper_record": (["sweep.record_length_s=0.1", "sweep.impacts_per_step=1"], {}),
 }
 
 
