@@ -1,9 +1,10 @@
 """Benchmark: the full Example 2 sweep (94 steps) through the rig graph with recording on, side by side
-with the sweep settings of the paper's measurement (one 0.1 s record per step).
+with the settings before issue 8 (the config's ``as_measured`` variant, one 0.1 s record per step, and no
+per-step modal fit).
 
 Prints, per variant, the real-time factor of the whole run and of the sweep phase, the wall time, the
 CPU of each node process and each component's own work (as the nodes measure it), then the ratios.
-Run: tools/env.sh python bench/bench_rig.py [--config FILE] [--variants defaults paper_record] [--set k=v ...]
+Run: tools/env.sh python bench/bench_rig.py [--config FILE] [--variants defaults before] [--set k=v ...]
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # name -> (config overrides, node parameters): the same config and seed
 VARIANTS = {
     "defaults": ([], {}),
-    "paper_record": (["sweep.record_length_s=0.1", "sweep.impacts_per_step=1"], {}),
+    "before": (["variant=as_measured", "frf.modal_fit=false"], {}),
 }
 
 
