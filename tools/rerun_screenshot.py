@@ -151,17 +151,20 @@ class DevTools:
         return base64.b64decode(self.call("Page.captureScreenshot", {"format": "png"}, timeout_s=300.0)["data"])
 
     def settled_screenshot(self, min_bytes: int, draw_s: float, timeout_s: float) -> bytes:
-        """Screenshots every ``draw_s`` until two in a row are the same size (within 1 %) and at least
-        ``min_bytes`` (the start and "Loading data source" pages compress to far less); the last one."""
-        last = self.screenshot()
+        """Screenshots every ``draw_s`` until three in a row are the same size (within 0.5 %) and at least
+        ``min_bytes`` (the start and "Loading data source" pages compress to far less); the last one.
+        A file still streaming in changes the plots (and the PNG's size) from one screenshot to the next."""
+        sizes = [len(self.screenshot())]
+        shot = b""
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
             time.sleep(draw_s)
             shot = self.screenshot()
-            if len(shot) >= min_bytes and abs(len(shot) - len(last)) <= 0.01 * len(last):
+            sizes.append(len(shot))
+            last3 = sizes[-3:]
+            if len(last3) == 3 and min(last3) >= min_bytes and max(last3) - min(last3) <= 0.005 * max(last3):
                 return shot
-            last = shot
-        return last
+        return shot
 
     def close(self) -> None:
         try:
@@ -218,7 +221,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--width", type=int, default=1920)
     ap.add_argument("--height", type=int, default=1200)
     ap.add_argument("--wait-s", type=float, default=50.0, help="time for the WASM viewer to load and draw [s]")
-    ap.add_argument("--draw-s", type=float, default=20.0,
+    ap.add_argument("--draw-s", type=float, default=30.0,
                     help="interval of the screenshots taken until the view stops changing [s]")
     ap.add_argument("--via", choices=("http", "grpc"), default="http",
                     help="http: the viewer loads the file over HTTP; grpc: from rerun --serve-web FILE's proxy")
