@@ -333,7 +333,7 @@ def test_rig_rrd_reads_back(rig_rrd):
     kx = np.rint(t_x * fs).astype(int)
     np.testing.assert_allclose(ldv_um, fed["ldv"][kx] * 1e6, rtol=1e-15)
     for o in view.reducer.onsets:                                   # ring-down at full rate
-        win = np.arange(o - view.pre, o + round(cfg.sweep.record_length_s * fs))
+        win = np.arange(o - view.pre, min(o + round(cfg.sweep.record_length_s * fs), fed["ldv"].size))
         assert set(win) <= set(kx)
     # between impacts: the min and max of every 2 ms bin are there
     env = view.reducer.envelope
