@@ -75,6 +75,7 @@ class RecorderNode(RigNode):
                                 "/frf/modes written to the bag (for a launcher without ROS; '' = none)",
                                 read_only=True)
         self.frf_steps: dict[str, list[int]] = {}
+        self.ldv_end_s = 0.0   # sim time up to which /ldv is recorded (mirrored into frf_file)
         if not bag_path:
             raise ConfigError("bag_path='': must name the bag directory to write")
         if compression not in COMPRESSIONS:
@@ -156,6 +157,9 @@ class RecorderNode(RigNode):
             if topic in SAMPLE_TOPICS:
                 values = msg.displacement_m if topic == "/ldv" else msg.force_n
                 self.acks.consumed(topic, msg.first_sample_index + len(values))
+                if topic == "/ldv" and self.frf_file and self.frf_steps:
+                    self.ldv_end_s = max(self.ldv_end_s, (msg.first_sample_index + len(values)) / msg.sample_rate_hz)
+                    self.mirror_frf_file()
                 self.watch.block()
                 self.count_block(topic, msg.first_sample_index, len(values))
             if self.rec is not None:
@@ -183,11 +187,17 @@ class RecorderNode(RigNode):
         """Mirror the step indices of the recorded /frf and /frf/modes into ``frf_file`` (written whole,
         then renamed)."""
         self.frf_steps.setdefault(topic, []).append(int(step_index))
+        self.mirror_frf_file()
+
+    def mirror_frf_file(self) -> None:
+        """Write ``frf_file``: the recorded /frf and /frf/modes step indices and ``ldv_end_s``, the sim time
+        up to which /ldv is in the bag (the launcher stops the recorder only once both are there)."""
         tmp = f"{self.frf_file}.tmp"
         try:
             with open(tmp, "w", encoding="utf-8") as f:
                 f.write(json.dumps({"frf_step_indices": self.frf_steps.get("/frf", []),
-                                    "modes_step_indices": self.frf_steps.get("/frf/modes", [])}))
+                                    "modes_step_indices": self.frf_steps.get("/frf/modes", []),
+                                    "ldv_end_s": self.ldv_end_s}))
             os.replace(tmp, self.frf_file)
         except OSError as err:
             self.get_logger().error(f"frf_file={self.frf_file!r}: cannot write: {err.strerror}")

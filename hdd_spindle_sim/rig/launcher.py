@@ -215,15 +215,19 @@ def collect_results(bag: Path, config: Any, status: str = "ok", message: str = "
 
 
 def _wait_for_recorded_frf(frf_file: Path, step_index: int, timeout_s: float,
-                           recorder: subprocess.Popen | None, *, modes: bool = False) -> bool:
+                           recorder: subprocess.Popen | None, *, modes: bool = False,
+                           ldv_end_s: float = 0.0) -> bool:
     """Wait until the recorder's ``frf_file`` lists ``step_index`` (it wrote that /frf, and with ``modes``
-    that /frf/modes, to the bag), the recorder exits, or ``timeout_s`` passes; True if it is there. A
-    missing FRF is then reported by :func:`~hdd_spindle_sim.rig.report.run_status`, not waited for longer."""
+    that /frf/modes, to the bag) and has /ldv in the bag up to sim time ``ldv_end_s`` (the samples the
+    analyzer used, so a replay of the bag repeats the last step), the recorder exits, or ``timeout_s``
+    passes; True if it is there. A missing FRF is then reported by
+    :func:`~hdd_spindle_sim.rig.report.run_status`, not waited for longer."""
     deadline = time.monotonic() + timeout_s
     keys = ("frf_step_indices", "modes_step_indices") if modes else ("frf_step_indices",)
     while True:
         recorded = _read_json(frf_file)
-        if all(step_index in recorded.get(key, []) for key in keys):
+        if (all(step_index in recorded.get(key, []) for key in keys)
+                and float(recorded.get("ldv_end_s", 0.0)) >= ldv_end_s - 1e-6):
             return True
         if time.monotonic() > deadline or (recorder is not None and recorder.poll() is not None):
             return False
@@ -377,7 +381,8 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
             time.sleep(0.1)
         if status == "ok":   # the sweep had the last step's /frf; stop once the recorder has written it too
             _wait_for_recorded_frf(out / "logs" / "frf.json", len(config.sweep.speeds_rad_s()) - 1,
-                                   stall_timeout_s, procs.get("recorder"), modes=config.frf.modal_fit)
+                                   stall_timeout_s, procs.get("recorder"), modes=config.frf.modal_fit,
+                                   ldv_end_s=float(st.get("sim_time_s", 0.0)))
     finally:
         codes = _stop(procs, stop_timeout_s) if procs else {}
         lease.release()
