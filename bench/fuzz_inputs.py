@@ -284,7 +284,11 @@ def fuzz_cli(rng, n: int, sandbox: Path) -> Tally:
 def _param_value(rng):
     value = random_value(rng)
     if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 2**63:
-        value = float(value) if rng.random() < 0.5 else int(math.copysign(2**63 - 1, value))
+        sign = 1 if value > 0 else -1   # math.copysign/float() overflow on a 400-digit int
+        if rng.random() < 0.5:
+            value = float(value) if abs(value) < 10**308 else sign * math.inf
+        else:
+            value = sign * (2**63 - 1)
     if isinstance(value, list):   # rclpy arrays are homogeneous
         value = [str(v) for v in value] if rng.random() < 0.5 else [float(len(str(v))) for v in value]
     if isinstance(value, dict) or value is None:
