@@ -206,6 +206,7 @@ class RecorderNode(RigNode):
         """``stream_faults``: gaps/duplicates per sample topic (``ldv_n_gaps``, ``force_n_duplicate_blocks`` ...)."""
         out = {}
         for topic, prefix in (("/ldv", "ldv"), ("/hammer/force", "force")):
+            self.checks[topic].close_gaps()   # the end of the stream: a hole still open is a gap
             out.update({f"{prefix}_{k}": v for k, v in self.checks[topic].counts().items()})
         return {"stream_faults": out}
 
@@ -234,8 +235,6 @@ class RecorderNode(RigNode):
 def _finish(node: RecorderNode) -> None:
     node.close()
     try:
-        for check in node.checks.values():
-            check.close_gaps()   # the end of the stream: a hole still open is a gap
         node.busy.write(node.stats_file, **node.stream_stats())
     except OSError:
         pass
