@@ -348,7 +348,7 @@ class SweepNode(RigNode):
         wait_s = self.frf_wait_s()
         if self.phase == "analyzing" and time.monotonic() - self.t_analyzing_wall > wait_s:
             self.get_logger().warning(f"no /frf of the last step within {wait_s:g} s (wait_for_last_frf_s)")
-            self.finish(f"; no /frf of step {len(self.speeds) - 1} within {wait_s:g} s")
+            self.finish(f"; no /frf of step {len(self.speeds) - 1} within wait_for_last_frf_s={wait_s:g} s")
         if self.phase in _IDLE + ("pending", "analyzing"):
             self.last_state_wall = time.monotonic()
             return
