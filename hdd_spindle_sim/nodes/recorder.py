@@ -5,10 +5,9 @@ message's header stamp (sim time; /clock: its value), read from the CDR bytes; /
 every node stamps with the sim time it last saw, at the newest stamp recorded so far. The bag is
 checkpointed every ``flush_interval_s`` (MCAP chunks of ``chunk_size_bytes``, ``compression`` zstd by
 default) and split as rosbag2 splits (``max_bag_size_bytes``, ``max_bag_duration_s``; every file is
-listed in the bag's metadata.yaml). The .rrd is laid out
-by :class:`~hdd_spindle_sim.rig.rerun_view.RigView` (LDV and force around the impacts at full rate,
-an envelope elsewhere; speed, sweep steps, FRFs, the disk stack in 3D; at the end the waterfall and
-the Campbell diagram). SIGINT/SIGTERM: both files are closed properly before the process exits.
+listed in the bag's metadata.yaml). The .rrd gets the
+LDV displacement and hammer force on sim time, the speed, each FRF, and at the end the waterfall
+of all FRFs. SIGINT/SIGTERM: both files are closed properly before the process exits.
 /diagnostics: the sample streams' gaps, duplicates and stalls, and the free disk at the bag (an error
 below ``min_free_disk_bytes`` or a minute of recording at the current rate, a warning below ten times
 that).
@@ -22,6 +21,7 @@ import shutil
 import struct
 import time
 
+import numpy as np
 import yaml
 from rclpy.serialization import deserialize_message
 
@@ -30,7 +30,6 @@ from ..config import config_to_dict
 from ..errors import ConfigError, SpindleSimError
 from ..io import rerun_log
 from ..io.bag import BagWriter, Compression
-from ..rig.rerun_view import RigView, speed_axis_rpm
 from ._main import run_node
 from ._params import WALL, BusyClock, RigNode, declare, declare_config, declare_stats_file
 from ._ack import BlockAcknowledger
@@ -47,7 +46,37 @@ def header_time_ns(cdr: bytes) -> int:
 
 SAMPLE_TOPICS = ("/ldv", "/hammer/force")
 COMPRESSIONS = {"zstd": Compression.ZSTD, "lz4": Compression.LZ4, "none": Compression.NONE}
-RERUN_TOPICS = tuple(t for t in RigView.TOPICS if t in TOPICS and t not in SAMPLE_TOPICS)
+RERUN_PATHS = {"/ldv": "/ldv/displacement_m", "/hammer/force": "/force/force_n"}
+
+
+class _SampleBatch:
+    """Contiguous sample blocks collected for one Rerun ``send_columns`` call."""
+
+    def __init__(self, max_samples: int) -> None:
+        self.max_samples = max_samples
+        self.clear()
+
+    def clear(self) -> None:
+        self.values: list = []
+        self.n = 0
+        self.next_index = None
+        self.t0_s = 0.0
+        self.sample_rate_hz = 0.0
+
+    @property
+    def full(self) -> bool:
+        return self.n >= self.max_samples
+
+    def append(self, first_index: int, t0_s: float, sample_rate_hz: float, values) -> bool:
+        """Add a block; False (nothing added) if it does not continue the batch."""
+        if self.values and (first_index != self.next_index or sample_rate_hz != self.sample_rate_hz):
+            return False
+        if not self.values:
+            self.t0_s, self.sample_rate_hz = t0_s, sample_rate_hz
+        self.values.append(np.asarray(values))
+        self.n += len(values)
+        self.next_index = first_index + len(values)
+        return True
 
 
 class RecorderNode(RigNode):
@@ -86,19 +115,10 @@ class RecorderNode(RigNode):
                              max_bag_size_bytes=max_size, max_bag_duration_s=max_duration, custom_data={
             "config_name": cfg.name, "seed": cfg.seed, "config_text": yaml.safe_dump(config_to_dict(cfg))})
         self.rrd_path = rrd_path
-        detail_s = declare(self, "rerun_detail_s", 0.0, ".rrd: LDV kept at the full rate for this long after each "
-                           "impact [s] (elsewhere a min/max envelope); 0 = the FRF record length", low=0.0, high=10.0,
-                           read_only=True)
-        envelope_s = declare(self, "rerun_envelope_s", 0.002, ".rrd: bin of the min/max envelope between impacts [s]",
-                             low=1e-4, high=1.0, read_only=True)
-        frames = declare(self, "rerun_frames_per_impact", 8, ".rrd: 3D frames of the disk stack per impact "
-                         "(0.5 ms apart; 0 = none)", low=0, high=1000, read_only=True)
-        self.rec = rerun_log.open_recording(rrd_path, handle_sigterm=False, blueprint=rerun_log.default_blueprint(
-            speed_axis_rpm(cfg))) if rrd_path else None
-        self.view = RigView(self.rec, self.config, detail_s=detail_s or None, envelope_s=envelope_s,
-                            frames_per_impact=frames) if self.rec is not None else None
+        self.rec = rerun_log.open_recording(rrd_path, handle_sigterm=False) if rrd_path else None
         self.busy = BusyClock()
         self.types = {topic: message_class(type_name) for topic, (type_name, _) in TOPICS.items()}
+        self.waterfall: dict[int, tuple[float, np.ndarray, np.ndarray]] = {}
         self.subs = {}
         for topic, (type_name, qos) in TOPICS.items():
             self.bag.add_topic(topic, type_name, qos=bag_qos(qos))
@@ -107,6 +127,8 @@ class RecorderNode(RigNode):
         block = cfg.vibrometer.block_size
         self.acks = BlockAcknowledger(self, ACK_TOPICS["recorder"], self.subs["/ldv"], block_size=block,
                                       streams=SAMPLE_TOPICS)
+        # Rerun: blocks of samples are sent in batches (one send_columns per ~8 blocks, not per block)
+        self.batches = {topic: _SampleBatch(8 * block) for topic in SAMPLE_TOPICS}
         self.create_timer(max(self.flush_interval_s, 0.05), self.flush, clock=WALL)
         self.checks = {topic: BlockCounter() for topic in SAMPLE_TOPICS}
         self.closed = False
@@ -152,7 +174,7 @@ class RecorderNode(RigNode):
             self.acks.joined(round(t_ns * self.config.vibrometer.sample_rate_hz / 1e9))
         if topic in ("/frf", "/frf/modes") and self.frf_file:
             self.note_frf(topic, deserialize_message(raw, self.types[topic]).step_index)
-        if topic in SAMPLE_TOPICS or (self.rec is not None and topic in RERUN_TOPICS):
+        if topic in SAMPLE_TOPICS or (self.rec is not None and topic in ("/spindle/state", "/frf")):
             msg = deserialize_message(raw, self.types[topic])
             if topic in SAMPLE_TOPICS:
                 values = msg.displacement_m if topic == "/ldv" else msg.force_n
@@ -164,7 +186,7 @@ class RecorderNode(RigNode):
                 self.count_block(topic, msg.first_sample_index, len(values))
             if self.rec is not None:
                 with self.busy("rerun"):
-                    self.view.message(topic, t_ns / 1e9, msg)
+                    self.log_rerun(topic, msg, t_ns / 1e9)
 
     def count_block(self, topic: str, first: int, n: int) -> None:
         """Count the block with the analyzer's counter (reordering tolerated); log each duplicate and gap."""
@@ -182,6 +204,23 @@ class RecorderNode(RigNode):
             self.get_logger().warning(f"{topic}: {fault} at first_sample_index={first} ({c.n_gaps} gaps, "
                                       f"{c.n_missing_samples} samples missing, {c.n_duplicate_blocks} duplicates "
                                       f"so far)")
+
+    def log_rerun(self, topic: str, msg, t_s: float) -> None:
+        if topic in SAMPLE_TOPICS:
+            values = msg.displacement_m if topic == "/ldv" else msg.force_n
+            batch = self.batches[topic]
+            if not batch.append(msg.first_sample_index, t_s, msg.sample_rate_hz, values):
+                self.send_batch(topic)
+                batch.append(msg.first_sample_index, t_s, msg.sample_rate_hz, values)
+            if batch.full:
+                self.send_batch(topic)
+        elif topic == "/spindle/state":
+            rerun_log.log_scalar(self.rec, "/spindle/speed_rad_s", t_s, msg.speed_rad_s)
+        elif topic == "/frf":
+            h = np.asarray(msg.response_real_m_per_n) + 1j * np.asarray(msg.response_imag_m_per_n)
+            f = np.asarray(msg.frequency_hz)
+            rerun_log.log_frf(self.rec, "/frf", msg.speed_rad_s, f, h, np.asarray(msg.coherence), time_s=t_s)
+            self.waterfall[msg.step_index] = (msg.speed_rad_s, f, np.abs(h))
 
     def note_frf(self, topic: str, step_index: int) -> None:
         """Mirror the step indices of the recorded /frf and /frf/modes into ``frf_file`` (written whole,
@@ -202,6 +241,13 @@ class RecorderNode(RigNode):
         except OSError as err:
             self.get_logger().error(f"frf_file={self.frf_file!r}: cannot write: {err.strerror}")
 
+    def send_batch(self, topic: str) -> None:
+        batch = self.batches[topic]
+        if batch.values:
+            rerun_log.log_samples(self.rec, RERUN_PATHS[topic], batch.t0_s, batch.sample_rate_hz,
+                                  np.concatenate(batch.values))
+        batch.clear()
+
     def stream_stats(self) -> dict:
         """``stream_faults``: gaps/duplicates per sample topic (``ldv_n_gaps``, ``force_n_duplicate_blocks`` ...)."""
         out = {}
@@ -211,13 +257,19 @@ class RecorderNode(RigNode):
         return {"stream_faults": out}
 
     def close(self) -> None:
-        """Finish both files (idempotent): the end-of-run plots into the .rrd, the bag's summary."""
+        """Finish both files (idempotent): the waterfall into the .rrd, the bag's summary."""
         if self.closed:
             return
         self.closed = True
         try:
             if self.rec is not None:
-                self.view.close()
+                for topic in SAMPLE_TOPICS:
+                    self.send_batch(topic)
+                rows = [self.waterfall[k] for k in sorted(self.waterfall)]
+                rows = [r for r in rows if r[1].shape == rows[0][1].shape] if rows else []
+                if rows:
+                    rerun_log.log_waterfall(self.rec, "/waterfall", [r[0] for r in rows], rows[0][1],
+                                            np.array([r[2] for r in rows]))
                 rerun_log.close_recording(self.rec)
         except (SpindleSimError, RuntimeError, OSError) as err:   # rerun: "File-writer thread shut down" (disk full)
             self.get_logger().error(f"rrd_path={self.rrd_path!r}: {err}; removed (no half-written .rrd)")
