@@ -27,7 +27,7 @@ setup(
         # for the .rrd layout, mcap for Writer.flush() and its record classes.
         "io": ["mcap>=1.6,<2", "mcap-ros2-support==0.6.*", "rerun-sdk==0.41.*", "tqdm>=4", "pyuff>=2.4"],
         "study": ["dask>=2024.1", "distributed>=2024.1", "SALib>=1.4.7", "pyarrow>=14", "tqdm>=4"],
-        "test": ["pytest>=7", "hypothesis>=6", "rosbags>=0.10", "pyuff>=2.4", "pyFRF>=1.5"],
+        "test": ["pytest>=7", "pytest-timeout>=2", "hypothesis>=6", "rosbags>=0.10", "pyuff>=2.4", "pyFRF>=1.5"],
     },
     entry_points={
         "console_scripts": ["hdd-spindle-rig = hdd_spindle_sim.cli:main"]

@@ -226,6 +226,7 @@ class SpinupAnalyzer:
         self._emitted: set[int] = set()
         self.n_triggers = 0
         self.n_records_lost_to_gaps = 0
+        self.n_records_untagged = 0
 
     # -- inputs ----------------------------------------------------------------------------------
     @classmethod
@@ -294,11 +295,14 @@ class SpinupAnalyzer:
         """Gaps and duplicates seen in the force and displacement blocks (by ``first_sample_index``).
 
         ``{ldv,force}_{n_blocks,n_duplicate_blocks,n_gaps,n_missing_samples}`` and
-        ``n_records_lost_to_gaps`` (impact records dropped because a gap lies inside them).
+        ``n_records_lost_to_gaps`` (impact records dropped because a gap lies inside them) and
+        ``n_records_untagged`` (records whose trigger precedes the first spindle state or sweep status
+        heard: a stream joined mid-run, whose step and speed are unknown).
         """
         out = {f"ldv_{k}": v for k, v in self._disp.faults().items()}
         out.update({f"force_{k}": v for k, v in self._force.faults().items()})
         out["n_records_lost_to_gaps"] = self.n_records_lost_to_gaps
+        out["n_records_untagged"] = self.n_records_untagged
         return out
 
     def held_blocks(self) -> dict[str, tuple[int, int]]:
@@ -376,10 +380,16 @@ class SpinupAnalyzer:
                                      trigger_level_n=self.trigger_level_n, rearm_level_n=self.rearm_level_n,
                                      n_record=self.n_record, n_pretrigger=self.n_pretrigger)
         record = next(r for r in records if r.trigger_index == self.n_pretrigger)
+        j = bisect.bisect_right(self._status_idx, t) - 1
+        if j < 0 or t < self._state_idx[0]:
+            # Before the first status or state heard (a consumer that joined mid-run, a bag cut at the
+            # front): its step and speed are not known, and tagging it with the first ones heard would
+            # put a record of an earlier step into a later one.
+            self.n_records_untagged += 1
+            return []
         k = bisect.bisect_left(self._state_idx, t)
         speed = self._state_speed[min(k, len(self._state_speed) - 1)]
-        j = bisect.bisect_right(self._status_idx, t) - 1
-        step = self._status_step[j] if j >= 0 else 0
+        step = self._status_step[j]
         out = [frf for s in sorted(self._steps) if s < step and (frf := self._emit(s)) is not None]
         if step in self._emitted:
             return out  # a late record of a step already emitted: dropped

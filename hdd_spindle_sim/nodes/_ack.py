@@ -20,9 +20,12 @@ run's first state while the run is younger than that history's depth.
 Following the states lets the simulator run on while the joiner has no block yet; its reader may be
 matched by the simulator's writer a little later than it matched the writer, and blocks published
 in between are not delivered live. So the joining acknowledgement goes at most ``SAMPLE_DEPTH``
-blocks past the first one (the spindle states' history reaches no further back), and the sample
-topics are transient_local with that depth: when the writer matches, the joiner gets the newest
-``SAMPLE_DEPTH`` blocks, which reach past its acknowledgement, and pacing resumes from them.
+blocks past the first state heard, and the sample topics are transient_local with that depth: when
+the writer matches, the joiner gets the newest ``SAMPLE_DEPTH`` blocks, which reach past its
+acknowledgement, and pacing resumes from them. (The states' own history is deeper,
+``STATE_DEPTH``, so that the analysis can tag the oldest of those blocks; the first state heard is
+then older and the joining acknowledgement more cautious: the simulator may wait for the first
+block, never run past what the sample history holds.)
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ subscribers' acknowledgements, so the depth is never reached; transient_local so
 that joins a run in progress gets the blocks published between its joining acknowledgement and
 the moment the simulator's writer matched it, nodes/_ack.py). Commands and latched state:
 reliable + transient_local, depth 1, on both sides -- except /spindle/state and /sweep/status,
-which the analysis needs complete: transient_local with depth ``SAMPLE_DEPTH`` (``STATE``), and the
+which the analysis needs complete: transient_local with depth ``STATE_DEPTH`` (``STATE``), and the
 per-step results on /frf, latched for a whole sweep (``RESULTS``).
 """
 
@@ -22,7 +22,12 @@ LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                      reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # /spindle/state and /sweep/status: latched, but deep enough that the analysis and the recorder see
 # every message (a depth-1 writer drops unacknowledged samples). Compatible with depth-1 readers.
-STATE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=SAMPLE_DEPTH,
+# Four times the sample blocks' depth: a consumer that joins mid-run (a restarted analyzer) needs the
+# step and the speed of the oldest block it gets, and each topic's history starts where its writer
+# matched it, so the tags' history must reach further back than the blocks' (a state per block, a
+# status per state plus one per phase change).
+STATE_DEPTH = 4 * SAMPLE_DEPTH
+STATE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=STATE_DEPTH,
                    reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 EVENTS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=SAMPLE_DEPTH,
                     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)

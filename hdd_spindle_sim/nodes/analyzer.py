@@ -94,6 +94,9 @@ class AnalyzerNode(RigNode):
                               f"samples from {hole} (a gap once more arrive)")
         if faults["n_records_lost_to_gaps"]:
             h.worse(WARN, f"{faults['n_records_lost_to_gaps']} impact records lost to gaps")
+        if faults["n_records_untagged"]:
+            h.worse(WARN, f"{faults['n_records_untagged']} impact records before the first /spindle/state or "
+                          "/sweep/status heard (joined mid-run): step unknown, dropped")
         return [h]
 
     def on_block(self, kind: str, msg) -> None:

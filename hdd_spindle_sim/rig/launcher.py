@@ -129,6 +129,11 @@ def sweep_sim_time_s(config: Any) -> float:
     return t
 
 
+def bytes_needed(config: Any) -> int:
+    """Free space [bytes] the run must find in its out_dir: the bag of the whole sweep plus a margin."""
+    return int(sweep_sim_time_s(config) * config.vibrometer.sample_rate_hz * BAG_BYTES_PER_SAMPLE) + MIN_FREE_BYTES
+
+
 def _prepare_out(out: Path, config: Any) -> None:
     """Check that ``out`` has room for the bag and is writable, then create ``out/logs`` (RigError if not)."""
     from ..io.atomic import unwritable_dir_reason
@@ -139,8 +144,7 @@ def _prepare_out(out: Path, config: Any) -> None:
     reason = unwritable_dir_reason(out)   # a real probe file: /proc passes os.access for root
     if reason is not None:
         raise RigError(f"out_dir={str(out)!r}: not writable: {reason}")
-    need_s = sweep_sim_time_s(config)
-    need = int(need_s * config.vibrometer.sample_rate_hz * BAG_BYTES_PER_SAMPLE) + MIN_FREE_BYTES
+    need_s, need = sweep_sim_time_s(config), bytes_needed(config)
     free = shutil.disk_usage(existing).free
     if free < need:
         raise RigError(f"out_dir={str(out)!r}: {free / 1e6:.2f} MB free, the run needs about {need / 1e6:.2f} MB "

@@ -143,7 +143,9 @@ class Engine:
 
             bar = tqdm(total=n, initial=n - sum(b - a for a, b in todo), unit="sample", desc="study",
                        dynamic_ncols=True)
-        ev_future = self.client.scatter(ev, broadcast=True) if todo else None
+        # hash=False: a fresh key per run. With the default content hash, every generation of an
+        # optimisation re-scattered the same key while the previous run's release of it was in flight.
+        ev_future = self.client.scatter(ev, broadcast=True, hash=False) if todo else None
         in_flight = max(4, 3 * self.n_workers)
         queue = iter(todo)
         futures = as_completed()

@@ -74,3 +74,21 @@ def test_bad_settings_are_refused_with_one_line():
         SpinupAnalyzer(1000.0, 0.1, 0.0, impacts_per_step=1, trigger_level_n=0.01, estimator="H3")
     with pytest.raises(ConfigError, match=r"^trigger_level_n=-1: must be > 0$"):
         SpinupAnalyzer(1000.0, 0.1, 0.0, impacts_per_step=1, trigger_level_n=-1)
+
+
+def test_a_consumer_that_joined_mid_run_drops_the_records_it_cannot_tag(sweep):
+    """A restarted analyzer gets each topic's history from where its writer matched it: here all the
+    blocks, but the states and statuses only from step 1 on. Step 0's records precede every tag heard,
+    so their step and speed are unknown: they are dropped and counted, not put into "step 0" with a
+    later step's speed; steps 1 and 2 come out bit for bit as in the complete run."""
+    config, messages = sweep
+    reference = {f.step_index: f for f in _run(config, messages)}
+    first_tag = next(i for i, (kind, msg) in enumerate(messages) if kind == "status" and msg.step_index == 1)
+    joined = [(kind, msg) for i, (kind, msg) in enumerate(messages) if i >= first_tag or kind in ("ldv", "force")]
+    analyzer = SpinupAnalyzer.from_config(config)
+    frfs = [f for kind, msg in joined for f in analyzer.feed(kind, msg)] + analyzer.finish()
+    assert [f.step_index for f in frfs] == [1, 2]
+    assert analyzer.stream_faults()["n_records_untagged"] == config.sweep.impacts_per_step == 2
+    for f in frfs:
+        assert np.array_equal(f.estimate.H, reference[f.step_index].estimate.H)
+        assert f.speed_rad_s == reference[f.step_index].speed_rad_s

@@ -91,15 +91,13 @@ def test_sigkill_of_the_launcher_stops_every_node_and_leaves_a_closed_bag(tmp_pa
         assert lease.domain_id == 101
 
 
-@pytest.mark.xfail(strict=False, reason="since the honest run status (issue 8) a run whose restarted analyzer "
-                   "does not redo the steps in progress at the kill ends 'incomplete'; the test still expects 'ok'")
 def test_a_killed_analyzer_is_restarted_and_rejoins_the_run(tmp_path):
     """run_rig(respawn=("analyzer",)): SIGKILL of the analyzer at step 3. The new process joins the run in
     progress: its first spindle state is past sample 0, so it acknowledges from there (nodes/_ack.py) and
     the simulator, paced by it, goes on. Reference: the run ends "ok" with the restart and its exit code
     in the stats; the recorder never stopped, so the bag is complete (no gap), and every FRF the new
     analyzer published equals the one an offline replay of that bag computes (the same analysis on the
-    same samples), the last step included."""
+    same samples), from the step in progress at the kill to the last step."""
     from hdd_spindle_sim.rig.replay import analyze_bag
 
     rig = RigThread(tmp_path, node_params={"spindle_sim": {"real_time": True}}, respawn=("analyzer",))
@@ -115,8 +113,10 @@ def test_a_killed_analyzer_is_restarted_and_rejoins_the_run(tmp_path):
     live = {f.step_index: f for f in rig.result.frfs}
     assert len(live) == len(rig.result.frfs) == len(report["steps"])   # one FRF per step, also when re-published
     n_steps = report["n_steps_planned"]
-    after = [k for k in live if k > killed_at + 1]   # steps the new process analyzed from start to end
-    assert sorted(after) == list(range(killed_at + 2, n_steps)), sorted(live)
+    # the steps in progress at the kill, and all later ones: the new process analyzed them from the
+    # blocks' history (the tags' history reaches further back, nodes/_qos.py STATE_DEPTH)
+    after = [k for k in live if k >= killed_at]
+    assert sorted(after) == list(range(killed_at, n_steps)), sorted(live)
     offline = {f.step_index: f for f in analyze_bag(tmp_path / "bag", tmp_path / "offline", plots=False)}
     for k in after:
         assert np.allclose(live[k].estimate.H, offline[k].estimate.H, rtol=1e-9, atol=0), k

@@ -26,7 +26,8 @@ from _faultrig import CONFIG, RERUN, SWEEP, RigThread, closed_bag_summary, ldv_e
 from hdd_spindle_sim.rig.replay import analyze_bag  # noqa: E402
 from hdd_spindle_sim.errors import RigError  # noqa: E402
 from hdd_spindle_sim.io.bag import BagWarning, bag_summary  # noqa: E402
-from hdd_spindle_sim.rig.launcher import run_rig  # noqa: E402
+from hdd_spindle_sim.config import load_config  # noqa: E402
+from hdd_spindle_sim.rig.launcher import bytes_needed, run_rig  # noqa: E402
 
 # 31 steps: long enough (~3 s wall) to kill the recorder more than one flush interval into the sweep
 LONG = ["sweep.stop_speed_rpm=11700", "sweep.step_speed_rpm=292.5", "sweep.record_length_s=0.05"]
@@ -165,14 +166,13 @@ def test_read_only_or_small_out_dir_is_refused_at_start(tmp_path, mounts, option
     assert list(where.iterdir()) == []
 
 
-@pytest.mark.xfail(strict=False, reason="regressed this session, not yet diagnosed: on a 12 MB tmpfs the run "
-                   "writes no status before step 8 with the new 0.5 s x 3-hit defaults (issues 8/10)")
 def test_disk_filling_up_mid_run_stops_the_recorder_with_one_line(tmp_path, mounts):
     """The disk fills up during the sweep (a filler file takes the free space): the recorder stops at
     its next checkpoint with one line, run_rig fails naming it, the bag stays valid to its last
     checkpoint and no report is left half-written."""
     disk = tmp_path / "disk"
-    mounts(disk, "size=12m")
+    # room for the start-up check of the whole sweep and 2 MB more, so the filler ends the run mid-sweep
+    mounts(disk, f"size={(bytes_needed(load_config(CONFIG, LONG)) >> 10) + 2048}k")
     out = disk / "out"
     rig = RigThread(out, LONG, stall_timeout_s=3.0, stop_timeout_s=3.0,
                     node_params={"recorder": {"flush_interval_s": 0.25}})
