@@ -44,6 +44,7 @@ def header_time_ns(cdr: bytes) -> int:
     return max(0, sec * 1_000_000_000 + nanosec)
 
 
+MIRROR_PERIOD_S = 0.1   # frf_file's ldv_end_s: a small JSON rewrite, not one per /ldv block
 SAMPLE_TOPICS = ("/ldv", "/hammer/force")
 COMPRESSIONS = {"zstd": Compression.ZSTD, "lz4": Compression.LZ4, "none": Compression.NONE}
 RERUN_PATHS = {"/ldv": "/ldv/displacement_m", "/hammer/force": "/force/force_n"}
@@ -105,6 +106,9 @@ class RecorderNode(RigNode):
                                 read_only=True)
         self.frf_steps: dict[str, list[int]] = {}
         self.ldv_end_s = 0.0   # sim time up to which /ldv is recorded (mirrored into frf_file)
+        self._ldv_end_mirrored, self._t_mirror = 0.0, 0.0
+        if self.frf_file:   # ldv_end_s advances with every block: mirrored at most every MIRROR_PERIOD_S
+            self.create_timer(MIRROR_PERIOD_S, self._mirror_ldv_end, clock=WALL)
         if not bag_path:
             raise ConfigError("bag_path='': must name the bag directory to write")
         if compression not in COMPRESSIONS:
@@ -181,7 +185,8 @@ class RecorderNode(RigNode):
                 self.acks.consumed(topic, msg.first_sample_index + len(values))
                 if topic == "/ldv" and self.frf_file and self.frf_steps:
                     self.ldv_end_s = max(self.ldv_end_s, (msg.first_sample_index + len(values)) / msg.sample_rate_hz)
-                    self.mirror_frf_file()
+                    if time.monotonic() - self._t_mirror >= MIRROR_PERIOD_S:
+                        self.mirror_frf_file()
                 self.watch.block()
                 self.count_block(topic, msg.first_sample_index, len(values))
             if self.rec is not None:
@@ -232,6 +237,7 @@ class RecorderNode(RigNode):
         """Write ``frf_file``: the recorded /frf and /frf/modes step indices and ``ldv_end_s``, the sim time
         up to which /ldv is in the bag (the launcher stops the recorder only once both are there)."""
         tmp = f"{self.frf_file}.tmp"
+        self._ldv_end_mirrored, self._t_mirror = self.ldv_end_s, time.monotonic()
         try:
             with open(tmp, "w", encoding="utf-8") as f:
                 f.write(json.dumps({"frf_step_indices": self.frf_steps.get("/frf", []),
@@ -240,6 +246,10 @@ class RecorderNode(RigNode):
             os.replace(tmp, self.frf_file)
         except OSError as err:
             self.get_logger().error(f"frf_file={self.frf_file!r}: cannot write: {err.strerror}")
+
+    def _mirror_ldv_end(self) -> None:
+        if self.ldv_end_s > self._ldv_end_mirrored:
+            self.mirror_frf_file()
 
     def send_batch(self, topic: str) -> None:
         batch = self.batches[topic]
