@@ -302,6 +302,7 @@ def fuzz_params(rng, n: int, sandbox: Path) -> Tally:
     import rclpy
     from rclpy.parameter import Parameter
 
+    from hdd_spindle_sim.nodes._main import ROS_ARGUMENT_ERRORS
     from hdd_spindle_sim.nodes.simulation import SimulationNode
     from hdd_spindle_sim.nodes.sweep import SweepNode
 
@@ -341,7 +342,7 @@ def fuzz_params(rng, n: int, sandbox: Path) -> Tally:
             node = makers[which](context=context, cli_args=args)
             node.destroy_node()
             tally.counts["accepted"] += 1
-        except SpindleSimError as err:
+        except (SpindleSimError, *ROS_ARGUMENT_ERRORS) as err:   # what nodes/_main.run_node prints as one line
             tally.refused(err, args)
         except Exception as err:  # noqa: BLE001
             tally.fail(f"startup traceback {type(err).__name__}", args, traceback.format_exc())

@@ -10,8 +10,8 @@ surfaces as pybind11's "TypeError: Unable to convert function return value to a 
 inherited "ignore SIGINT" (a job started in the background by a shell) is overridden the same way.
 A second SIGINT while the recorder closes its files does not interrupt it.
 
-A user's mistake (``errors``) prints one line, ``<name>: error: ...``, and exits with status 2, no
-traceback.
+A user's mistake (``errors``, and rclpy's refusals of bad ``--ros-args``: ``ROS_ARGUMENT_ERRORS``)
+prints one line, ``<name>: error: ...``, and exits with status 2, no traceback.
 
 A node started by the launcher (``LAUNCHER_PID_VARIABLE`` in its environment) stops cleanly by
 itself when the launcher is gone (killed, crashed): it was started in a session of its own, so
@@ -26,12 +26,16 @@ import threading
 from typing import Callable
 
 import rclpy
+from rclpy.exceptions import InvalidParameterValueException, NameValidationException, ParameterException
 from rclpy.executors import ExternalShutdownException
 
 from ..errors import ConfigError
 from ._params import WALL
 
 LAUNCHER_PID_VARIABLE = "HDD_SPINDLE_SIM_LAUNCHER_PID"
+# rclpy's own refusals of a user's --ros-args, raised while the node is built: a value of one of
+# rclpy's parameters (use_sim_time:=3, start_type_description_service:=[1]) or a bad name in a remap
+ROS_ARGUMENT_ERRORS = (ParameterException, NameValidationException)
 
 
 def watch_launcher(node, period_s: float = 0.5) -> None:
@@ -49,6 +53,17 @@ def watch_launcher(node, period_s: float = 0.5) -> None:
     node.create_timer(period_s, check, clock=WALL)
 
 
+def _one_line(err: BaseException) -> str:
+    """The text of a user's error; of rclpy's InvalidParameterValueException, its reason (which our
+    parameter checks word as ``name=value: what is allowed``), not rclpy's wrapping around it."""
+    if isinstance(err, InvalidParameterValueException) and err.args:
+        reason = str(err.args[0]).partition(" for parameter. Reason: ")[2]
+        name = reason.partition("=")[0]
+        if reason:
+            return reason.removesuffix(f": {name}")   # rclpy appends the name once more
+    return str(err)
+
+
 def _leave_sigint_to_rclpy(signum, frame) -> None:
     """Python's SIGINT handler in a node: nothing (rclpy's handler, which calls it, shuts down)."""
 
@@ -64,10 +79,16 @@ def run_node(name: str, make_node: Callable[[], object], *, args=None, spin: Cal
     """
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGINT, _leave_sigint_to_rclpy)   # before init: rclpy chains to it
-    rclpy.init(args=args)
+    try:
+        rclpy.init(args=args)
+    except RuntimeError as err:   # RCLError: rcl could not parse the --ros-args (a bad remap rule, ...)
+        text = str(err).removeprefix("failed to initialize rcl: ").split(", at /")[0]
+        print(f"{name}: error: --ros-args: {text}", flush=True)
+        raise SystemExit(2) from None
     node = None
     try:
         node = make_node()
+        node.log_refusals = True
         watch_launcher(node)
         (spin or rclpy.spin)(node)
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -75,11 +96,11 @@ def run_node(name: str, make_node: Callable[[], object], *, args=None, spin: Cal
     except RuntimeError:   # RCLError "context is not valid": SIGINT/SIGTERM shut rclpy down mid-wait
         if rclpy.ok():
             raise
-    except errors as err:
+    except (*errors, *ROS_ARGUMENT_ERRORS) as err:
         if node is not None and on_error is not None:
             on_error(node)
         try:
-            print(f"{name}: error: {err}", flush=True)
+            print(f"{name}: error: {_one_line(err)}", flush=True)
         except OSError:   # e.g. the log is on a full disk
             pass
         raise SystemExit(2)

@@ -71,15 +71,20 @@ class RigNode(Node):
 
     rclpy checks types, ranges and read-only before the ``on_set`` callbacks with texts that do not
     always name the field ("Wrong parameter type, expected '3' got '4'"); this rewrites them, for the
-    parameter services and in-process ``set_parameters`` alike, and logs each refusal.
+    parameter services and in-process ``set_parameters`` alike. Once the node runs
+    (``log_refusals``, set by nodes/_main.run_node) each refusal is also logged; a start-up value is
+    not, its refusal is the node's one error line.
     """
+
+    log_refusals = False
 
     def _apply_descriptor(self, parameter, descriptor=None, check_read_only=True):
         result = super()._apply_descriptor(parameter, descriptor, check_read_only)
         if not result.successful:
             desc = descriptor if descriptor is not None else self.describe_parameter(parameter.name)
             result.reason = self.last_refusal = refusal(parameter.name, parameter.value, desc, check_read_only)
-            self.get_logger().error(f"refused: {result.reason}")
+            if self.log_refusals:
+                self.get_logger().error(f"refused: {result.reason}")
         return result
 
 
@@ -145,7 +150,8 @@ def on_set_checks(node, checks: dict[str, Check], apply: Callable[[str, Any], No
             try:
                 check(p.value)
             except ConfigError as err:
-                node.get_logger().error(f"refused: {err}")
+                if getattr(node, "log_refusals", True):
+                    node.get_logger().error(f"refused: {err}")
                 return SetParametersResult(successful=False, reason=str(err))
         if apply is not None:
             for p in params:

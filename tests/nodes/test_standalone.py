@@ -19,7 +19,7 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
 
-from _standalone import EXE, SHORT, Graph, Listener, bag_bytes  # noqa: E402
+from _standalone import EXE, PARAMS, SHORT, Graph, Listener, bag_bytes  # noqa: E402
 
 from hdd_spindle_sim.io.bag import BagWarning, BagWriter, bag_summary, read_bag, read_bag_raw  # noqa: E402
 from hdd_spindle_sim.rig.domain import lease_domain  # noqa: E402
@@ -249,4 +249,30 @@ def test_bad_play_input_is_one_line_exit_2(standalone, tmp_path, args, expect):
     assert proc.returncode == 2, (proc.stdout, proc.stderr)
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and lines[0].startswith("hdd-spindle-rig: error: ") and expect in lines[0], proc.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("node, args, expect", [
+    ("spindle_sim", ["-p", "use_sim_time:=3"], "spindle_sim: error: use_sim_time=3: must be a bool"),
+    ("sweep", ["-p", "start_type_description_service:=[1, 2]"],
+     "sweep: error: start_type_description_service=[1, 2]: must be a bool"),
+    ("spindle_sim", ["-p", "max_blocks_ahead:=0"], "spindle_sim: error: max_blocks_ahead=0: must be an integer in "
+     "[1, 10000]"),
+    ("analyzer", ["-r", "__node:=bad_name!"], "analyzer: error: --ros-args: Couldn't parse remap rule: "
+     "'-r __node:=bad_name!'. Error: Expected lexeme type (1) not found, search ended at index 16"),
+])
+def test_rclpy_refusing_a_ros_arg_is_one_line_exit_2(tmp_path, node, args, expect):
+    """A start-up value refused while the node is built (of one of rclpy's own parameters, or of ours):
+    one line naming the field, the value and what is allowed, exit 2, no traceback and no second
+    "refused:" log line (the parameter fuzz of bench/fuzz_inputs.py found rclpy's as tracebacks)."""
+    import subprocess
+
+    proc = subprocess.run([str(EXE / node), "--ros-args", "-p", f"config_file:={PARAMS.parent / 'paper_example1.yaml'}",
+                           *args], capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    # not ours: Fast DDS' shared-memory notice, and rcl's own "[rcl]: Failed to parse global arguments",
+    # logged by the C library before Python sees the error
+    lines = [ln for ln in (proc.stdout + proc.stderr).splitlines() if ln.strip() and "open_and_lock_file" not in ln
+             and not ln.startswith("[RTPS_") and "[rcl]: Failed to parse global arguments" not in ln]
+    assert proc.returncode == 2, (proc.stdout, proc.stderr)
+    assert lines == [expect], lines
     assert list(tmp_path.iterdir()) == []
