@@ -5,8 +5,9 @@ goes on the ``sim_time`` duration timeline [s]; speed-domain plots (Campbell dia
 ``speed_rpm`` sequence timeline (integer rpm).
 
 An ``.rrd`` only gets its footer when the stream is disconnected; a killed writer leaves a file
-``rerun rrd verify`` rejects. :func:`open_recording` therefore installs a SIGTERM handler and an
-atexit hook that call :func:`close_recording`.
+``rerun rrd verify`` rejects. :func:`open_recording` therefore registers an atexit hook that calls
+:func:`close_recording`, and a SIGTERM handler that turns the signal into ``SystemExit(143)`` so the
+atexit hook runs.
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ _closed_recordings: "weakref.WeakSet[Any]" = weakref.WeakSet()
 _lock = threading.Lock()
 _previous_sigterm: Any = None
 _handler_installed = False
+_atexit_registered = False
 
 
 def _rr():
@@ -77,9 +79,9 @@ def open_recording(
 ) -> "rr.RecordingStream":
     """Create a recording that streams to the ``.rrd`` file ``path``.
 
-    ``rec.save`` is called before anything is logged. With ``handle_sigterm`` (main thread only)
-    SIGTERM closes every open recording, so the file gets its footer, and then runs the previous
-    handler (or exits with status 143). An atexit hook does the same on a normal exit.
+    ``rec.save`` is called before anything is logged. An atexit hook closes every open recording,
+    so the file gets its footer. With ``handle_sigterm`` (main thread only) SIGTERM runs the
+    previous handler, or raises ``SystemExit(143)`` so that the hook runs.
     """
     rr = _rr()
     path = Path(path)
@@ -89,25 +91,35 @@ def open_recording(
     if blueprint == "default":
         blueprint = default_blueprint()
     rec.save(path, default_blueprint=blueprint)
+    global _atexit_registered
     with _lock:
         _open_recordings.add(rec)
+        if not _atexit_registered:
+            atexit.register(_close_all)
+            _atexit_registered = True
     if handle_sigterm:
         _install_sigterm_handler()
     return rec
 
 
 def close_recording(rec: "rr.RecordingStream") -> None:
-    """Flush and disconnect ``rec`` so its ``.rrd`` gets a footer. Idempotent."""
+    """Flush and disconnect ``rec`` so its ``.rrd`` gets a footer. Idempotent.
+
+    ``rec`` counts as closed only once the disconnect has returned, so a close interrupted by
+    SIGTERM (which raises SystemExit, see :func:`_on_sigterm`) is finished by the atexit hook.
+    """
     with _lock:
         if rec in _closed_recordings:
             return
-        _open_recordings.discard(rec)
-        _closed_recordings.add(rec)
     rec.flush()
     rec.disconnect()
+    with _lock:
+        _open_recordings.discard(rec)
+        _closed_recordings.add(rec)
 
 
 def _close_all() -> None:
+    """Close every open recording (the atexit hook; never called from a signal handler)."""
     with _lock:
         recordings = list(_open_recordings)
     for rec in recordings:
@@ -118,12 +130,16 @@ def _close_all() -> None:
 
 
 def _on_sigterm(signum: int, frame: Any) -> None:
-    _close_all()
+    """SIGTERM: hand over to the previous handler, or exit with ``128 + signum``.
+
+    The handler takes no lock and does no I/O: it runs between two bytecodes of the main thread,
+    which may be inside :func:`open_recording` or :func:`close_recording` holding ``_lock``
+    (a non-reentrant lock: taking it here would deadlock) or inside a flush. The recordings are
+    closed by the atexit hook once the SystemExit has unwound the main thread.
+    """
     previous = _previous_sigterm
     if callable(previous):
         previous(signum, frame)
-    elif previous == signal.SIG_IGN:
-        return
     else:
         raise SystemExit(128 + signum)
 
@@ -132,10 +148,12 @@ def _install_sigterm_handler() -> None:
     global _handler_installed, _previous_sigterm
     if _handler_installed or threading.current_thread() is not threading.main_thread():
         return
-    _previous_sigterm = signal.getsignal(signal.SIGTERM)
-    signal.signal(signal.SIGTERM, _on_sigterm)
-    atexit.register(_close_all)
     _handler_installed = True
+    previous = signal.getsignal(signal.SIGTERM)
+    if previous == signal.SIG_IGN:   # the process ignores SIGTERM: keep it so
+        return
+    _previous_sigterm = previous
+    signal.signal(signal.SIGTERM, _on_sigterm)
 
 
 def log_samples(

@@ -79,7 +79,7 @@ def test_log_functions_write_verifiable_rrd(tmp_path):
 
 @pytest.mark.parametrize("sig, verifies", [(signal.SIGTERM, True), (signal.SIGKILL, False)])
 def test_killed_writer(tmp_path, sig, verifies):
-    """SIGTERM: the handler writes the footer (verifies). SIGKILL: no footer (shows why)."""
+    """SIGTERM: the handler's SystemExit lets the atexit hook write the footer (verifies). SIGKILL: no footer."""
     path = tmp_path / f"killed_{sig.name}.rrd"
     proc = _run(path, "loop")
     assert proc.stdout.readline().strip() == "ready", proc.stderr.read()
@@ -90,6 +90,60 @@ def test_killed_writer(tmp_path, sig, verifies):
         assert proc.returncode == 128 + signal.SIGTERM
     result = _verify(path)
     assert (result.returncode == 0) == verifies, result.stderr
+
+
+LOCK = textwrap.dedent(
+    """
+    import signal, sys, time
+    import rerun as rr
+    from hdd_spindle_sim.io import rerun_log as rl
+    rec = rl.open_recording(sys.argv[1], "hdd_spindle_sim", "test-lock", blueprint=None)
+    rec.log("/x", rr.Scalars(1.0))
+    print("ready", flush=True)
+    # SIGTERM while this thread holds the module's lock, as inside open_recording/close_recording
+    with rl._lock:
+        signal.raise_signal(signal.SIGTERM)   # the handler runs here, on the lock holder's thread
+        time.sleep(5)
+    print("not reached", flush=True)
+    """
+)
+
+
+def test_sigterm_while_lock_held(tmp_path):
+    """SIGTERM arriving while the main thread holds the (non-reentrant) lock: no deadlock, a valid file.
+
+    The old handler took the lock itself and flushed inside the handler: it hung here forever. The
+    handler now raises SystemExit(143), the with-block releases the lock and the atexit hook closes
+    the recording.
+    """
+    path = tmp_path / "lock.rrd"
+    proc = subprocess.Popen([sys.executable, "-c", LOCK, str(path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env=ENV)
+    assert proc.stdout.readline().strip() == "ready", proc.stderr.read()   # start-up is not timed
+    try:
+        out, err = proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.communicate()
+        pytest.fail("SIGTERM handler deadlocked on the recording lock")
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    assert "not reached" not in out
+    assert _verify(path).returncode == 0
+
+
+def test_sigterm_ignored_stays_ignored(tmp_path):
+    """A process that ignores SIGTERM keeps ignoring it after open_recording (the hook does not override it)."""
+    code = textwrap.dedent("""
+        import signal, sys
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        from hdd_spindle_sim.io import rerun_log as rl
+        rec = rl.open_recording(sys.argv[1])
+        signal.raise_signal(signal.SIGTERM)
+        print("alive", flush=True)
+    """)
+    proc = subprocess.run([sys.executable, "-c", code, str(tmp_path / "ign.rrd")], capture_output=True, text=True,
+                          env=ENV, timeout=120)
+    assert proc.returncode == 0 and proc.stdout.strip() == "alive", proc.stderr
 
 
 def test_shape_errors(tmp_path):
