@@ -32,6 +32,7 @@ from typing import Any, Mapping
 import yaml
 
 from . import units
+from .analysis.frf_estimate import ESTIMATORS as FRF_ESTIMATORS   # the estimators' one list
 from .errors import ConfigError
 
 class _Yaml12Loader(yaml.SafeLoader):
@@ -318,7 +319,6 @@ class SweepConfig(_Checked):
         return [self.start_speed_rad_s + i * self.step_speed_rad_s for i in range(n + 1)]
 
 
-FRF_ESTIMATORS = ("H1", "H2", "Hv")
 FRF_WINDOWS = ("rectangular", "force_exponential")
 
 
