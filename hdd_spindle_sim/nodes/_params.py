@@ -19,6 +19,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from ..config import SpindleConfig, load_config
 from ..errors import ConfigError
@@ -108,6 +109,11 @@ def declare(node, name: str, default: Any, description: str, *, low: float | Non
         value = node.declare_parameter(name, default, descriptor).value
     except (InvalidParameterValueException, InvalidParameterTypeException):   # a bad --ros-args -p value
         raise ConfigError(getattr(node, "last_refusal", "") or refusal(name, "?", descriptor, False)) from None
+    if value is None:   # `-p name:=[]`: an empty array has no type, and rclpy leaves the parameter unset
+        if isinstance(default, list):
+            return []
+        descriptor.type = Parameter.Type.from_parameter_value(default).value
+        raise ConfigError(refusal(name, [], descriptor, False))
     return [v for v in value if v] if isinstance(default, list) else value
 
 

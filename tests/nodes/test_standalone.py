@@ -258,6 +258,8 @@ def test_bad_play_input_is_one_line_exit_2(standalone, tmp_path, args, expect):
      "sweep: error: start_type_description_service=[1, 2]: must be a bool"),
     ("spindle_sim", ["-p", "max_blocks_ahead:=0"], "spindle_sim: error: max_blocks_ahead=0: must be an integer in "
      "[1, 10000]"),
+    ("spindle_sim", ["-p", "command_lead_blocks:=[]"], "spindle_sim: error: command_lead_blocks=[]: must be an "
+     "integer in [0, 1000]"),   # an empty array has no type: rclpy left it unset (a TypeError before)
     ("analyzer", ["-r", "__node:=bad_name!"], "analyzer: error: --ros-args: Couldn't parse remap rule: "
      "'-r __node:=bad_name!'. Error: Expected lexeme type (1) not found, search ended at index 16"),
 ])
