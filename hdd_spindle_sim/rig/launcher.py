@@ -339,8 +339,10 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
         if progress:
             from tqdm import tqdm
 
+            # not a terminal (a CI log, a file): a line every 10 s, not one per refresh
             bar = tqdm(total=len(config.sweep.speeds_rad_s()), unit="step",
-                       desc=f"{config.name} (ROS_DOMAIN_ID={lease.domain_id})")
+                       desc=f"{config.name} (ROS_DOMAIN_ID={lease.domain_id})",
+                       mininterval=0.1 if sys.stderr.isatty() else 10.0)
         died, t_dead = "", 0.0
         while True:
             st = _read_json(out / "logs" / "status.json")
@@ -348,7 +350,8 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
                 t_first_status = time.monotonic()
             if bar is not None and st:
                 bar.n = int(st["step_index"]) + (1 if st["state"] == "done" else 0)
-                bar.set_postfix_str(f"{st['state']} t_sim={st.get('sim_time_s', 0):.2f}s", refresh=True)
+                bar.set_postfix_str(f"{st['state']} t_sim={st.get('sim_time_s', 0):.2f}s", refresh=False)
+                bar.update(0)   # redrawn at most every mininterval
             dead = [n for n, p in procs.items() if p.poll() is not None]
             if st.get("state") == "done":
                 break
