@@ -26,6 +26,7 @@ import json
 import math
 import sys
 import warnings
+from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
@@ -191,8 +192,9 @@ def _print_run_summary(out_dir, report: dict) -> None:
           f"(real-time factor {stats.get('real_time_factor', 0.0):.1f}, sweep phase "
           f"{stats.get('sweep_real_time_factor', 0.0):.1f})")
     print(f"safe operating window (model, {window.get('margin', '')}): {ranges}")
-    for name in ("bag", "rig.rrd", "waterfall.png", "campbell.png", "report.md", "report.json"):
-        print(f"  {out_dir}/{name}")
+    for name in ("bag", "rig.rrd", "waterfall.png", "campbell.png", "modes.png", "report.md", "report.json"):
+        if (Path(out_dir) / name).exists():   # modes.png: only with frf.modal_fit
+            print(f"  {out_dir}/{name}")
 
 
 def _topics(pairs: list[str] | None, extra: tuple[str, ...] = ()) -> dict[str, str] | None:
@@ -238,8 +240,6 @@ def _frf_settings(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def cmd_analyze(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
     from .rig.replay import analyze_bag
     from .analysis.waterfall import build_waterfall
     from .io.export import write_frf_csv, write_waterfall_uff

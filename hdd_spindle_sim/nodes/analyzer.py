@@ -167,8 +167,14 @@ def step_modes_message(sm, t_s: float):
     msg.model_frequency_hz = float_array(sm.model_frequency_hz)
     msg.model_damping_ratio = float_array(sm.model_damping_ratio)
     found = np.isfinite(sm.frequency_hz)
-    msg.frequency_hz, msg.damping_ratio = float_array(sm.frequency_hz), float_array(sm.damping_ratio)
-    msg.min_coherence = float_array(sm.min_coherence)
+
+    def finite(x, where=True):   # NaN (not identified; no fit band) goes on the wire as 0
+        x = np.asarray(x, dtype=float)
+        return float_array(np.where(where & np.isfinite(x), x, 0.0))
+
+    msg.frequency_hz, msg.damping_ratio = finite(sm.frequency_hz, found), finite(sm.damping_ratio, found)
+    msg.min_coherence = finite(sm.min_coherence)
+    msg.identified = found.astype(np.uint8).tolist()
     msg.n_identified = int(np.count_nonzero(found))
     msg.n_near_crossing = int(np.count_nonzero(sm.near_crossing))
     msg.window_corrected = int(sm.exponential_tau_s is not None)

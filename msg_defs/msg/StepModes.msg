@@ -1,8 +1,10 @@
 # StepModes: the modes identified in one sweep step's FRF, each beside the model's (the analyzer's
 # per-step modal fit, hdd_spindle_sim.analysis.step_modes). One entry per visible model mode.
 # Units: SI. Frequencies are damped frequencies Im(lambda)/2pi in Hz, damping ratios dimensionless.
-# NaN: the mode was not identified. Layout: as Frf.msg, each float64[] follows a scalar that leaves
-# its length word ending on an 8-byte boundary (empty arrays decode the same in every CDR reader).
+# A mode not identified has identified[i] = 0 and 0 in frequency_hz and damping_ratio (no NaN:
+# Foxglove's readers and plots flag non-finite values); min_coherence is 0 for a mode with no fit
+# band. Layout: as Frf.msg, each float64[] follows a scalar that leaves its length word ending on an
+# 8-byte boundary (empty arrays decode the same in every CDR reader).
 
 std_msgs/Header header
 # Spin speed of the step [rad/s].
@@ -15,9 +17,9 @@ float64[] model_frequency_hz
 uint32 n_modes
 # The model's damping ratios [-].
 float64[] model_damping_ratio
-# Number of modes identified (finite frequency_hz).
+# Number of modes identified (the ones in identified).
 uint32 n_identified
-# Identified damped frequencies [Hz] (NaN: not identified).
+# Identified damped frequencies [Hz] (0: not identified).
 float64[] frequency_hz
 # Number of modes near a bearing-line crossing (non-empty crossing_lines).
 uint32 n_near_crossing
@@ -33,3 +35,5 @@ float64 exponential_tau_s
 string[] labels
 # Per mode: the bearing defect line near it ("" if none).
 string[] crossing_lines
+# Per mode: 1 if identified in this step's FRF, 0 if not.
+uint8[] identified
