@@ -26,7 +26,6 @@ analyzer:
 recorder:
   ros__parameters:
     bag_path: rig_example2/bag
-    rrd_path: rig_example2/rig.rrd
     flush_interval_s: 1.0
     chunk_size_bytes: 1048576
     compression: zstd               # MCAP chunk compression: zstd, lz4 or none

@@ -13,6 +13,8 @@ Commands (each takes a config YAML and ``--set SECTION.KEY=VALUE`` overrides)::
     hdd-spindle-rig study    STUDY.yaml --out DIR [--workers N | --scheduler ADDRESS] [--json]
                                                      (tolerance Monte Carlo, Sobol, grid, optimisation on Dask)
     hdd-spindle-rig play     BAG [--rate R] [--topics T ...] [--loop]   (a bag onto its ROS topics + /clock)
+    hdd-spindle-rig view     BAG --out FILE.rrd [--detail-s S] [--envelope-s S] [--frames-per-impact N]
+                                                     (the Rerun view of a rig bag, as the run writes rig.rrd)
 
 ``--json`` prints machine-readable results whose field names carry their units (``frequency_hz``,
 ``speed_rpm``, ``damping_ratio``). A user's mistake prints one line, ``hdd-spindle-rig: error: ...``,
@@ -263,6 +265,31 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_view(args: argparse.Namespace) -> int:
+    from .rig.rerun_export import bag_to_rrd
+
+    options = {k: v for k, v in (("detail_s", args.detail_s), ("envelope_s", args.envelope_s),
+                                 ("frames_per_impact", args.frames_per_impact)) if v is not None}
+    bar = None
+
+    def progress(fraction: float) -> None:   # the bar appears once the bag reads (no bar before an error)
+        nonlocal bar
+        if bar is None:
+            from tqdm import tqdm
+
+            bar = tqdm(total=100, unit="%", desc="rig.rrd", mininterval=0.1 if sys.stderr.isatty() else 10.0)
+        bar.n = round(100 * fraction)
+        bar.update(0)
+
+    try:
+        path = bag_to_rrd(args.bag, args.rrd_out, progress=progress if args.progress else None, **options)
+    finally:
+        if bar is not None:
+            bar.close()
+    print(f"{args.bag}: Rerun view in {path} (open it with: rerun {path})")
+    return 0
+
+
 def cmd_calibrate(args: argparse.Namespace) -> int:
     from .calibrate.calibration import calibrate_command
 
@@ -354,6 +381,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--csv", action="store_true", help="also export each step's FRF as CSV")
     p.set_defaults(func=cmd_analyze)
 
+    p = sub.add_parser("view", help="build the Rerun view (.rrd) of a rig bag",
+                       description="build the Rerun view (.rrd) of a rig bag, as a run writes its rig.rrd")
+    p.add_argument("bag", metavar="BAG")
+    p.add_argument("--out", required=True, metavar="FILE.rrd", dest="rrd_out")
+    p.add_argument("--detail-s", metavar="S", default=None,
+                   help="LDV kept at the full rate after each impact [s] (default: the FRF record, at most 0.2)")
+    p.add_argument("--envelope-s", metavar="S", default=None, help="bin of the min/max envelope elsewhere [s] "
+                   "(default 0.002)")
+    p.add_argument("--frames-per-impact", metavar="N", default=None, help="3D frames of the disk stack per "
+                   "impact (default 8; 0 = none)")
+    p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+    p.set_defaults(func=cmd_view)
+
     p = with_config("calibrate", "fit config keys to measured FRFs (bag, UFF 58 or CSV), with standard errors")
     p.add_argument("--measured", required=True, metavar="PATH", help="bag with /frf, UFF 58 file or CSV file/directory")
     p.add_argument("--fit", required=True, metavar="KEY[=LOW:HIGH][,KEY...]", help="config keys to fit (as --set)")
@@ -408,6 +448,16 @@ def _normalise(args: argparse.Namespace) -> None:
         if not (text.strip().isdigit() and int(text) <= 232):
             raise ConfigError(f"--ros-domain-id={text!r}: must be a whole number in 0..232")
         args.ros_domain_id = int(text)
+    for name in ("detail_s", "envelope_s"):
+        if getattr(args, name, None) is not None:
+            setattr(args, name, _positive(f"--{name.replace('_', '-')}", getattr(args, name)))
+    if getattr(args, "frames_per_impact", None) is not None:
+        text = args.frames_per_impact
+        if not (text.strip().isdigit() and int(text) <= 1000):
+            raise ConfigError(f"--frames-per-impact={text!r}: must be a whole number in 0..1000")
+        args.frames_per_impact = int(text)
+    if getattr(args, "rrd_out", None):
+        check_output_file(args.rrd_out, "--out")
     if getattr(args, "png", None):   # refuse a bad output path before computing anything
         check_output_file(args.png, "--png")
     if getattr(args, "out", None):

@@ -35,3 +35,8 @@ def rad_s_to_rpm(speed_rad_s: float | npt.ArrayLike) -> float | np.ndarray:
 def rad_s_to_hz(omega_rad_s: float | npt.ArrayLike) -> float | np.ndarray:
     """Convert an angular frequency [rad/s] to a frequency [Hz] (a spindle speed as its rotation frequency)."""
     return _scaled(omega_rad_s, 1.0 / TWO_PI)
+
+
+def m_to_um(length_m: float | npt.ArrayLike) -> float | np.ndarray:
+    """Convert a length from m to µm (displacements shown to people, e.g. in the Rerun viewer)."""
+    return _scaled(length_m, 1e6)

@@ -1,8 +1,11 @@
 """Rerun (rerun-sdk 0.41) logging of the rig's signals and results to an ``.rrd`` file.
 
-Every function takes the recording explicitly (``rec: rr.RecordingStream``). Time-domain data
-goes on the ``sim_time`` duration timeline [s]; speed-domain plots (Campbell diagram) on the
-``speed_rpm`` sequence timeline (integer rpm).
+Every function takes the recording explicitly (``rec: rr.RecordingStream``). Time-domain data goes
+on the ``sim_time`` duration timeline [s]; everything that is not a function of time (Campbell
+diagram, waterfall, axes) is static, so it never fights the time cursor. Plots against frequency or
+speed are drawn into 2D views in plot coordinates (:class:`PlotFrame`: a box of ``PLOT_W`` x
+``PLOT_H`` viewer units with its own ticks and labels), because Rerun's time-series view only
+plots against a timeline. Engineering units at the edge: µm, N, rpm, Hz, dB re 1 m/N.
 
 An ``.rrd`` only gets its footer when the stream is disconnected; a killed writer leaves a file
 ``rerun rrd verify`` rejects. :func:`open_recording` therefore registers an atexit hook that calls
@@ -17,20 +20,24 @@ import os
 import signal
 import threading
 import weakref
+from dataclasses import dataclass, field
+from datetime import timedelta
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 import numpy.typing as npt
 
 from hdd_spindle_sim.errors import SpindleSimError
-from hdd_spindle_sim.units import rad_s_to_rpm
 
 if TYPE_CHECKING:
     import rerun as rr
 
 SIM_TIME = "sim_time"
-SPEED_TIMELINE = "speed_rpm"
+PLOT_W, PLOT_H = 1000.0, 560.0     # the plot box of every 2D plot, in viewer units (y points down)
+VIEW_ASPECT = 1.6                   # width / height of the region a 2D view fits (narrower than the views)
+COLOUR_BAR_MARGIN = 190.0           # room right of the box for a colour bar and its labels
+BATCH_FLUSH_S, BATCH_BYTES, BATCH_ROWS = 10.0, 4 << 20, 1 << 16   # rerun chunk batcher: flush every 10 s or 4 MiB
 
 _open_recordings: "weakref.WeakSet[Any]" = weakref.WeakSet()
 _closed_recordings: "weakref.WeakSet[Any]" = weakref.WeakSet()
@@ -48,24 +55,66 @@ def _rr():
     return rr
 
 
-def default_blueprint() -> Any:
-    """Return the default layout: LDV/force time series, FRF, waterfall tensor, Campbell lines."""
+def _whole_run_axis() -> Any:
+    import rerun as rr
     import rerun.blueprint as rrb
 
+    return rrb.TimeAxis(view_range=rr.TimeRange(start=rrb.TimeRangeBoundary.infinite(),
+                                                end=rrb.TimeRangeBoundary.infinite()))
+
+
+def _plot_view(origin: str, name: str, *, colour_bar: bool = False) -> Any:
+    import rerun.blueprint as rrb
+
+    left, right = -120.0, PLOT_W + (COLOUR_BAR_MARGIN if colour_bar else 30.0)
+    # the viewer fits the height of the bounds and centres the width: a region narrower than the view
+    # keeps the tick labels and the colour bar in sight
+    half = max((right - left) / VIEW_ASPECT, PLOT_H + 130.0) / 2
+    mid = PLOT_H / 2 + 10.0
+    return rrb.Spatial2DView(origin=origin, name=name, background=[255, 255, 255],
+                             visual_bounds=rrb.VisualBounds2D(x_range=[left, right], y_range=[mid - half, mid + half]))
+
+
+def default_blueprint(speed_range_rpm: tuple[float, float] | None = None) -> Any:
+    """Return the default layout, read like an NVH bench.
+
+    Top row: LDV displacement [µm], hammer force [N] and spindle speed [rpm] against sim time, the
+    whole run in view, min/max aggregation (a pixel shows the extremes of its samples, not their
+    mean). Middle: the FRF at the time cursor (|H| in dB re 1 m/N against Hz with the model's modes),
+    its coherence, the disk stack in 3D. Bottom: the waterfall, the Campbell diagram (static) and
+    the log of the steps. ``speed_range_rpm`` fixes the speed plot's axis (the sweep range; None: fit).
+    """
+    import rerun.blueprint as rrb
+
+    series = dict(axis_x=_whole_run_axis(), plot_legend=rrb.PlotLegend(visible=True))
+    speed_axis = None if speed_range_rpm is None else rrb.ScalarAxis(range=speed_range_rpm)
     return rrb.Blueprint(
         rrb.Vertical(
             rrb.Horizontal(
-                rrb.TimeSeriesView(origin="/ldv", name="LDV displacement [m]"),
-                rrb.TimeSeriesView(origin="/force", name="Hammer force [N]"),
-                rrb.TimeSeriesView(origin="/spindle", name="Spindle state"),
+                rrb.TimeSeriesView(origin="/ldv", name="LDV displacement [µm] vs sim time [s]", **series),
+                rrb.TimeSeriesView(origin="/force", name="Hammer force [N] vs sim time [s]", **series),
+                rrb.TimeSeriesView(origin="/spindle", name="Spindle speed [rpm] vs sim time [s]; crossings red, "
+                                   "safe window green", axis_x=_whole_run_axis(), axis_y=speed_axis,
+                                   plot_legend=rrb.PlotLegend(visible=False)),
             ),
             rrb.Horizontal(
-                rrb.BarChartView(origin="/frf", name="FRF |H| [dB re 1 m/N]"),
-                rrb.TensorView(origin="/waterfall", name="Waterfall [dB]"),
-                rrb.TimeSeriesView(origin="/campbell", name="Campbell [Hz] vs speed [rpm]"),
+                _plot_view("/frf/magnitude", "FRF |H| at the cursor [dB re 1 m/N] vs [Hz]"),
+                _plot_view("/frf/coherence", "Coherence at the cursor vs [Hz]"),
+                rrb.Spatial3DView(origin="/stack", name="Disk stack: axial motion magnified, colour w (blue -, red +)",
+                                  eye_controls=rrb.EyeControls3D(position=(0.075, -0.095, 0.045),
+                                                                 look_target=(0.0, 0.0, -0.004))),
             ),
+            rrb.Horizontal(
+                _plot_view("/waterfall", "Waterfall |H| [dB re 1 m/N]: speed [rpm] vs [Hz]",
+                           colour_bar=True),
+                _plot_view("/campbell", "Campbell diagram: [Hz] vs speed [rpm]"),
+                rrb.TextLogView(origin="/log", name="Steps"),
+            ),
+            row_shares=[1.0, 1.25, 1.25],
         ),
-        collapse_panels=True,
+        rrb.TimePanel(state="collapsed", timeline=SIM_TIME, play_state="following"),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
     )
 
 
@@ -87,7 +136,10 @@ def open_recording(
     path = Path(path)
     if not path.parent.is_dir() or not os.access(path.parent, os.W_OK):
         raise SpindleSimError(f"rrd path={str(path)!r}: directory does not exist or is not writable")
-    rec = rr.RecordingStream(application_id, recording_id=recording_id)
+    # few, large chunks (rerun's default flushes every few ms: thousands of tiny chunks per run)
+    batcher = rr.ChunkBatcherConfig(flush_tick=timedelta(seconds=BATCH_FLUSH_S), flush_num_bytes=BATCH_BYTES,
+                                    flush_num_rows=BATCH_ROWS)
+    rec = rr.RecordingStream(application_id, recording_id=recording_id, batcher_config=batcher)
     if blueprint == "default":
         blueprint = default_blueprint()
     rec.save(path, default_blueprint=blueprint)
@@ -156,32 +208,202 @@ def _install_sigterm_handler() -> None:
     signal.signal(signal.SIGTERM, _on_sigterm)
 
 
-def log_samples(
-    rec: "rr.RecordingStream",
-    entity_path: str,
-    t0_s: float,
-    sample_rate_hz: float,
-    values: npt.ArrayLike,
-) -> None:
-    """Log a block of uniformly sampled scalars in one ``send_columns`` call.
 
-    Sample ``k`` is at ``t0_s + k / sample_rate_hz`` [s] on the ``sim_time`` timeline.
-    ``values`` : (n,) array, in the unit the entity path names (e.g. ``/ldv/displacement_m``).
+
+# --------------------------------------------------------------------------- 2D plots in plot coordinates
+
+GREY = (150, 150, 150, 255)
+LIGHT = (225, 225, 225, 255)
+BLACK = (30, 30, 30, 255)
+FAMILY_COLOURS = {"(0,0)": (31, 119, 180), "(0,1)": (255, 127, 14), "(0,2)": (44, 160, 44),
+                  "(0,3)": (214, 39, 40), "rocking": (148, 103, 189), "lateral": (140, 86, 75),
+                  "axial": (127, 127, 127)}
+
+
+def family_colour(label: str) -> tuple[int, int, int]:
+    """Colour of a mode by its family (the label's first word), as in the PNG plots."""
+    return FAMILY_COLOURS.get(label.split(" ")[0], (90, 90, 90))
+
+
+def nice_ticks(lo: float, hi: float, n: int = 6) -> np.ndarray:
+    """Round tick values inside ``[lo, hi]``, about ``n`` of them: the step is the 1, 2 or 5 times a power of
+    ten nearest (in ratio) to ``(hi - lo) / n``."""
+    if not hi > lo:
+        return np.array([lo])
+    raw = (hi - lo) / max(n, 1)
+    mag = 10.0 ** np.floor(np.log10(raw))
+    step = min((m * mag for m in (1.0, 2.0, 5.0, 10.0)), key=lambda st: abs(np.log(st / raw)))
+    first = np.ceil(lo / step - 1e-9) * step
+    return np.arange(first, hi + 1e-9 * step, step)
+
+
+@dataclass(frozen=True)
+class PlotFrame:
+    """Maps data ``(x, y)`` into the plot box ``[0, PLOT_W] x [0, PLOT_H]`` (y up on screen)."""
+
+    x_range: tuple[float, float]
+    y_range: tuple[float, float]
+    x_label: str
+    y_label: str
+
+    def __post_init__(self) -> None:
+        for name, (a, b) in (("x_range", self.x_range), ("y_range", self.y_range)):
+            if not (np.isfinite(a) and np.isfinite(b) and b > a):
+                raise SpindleSimError(f"{name}=({a!r}, {b!r}): must be finite and ascending")
+
+    def x(self, x: npt.ArrayLike) -> np.ndarray:
+        x0, x1 = self.x_range
+        return PLOT_W * (np.asarray(x, dtype=float) - x0) / (x1 - x0)
+
+    def y(self, y: npt.ArrayLike) -> np.ndarray:
+        y0, y1 = self.y_range
+        return PLOT_H * (1.0 - (np.asarray(y, dtype=float) - y0) / (y1 - y0))
+
+    def xy(self, x: npt.ArrayLike, y: npt.ArrayLike, *, clip: bool = True) -> np.ndarray:
+        """``(n, 2)`` plot coordinates; with ``clip`` y is held to the box (x is the caller's band)."""
+        px, py = self.x(x), self.y(y)
+        if clip:
+            py = np.clip(py, 0.0, PLOT_H)
+        return np.column_stack([px, py]).astype(np.float32)
+
+
+def _fmt(v: float) -> str:
+    v = float(v) + 0.0    # no "-0"
+    return f"{v:.0f}" if abs(v) >= 10 or v == int(v) else f"{v:.2g}"
+
+
+def log_axes(rec: "rr.RecordingStream", path: str, frame: PlotFrame, *, grid: bool = True) -> None:
+    """Log (static) the box, grid, tick labels and axis titles of ``frame`` under ``<path>/axes``."""
+    rr = _rr()
+    xt = nice_ticks(*frame.x_range)
+    yt = nice_ticks(*frame.y_range)
+    box = np.array([[0, 0], [PLOT_W, 0], [PLOT_W, PLOT_H], [0, PLOT_H], [0, 0]], dtype=np.float32)
+    strips = [box]
+    if grid:
+        strips += [np.array([[x, 0.0], [x, PLOT_H]], np.float32) for x in frame.x(xt)]
+        strips += [np.array([[0.0, y], [PLOT_W, y]], np.float32) for y in frame.y(yt)]
+    colours = [BLACK] + [LIGHT] * (len(strips) - 1)
+    rec.log(f"{path}/axes/lines", rr.LineStrips2D(strips, colors=colours, radii=[1.0] + [0.5] * (len(strips) - 1),
+                                                    draw_order=-10.0), static=True)
+    pos = [(x, PLOT_H + 14.0) for x in frame.x(xt)] + [(-50.0, y) for y in frame.y(yt)]
+    pos += [(PLOT_W / 2, PLOT_H + 48.0), (60.0, -28.0)]
+    labels = [_fmt(v) for v in xt] + [_fmt(v) for v in yt] + [frame.x_label, frame.y_label]
+    rec.log(f"{path}/axes/labels", rr.Points2D(pos, radii=0.1, labels=labels, show_labels=True,
+                                                colors=[BLACK] * len(pos), draw_order=10.0), static=True)
+
+
+def log_curve(rec: "rr.RecordingStream", path: str, frame: PlotFrame, x: npt.ArrayLike, y: npt.ArrayLike, *,
+              colour=(31, 119, 180), width: float = 1.2, label: str | None = None, static: bool = False) -> None:
+    """Log one polyline ``y(x)`` in ``frame`` (NaN in ``y`` breaks the line)."""
+    rr = _rr()
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if x.shape != y.shape or x.ndim != 1:
+        raise SpindleSimError(f"y.shape={y.shape}: expected x.shape={x.shape} (1-D)")
+    ok = np.isfinite(y)
+    # split at NaN gaps
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], ok.astype(np.int8), [0]])))
+    strips = [frame.xy(x[a:b], y[a:b]) for a, b in zip(edges[::2], edges[1::2]) if b - a >= 1]
+    rec.log(path, rr.LineStrips2D(strips, colors=[colour] * len(strips), radii=width, show_labels=False,
+                                  labels=None if label is None else [label] * len(strips)), static=static)
+
+
+def log_vertical_marks(rec: "rr.RecordingStream", path: str, frame: PlotFrame, x: Sequence[float],
+                       labels: Sequence[str], colours: Sequence[tuple], *, static: bool = False) -> None:
+    """Vertical lines across the box at ``x`` (e.g. the model's mode frequencies), with hover labels."""
+    rr = _rr()
+    strips = [np.array([[px, 0.0], [px, PLOT_H]], np.float32) for px in frame.x(np.asarray(x, dtype=float))]
+    rec.log(path, rr.LineStrips2D(strips, colors=list(colours), radii=0.8, labels=list(labels),
+                                  show_labels=False, draw_order=-5.0), static=static)
+
+
+def log_text_marks(rec: "rr.RecordingStream", path: str, frame: PlotFrame, x: npt.ArrayLike, y: npt.ArrayLike,
+                   labels: Sequence[str], *, colour=(200, 0, 0), radius: float = 4.0, show_labels: bool = True,
+                   static: bool = False) -> None:
+    """Markers at data points ``(x, y)`` with text labels (crossings, peaks, titles)."""
+    rr = _rr()
+    pos = frame.xy(x, y, clip=False)
+    rec.log(path, rr.Points2D(pos, radii=radius, colors=[colour] * len(pos), labels=list(labels) or None,
+                              show_labels=show_labels, draw_order=5.0), static=static)
+
+
+def log_band(rec: "rr.RecordingStream", path: str, frame: PlotFrame, x0: float, x1: float, *,
+             colour=(60, 180, 75, 60), label: str = "") -> None:
+    """A translucent vertical band from ``x0`` to ``x1`` across the box (static), e.g. a safe window."""
+    rr = _rr()
+    a, b = float(frame.x(x0)), float(frame.x(x1))
+    rec.log(f"{path}/fill", rr.Image(np.array([[colour]], dtype=np.uint8), draw_order=-20.0), static=True)
+    rec.log(f"{path}/fill", rr.Transform3D(translation=[a, 0.0, 0.0], scale=[b - a, PLOT_H, 1.0]), static=True)
+    rec.log(f"{path}/label", rr.Points2D([[(a + b) / 2, 14.0]], radii=0.1, labels=[label], show_labels=True,
+                                         colors=[colour[:3]]), static=True)
+
+
+_LUTS: dict[str, np.ndarray] = {}
+
+
+def colour_map(values: npt.ArrayLike, lo: float, hi: float, name: str = "viridis") -> np.ndarray:
+    """``values`` mapped to RGB uint8 with matplotlib's colormap ``name`` (256 levels) over ``[lo, hi]``."""
+    lut = _LUTS.get(name)
+    if lut is None:
+        import matplotlib
+
+        lut = _LUTS[name] = (matplotlib.colormaps[name](np.linspace(0.0, 1.0, 256))[:, :3] * 255).astype(np.uint8)
+    norm = np.clip((np.asarray(values, dtype=float) - lo) / (hi - lo), 0.0, 1.0)
+    return lut[np.rint(norm * 255).astype(np.intp)]
+
+
+def log_image(rec: "rr.RecordingStream", path: str, frame: PlotFrame, rgb: np.ndarray, x_edges: tuple[float, float],
+              y_edges: tuple[float, float]) -> None:
+    """Place an RGB image (row 0 = highest y) over the data rectangle ``x_edges x y_edges`` (static)."""
+    rr = _rr()
+    rows, cols = rgb.shape[:2]
+    x0, x1 = (float(v) for v in frame.x(np.asarray(x_edges)))
+    top, bottom = float(frame.y(y_edges[1])), float(frame.y(y_edges[0]))
+    rec.log(path, rr.Image(rgb, draw_order=-15.0), static=True)
+    rec.log(path, rr.Transform3D(translation=[x0, top, 0.0], scale=[(x1 - x0) / cols, (bottom - top) / rows, 1.0]),
+            static=True)
+
+
+def log_colour_bar(rec: "rr.RecordingStream", path: str, lo: float, hi: float, unit: str,
+                   name: str = "viridis") -> None:
+    """A vertical colour scale right of the box, ``lo`` at the bottom, ``hi`` at the top, labelled (static)."""
+    rr = _rr()
+    levels = np.linspace(hi, lo, 128)[:, None]
+    rgb = colour_map(levels, lo, hi, name)
+    x0, width = PLOT_W + 25.0, 25.0
+    rec.log(f"{path}/image", rr.Image(rgb, draw_order=-15.0), static=True)
+    rec.log(f"{path}/image", rr.Transform3D(translation=[x0, 0.0, 0.0], scale=[width, PLOT_H / 128, 1.0]),
+            static=True)
+    ticks = nice_ticks(lo, hi, 5)
+    ys = PLOT_H * (1.0 - (ticks - lo) / (hi - lo))
+    pos = [(x0 + width + 30.0, y) for y in ys] + [(x0 + width, -28.0)]
+    rec.log(f"{path}/labels", rr.Points2D(pos, radii=0.1, labels=[_fmt(t) for t in ticks] + [unit],
+                                          show_labels=True, colors=[BLACK] * len(pos)), static=True)
+
+
+# --------------------------------------------------------------------------- time series
+
+def log_series_style(rec: "rr.RecordingStream", entity_path: str, name: str, colour=(31, 119, 180)) -> None:
+    """Static line style of a time series: display name, colour and min/max aggregation.
+
+    Min/max aggregation keeps the extremes of the samples that fall into one pixel, so a 0.25 ms hammer
+    pulse shows its true peak at any zoom (averaging would show a fraction of it).
     """
     rr = _rr()
+    rec.log(entity_path, rr.SeriesLines(names=name, colors=[colour], aggregation_policy="MinMax"), static=True)
+
+
+def log_series(rec: "rr.RecordingStream", entity_path: str, times_s: npt.ArrayLike, values: npt.ArrayLike) -> None:
+    """Log scalars ``values[k]`` at ``times_s[k]`` [s] on ``sim_time`` in one ``send_columns`` call."""
+    rr = _rr()
+    times_s = np.asarray(times_s, dtype=np.float64)
     values = np.asarray(values, dtype=np.float64)
-    if values.ndim != 1:
-        raise SpindleSimError(f"values.shape={values.shape}: expected (n,)")
-    if not sample_rate_hz > 0:
-        raise SpindleSimError(f"sample_rate_hz={sample_rate_hz!r}: must be > 0")
+    if values.ndim != 1 or times_s.shape != values.shape:
+        raise SpindleSimError(f"values.shape={values.shape}: expected (n,) like times_s.shape={times_s.shape}")
     if values.size == 0:
         return
-    times_s = t0_s + np.arange(values.size) / sample_rate_hz
-    rec.send_columns(
-        entity_path,
-        indexes=[rr.TimeColumn(SIM_TIME, duration=times_s)],
-        columns=rr.Scalars.columns(scalars=values),
-    )
+    rec.send_columns(entity_path, indexes=[rr.TimeColumn(SIM_TIME, duration=times_s)],
+                     columns=rr.Scalars.columns(scalars=values))
 
 
 def log_scalar(rec: "rr.RecordingStream", entity_path: str, time_s: float, value: float) -> None:
@@ -191,107 +413,161 @@ def log_scalar(rec: "rr.RecordingStream", entity_path: str, time_s: float, value
     rec.log(entity_path, rr.Scalars(float(value)))
 
 
+def log_text(rec: "rr.RecordingStream", entity_path: str, time_s: float, text: str, level: str = "INFO") -> None:
+    """One line of the text log at ``time_s`` [s] (level ``INFO``, ``WARN`` ...)."""
+    rr = _rr()
+    rec.set_time(SIM_TIME, duration=float(time_s))
+    rec.log(entity_path, rr.TextLog(text, level=level))
+
+
+def log_plot_at(rec: "rr.RecordingStream", time_s: float | None) -> None:
+    """Put the following temporal plot logs at ``time_s`` on ``sim_time`` (None: static only)."""
+    if time_s is not None:
+        rec.set_time(SIM_TIME, duration=float(time_s))
+
+
 def magnitude_db(H: npt.ArrayLike) -> np.ndarray:
     """Return ``20 log10 |H|`` [dB re 1 unit of H]; zeros map to -400 dB instead of -inf."""
     mag = np.abs(np.asarray(H))
     return 20.0 * np.log10(np.maximum(mag, 1e-20))
 
 
-def log_frf(
-    rec: "rr.RecordingStream",
-    entity_path: str,
-    speed_rad_s: float,
-    frequency_hz: npt.ArrayLike,
-    H: npt.ArrayLike,
-    coherence: npt.ArrayLike | None = None,
-    *,
-    time_s: float | None = None,
-) -> None:
-    """Log one FRF: ``|H|`` in dB (re 1 m/N) and coherence as bar charts over ``frequency_hz``.
+# --------------------------------------------------------------------------- sample reduction
 
-    Logged at ``time_s`` on ``sim_time`` (the speed step's time) when given, and at the speed
-    on the ``speed_rpm`` timeline; ``<path>/speed_rad_s`` holds the speed itself.
+@dataclass
+class _Pending:
+    start: int = 0
+    values: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def end(self) -> int:
+        return self.start + self.values.size
+
+
+class SampleReducer:
+    """What of two sample streams (LDV, force) goes into the .rrd: full rate near impacts, an envelope elsewhere.
+
+    Impacts are found on the force channel: an onset is the first sample above ``trigger_n`` at least
+    ``detail`` samples after the previous onset. Every sample in ``[onset - pre, onset + detail)`` is kept
+    (``detail`` per channel, the LDV ring-down, the force pulse); elsewhere the samples are cut into bins
+    of ``envelope`` samples on the absolute index grid and only the minimum and the maximum of each bin
+    are kept, at their own sample index. The viewer's min/max aggregation over the result draws exactly
+    what it would draw from every sample wherever a pixel spans a bin or more.
+
+    A sample is decided once the force is known up to its index plus ``pre`` (an impact just after it may
+    pull it into a window), so :meth:`take` returns what can be decided; ``final=True`` decides the rest.
+    Channel 0 is the force (the trigger), channel 1 the LDV; indices are ``first_sample_index`` based.
+    """
+
+    def __init__(self, *, trigger_n: float, pre: int, detail: tuple[int, int], envelope: int) -> None:
+        if not (trigger_n > 0 and pre >= 0 and min(detail) >= 1 and envelope >= 2):
+            raise SpindleSimError(f"trigger_n={trigger_n!r}, pre={pre!r}, detail={detail!r}, envelope={envelope!r}: "
+                                  "need trigger_n > 0, pre >= 0, detail >= 1, envelope >= 2")
+        self.trigger_n, self.pre, self.detail, self.envelope = float(trigger_n), int(pre), tuple(detail), int(envelope)
+        self.onsets: list[int] = []
+        self._pending = [_Pending(), _Pending()]
+        self._force_end = 0
+        self._last_above = False
+
+    def add(self, channel: int, first_index: int, values: npt.ArrayLike) -> list[int]:
+        """Add a block; return the impact onsets found in it (force channel only). A gap restarts the channel."""
+        values = np.asarray(values, dtype=np.float64)
+        pend = self._pending[channel]
+        if pend.values.size and first_index != pend.end:
+            self._pending[channel] = pend = _Pending(first_index, values)
+        elif not pend.values.size:
+            pend.start, pend.values = first_index, values
+        else:
+            pend.values = np.concatenate([pend.values, values])
+        found: list[int] = []
+        if channel == 0:
+            above = np.abs(values) > self.trigger_n
+            prev = np.concatenate([[self._last_above], above[:-1]]) if first_index == self._force_end else \
+                np.concatenate([[False], above[:-1]])
+            for k in np.flatnonzero(above & ~prev):
+                onset = first_index + int(k)
+                if not self.onsets or onset >= self.onsets[-1] + self.detail[0]:
+                    self.onsets.append(onset)
+                    found.append(onset)
+            if values.size:
+                self._last_above = bool(above[-1])
+            self._force_end = first_index + values.size
+        return found
+
+    def _in_window(self, channel: int, idx: np.ndarray) -> np.ndarray:
+        inside = np.zeros(idx.size, dtype=bool)
+        if self.onsets:
+            on = np.asarray(self.onsets)
+            j = np.searchsorted(on, idx + self.pre, side="right") - 1     # last onset <= idx + pre
+            ok = j >= 0
+            inside[ok] = idx[ok] < on[j[ok]] + self.detail[channel]
+        return inside
+
+    def take(self, channel: int, *, final: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """``(indices, values)`` of the samples decided so far on ``channel``, in index order."""
+        pend = self._pending[channel]
+        stop = pend.end if final else min(pend.end, self._force_end - self.pre)
+        if not final:
+            stop -= stop % self.envelope       # a bin is reduced whole
+        n = max(0, stop - pend.start)
+        if n == 0:
+            return np.zeros(0, np.int64), np.zeros(0)
+        idx = pend.start + np.arange(n, dtype=np.int64)
+        val = pend.values[:n]
+        pend.start, pend.values = stop, pend.values[n:]
+        inside = self._in_window(channel, idx)
+        keep = inside.copy()
+        # envelope: segments of consecutive outside samples within one bin; first min and first max of each
+        out = np.flatnonzero(~inside)
+        if out.size:
+            key = idx[out] // self.envelope
+            starts = np.flatnonzero(np.concatenate([[True], (np.diff(key) != 0) | (np.diff(out) != 1)]))
+            seg = np.repeat(np.arange(starts.size), np.diff(np.concatenate([starts, [out.size]])))
+            v = val[out]
+            pos = np.arange(out.size)
+            for reduce, pick in ((np.minimum, np.minimum), (np.maximum, np.minimum)):
+                extreme = reduce.reduceat(v, starts)
+                first = pick.reduceat(np.where(v == extreme[seg], pos, out.size), starts)
+                keep[out[first]] = True
+        return idx[keep], val[keep]
+
+
+# --------------------------------------------------------------------------- the disk stack in 3D
+
+def log_stack_geometry(rec: "rr.RecordingStream", path: str, vertices_m: np.ndarray, triangles: np.ndarray, *,
+                       hub_radius_m: float, hub_z_m: tuple[float, float], ldv_m: np.ndarray, hammer_m: np.ndarray,
+                       label: str) -> None:
+    """Static parts of the 3D view: the disks' triangles, the hub, the LDV beam and the hammer.
+
+    The disks' vertex positions and colours are temporal (:func:`log_stack_frames`; log the undeformed
+    stack at time 0): static data would hide every later frame.
     """
     rr = _rr()
-    frequency_hz = np.asarray(frequency_hz, dtype=np.float64)
-    H = np.asarray(H)
-    if H.shape != frequency_hz.shape or H.ndim != 1:
-        raise SpindleSimError(f"H.shape={H.shape}: expected frequency_hz.shape={frequency_hz.shape}")
-    if time_s is not None:
-        rec.set_time(SIM_TIME, duration=float(time_s))
-    rec.set_time(SPEED_TIMELINE, sequence=int(round(float(rad_s_to_rpm(speed_rad_s)))))
-    rec.log(f"{entity_path}/magnitude_db", rr.BarChart(magnitude_db(H), abscissa=frequency_hz))
-    if coherence is not None:
-        coherence = np.asarray(coherence, dtype=np.float64)
-        if coherence.shape != frequency_hz.shape:
-            raise SpindleSimError(f"coherence.shape={coherence.shape}: expected {frequency_hz.shape}")
-        rec.log(f"{entity_path}/coherence", rr.BarChart(coherence, abscissa=frequency_hz))
-    rec.log(f"{entity_path}/speed_rad_s", rr.Scalars(float(speed_rad_s)))
-    rec.reset_time()
+    z0, z1 = hub_z_m
+    rec.log(path, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    rec.log(f"{path}/disks", rr.Mesh3D.from_fields(triangle_indices=triangles), static=True)
+    rec.log(f"{path}/hub", rr.Cylinders3D(lengths=[z1 - z0], radii=[hub_radius_m], centers=[[0.0, 0.0, (z0 + z1) / 2]],
+                                          colors=[(120, 120, 130)], fill_mode="solid"), static=True)
+    beam = np.array([ldv_m + [0.012, 0.0, 0.03], ldv_m])
+    rec.log(f"{path}/ldv_beam", rr.LineStrips3D([beam], colors=[(220, 0, 0)], radii=0.0003,
+                                                labels=["LDV"], show_labels=True), static=True)
+    rec.log(f"{path}/hammer", rr.Arrows3D(origins=[hammer_m + [0.0, 0.0, 0.02]], vectors=[[0.0, 0.0, -0.018]],
+                                          colors=[(30, 30, 30)], radii=0.0008, labels=["hammer"],
+                                          show_labels=True), static=True)
+    rec.log(f"{path}/note", rr.Points3D([[0.0, -0.06, z0 - 0.01]], radii=0.0001, labels=[label], show_labels=True,
+                                        colors=[BLACK]), static=True)
 
 
-def log_waterfall(
-    rec: "rr.RecordingStream",
-    entity_path: str,
-    speeds_rad_s: npt.ArrayLike,
-    frequency_hz: npt.ArrayLike,
-    magnitude: npt.ArrayLike,
-) -> None:
-    """Log a waterfall (static): ``magnitude`` (n_speed, n_freq) as a dB tensor and as an image.
-
-    The axes are logged beside it as ``<path>/speeds_rad_s`` and ``<path>/frequency_hz`` text.
-    """
+def log_stack_frames(rec: "rr.RecordingStream", path: str, times_s: npt.ArrayLike, vertices_m: np.ndarray,
+                     colours: np.ndarray, ldv_m: np.ndarray) -> None:
+    """Frames of the deformed stack at ``times_s`` (one ``send_columns`` per entity): vertex positions
+    ``(n_frames, n_vertices, 3)``, colours ``(n_frames, n_vertices, 3)`` (axial motion), LDV spot ``(n_frames, 3)``."""
     rr = _rr()
-    speeds_rad_s = np.asarray(speeds_rad_s, dtype=np.float64)
-    frequency_hz = np.asarray(frequency_hz, dtype=np.float64)
-    magnitude = np.asarray(magnitude)
-    expected = (speeds_rad_s.size, frequency_hz.size)
-    if magnitude.shape != expected:
-        raise SpindleSimError(f"magnitude.shape={magnitude.shape}: expected (n_speed, n_freq)={expected}")
-    db = magnitude_db(magnitude).astype(np.float32)
-    rec.log(f"{entity_path}/tensor", rr.Tensor(db, dim_names=["speed", "frequency"]), static=True)
-    rec.log(f"{entity_path}/image", rr.DepthImage(db - db.min()), static=True)
-    axes = (
-        f"speed [rad/s]: {speeds_rad_s[0]:.6g} .. {speeds_rad_s[-1]:.6g} ({speeds_rad_s.size} rows)\n"
-        f"frequency [Hz]: {frequency_hz[0]:.6g} .. {frequency_hz[-1]:.6g} ({frequency_hz.size} columns)"
-        if speeds_rad_s.size and frequency_hz.size
-        else "empty"
-    )
-    rec.log(f"{entity_path}/axes", rr.TextDocument(axes), static=True)
-
-
-def log_campbell(
-    rec: "rr.RecordingStream",
-    entity_path: str,
-    speeds_rad_s: npt.ArrayLike,
-    freq_hz: npt.ArrayLike,
-    labels: list[str] | None = None,
-) -> None:
-    """Log a Campbell diagram: one series line per mode over the ``speed_rpm`` timeline.
-
-    ``freq_hz`` : (n_speed, n_modes) natural frequencies [Hz]; ``labels`` name the modes
-    (e.g. ``"(0,1)"``, ``"(1,1)B"``), default ``mode_<j>``.
-    """
-    rr = _rr()
-    speeds_rad_s = np.asarray(speeds_rad_s, dtype=np.float64)
-    freq_hz = np.asarray(freq_hz, dtype=np.float64)
-    if freq_hz.ndim != 2 or freq_hz.shape[0] != speeds_rad_s.size:
-        raise SpindleSimError(f"freq_hz.shape={freq_hz.shape}: expected (n_speed={speeds_rad_s.size}, n_modes)")
-    n_modes = freq_hz.shape[1]
-    if labels is None:
-        labels = [f"mode_{j}" for j in range(n_modes)]
-    if len(labels) != n_modes:
-        raise SpindleSimError(f"len(labels)={len(labels)}: expected n_modes={n_modes}")
-    speed_rpm = np.rint(np.asarray(rad_s_to_rpm(speeds_rad_s))).astype(np.int64)
-    for j, label in enumerate(labels):
-        path = f"{entity_path}/{_entity_name(label)}"
-        rec.log(path, rr.SeriesLines(names=label), static=True)
-        rec.send_columns(
-            path,
-            indexes=[rr.TimeColumn(SPEED_TIMELINE, sequence=speed_rpm)],
-            columns=rr.Scalars.columns(scalars=freq_hz[:, j]),
-        )
-
-
-def _entity_name(label: str) -> str:
-    return "".join(c if c.isalnum() or c in "_-" else "_" for c in label).strip("_") or "mode"
+    times_s = np.asarray(times_s, dtype=np.float64)
+    n, nv = vertices_m.shape[:2]
+    index = [rr.TimeColumn(SIM_TIME, duration=times_s)]
+    rec.send_columns(f"{path}/disks", indexes=index, columns=rr.Mesh3D.columns(
+        vertex_positions=vertices_m.reshape(-1, 3).astype(np.float32),
+        vertex_colors=colours.reshape(-1, 3)).partition([nv] * n))
+    rec.send_columns(f"{path}/ldv_spot", indexes=index, columns=rr.Points3D.columns(
+        positions=np.asarray(ldv_m, dtype=np.float32).reshape(-1, 3)).partition([1] * n))

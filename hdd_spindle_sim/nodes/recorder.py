@@ -1,13 +1,14 @@
-"""recorder: every topic of the graph -> a rosbag2 MCAP bag (raw CDR bytes) and a Rerun .rrd.
+"""recorder: every topic of the graph -> a rosbag2 MCAP bag (raw CDR bytes).
 
 Raw subscriptions (``raw=True``) with the QoS each topic is offered; log time = publish time = the
 message's header stamp (sim time; /clock: its value), read from the CDR bytes; /diagnostics, which
 every node stamps with the sim time it last saw, at the newest stamp recorded so far. The bag is
 checkpointed every ``flush_interval_s`` (MCAP chunks of ``chunk_size_bytes``, ``compression`` zstd by
 default) and split as rosbag2 splits (``max_bag_size_bytes``, ``max_bag_duration_s``; every file is
-listed in the bag's metadata.yaml). The .rrd gets the
-LDV displacement and hammer force on sim time, the speed, each FRF, and at the end the waterfall
-of all FRFs. SIGINT/SIGTERM: both files are closed properly before the process exits.
+listed in the bag's metadata.yaml). SIGINT/SIGTERM: the bag is closed properly before the process
+exits. The Rerun .rrd is not written here: the recorder is a paced consumer on the rig's critical
+path, and laying out the Rerun view per block made it the slowest one (a recorder-fault run fell
+from 3.8x to 0.6-0.9x real time); :mod:`hdd_spindle_sim.rig.rerun_export` builds it from the bag.
 /diagnostics: the sample streams' gaps, duplicates and stalls, and the free disk at the bag (an error
 below ``min_free_disk_bytes`` or a minute of recording at the current rate, a warning below ten times
 that).
@@ -21,14 +22,12 @@ import shutil
 import struct
 import time
 
-import numpy as np
 import yaml
 from rclpy.serialization import deserialize_message
 
 from ..analysis.block_counter import BlockCounter
 from ..config import config_to_dict
 from ..errors import ConfigError, SpindleSimError
-from ..io import rerun_log
 from ..io.bag import BagWriter, Compression
 from ._main import run_node
 from ._params import WALL, BusyClock, RigNode, declare, declare_config, declare_stats_file
@@ -47,45 +46,11 @@ def header_time_ns(cdr: bytes) -> int:
 MIRROR_PERIOD_S = 0.1   # frf_file's ldv_end_s: a small JSON rewrite, not one per /ldv block
 SAMPLE_TOPICS = ("/ldv", "/hammer/force")
 COMPRESSIONS = {"zstd": Compression.ZSTD, "lz4": Compression.LZ4, "none": Compression.NONE}
-RERUN_PATHS = {"/ldv": "/ldv/displacement_m", "/hammer/force": "/force/force_n"}
-
-
-class _SampleBatch:
-    """Contiguous sample blocks collected for one Rerun ``send_columns`` call."""
-
-    def __init__(self, max_samples: int) -> None:
-        self.max_samples = max_samples
-        self.clear()
-
-    def clear(self) -> None:
-        self.values: list = []
-        self.n = 0
-        self.next_index = None
-        self.t0_s = 0.0
-        self.sample_rate_hz = 0.0
-
-    @property
-    def full(self) -> bool:
-        return self.n >= self.max_samples
-
-    def append(self, first_index: int, t0_s: float, sample_rate_hz: float, values) -> bool:
-        """Add a block; False (nothing added) if it does not continue the batch."""
-        if self.values and (first_index != self.next_index or sample_rate_hz != self.sample_rate_hz):
-            return False
-        if not self.values:
-            self.t0_s, self.sample_rate_hz = t0_s, sample_rate_hz
-        self.values.append(np.asarray(values))
-        self.n += len(values)
-        self.next_index = first_index + len(values)
-        return True
-
-
 class RecorderNode(RigNode):
     def __init__(self) -> None:
         super().__init__("recorder")
         self.config = declare_config(self)
         bag_path = declare(self, "bag_path", "", "rosbag2 directory to write", read_only=True)
-        rrd_path = declare(self, "rrd_path", "", "Rerun .rrd file to write ('' = none)", read_only=True)
         self.flush_interval_s = declare(self, "flush_interval_s", 1.0, "bag checkpoint interval [s]",
                                         low=0.0, high=60.0, read_only=True)
         self.chunk_size_bytes = declare(self, "chunk_size_bytes", 1 << 20, "MCAP chunk size [bytes] (a chunk "
@@ -118,11 +83,8 @@ class RecorderNode(RigNode):
                              chunk_size=self.chunk_size_bytes, compression=COMPRESSIONS[compression],
                              max_bag_size_bytes=max_size, max_bag_duration_s=max_duration, custom_data={
             "config_name": cfg.name, "seed": cfg.seed, "config_text": yaml.safe_dump(config_to_dict(cfg))})
-        self.rrd_path = rrd_path
-        self.rec = rerun_log.open_recording(rrd_path, handle_sigterm=False) if rrd_path else None
         self.busy = BusyClock()
         self.types = {topic: message_class(type_name) for topic, (type_name, _) in TOPICS.items()}
-        self.waterfall: dict[int, tuple[float, np.ndarray, np.ndarray]] = {}
         self.subs = {}
         for topic, (type_name, qos) in TOPICS.items():
             self.bag.add_topic(topic, type_name, qos=bag_qos(qos))
@@ -131,8 +93,6 @@ class RecorderNode(RigNode):
         block = cfg.vibrometer.block_size
         self.acks = BlockAcknowledger(self, ACK_TOPICS["recorder"], self.subs["/ldv"], block_size=block,
                                       streams=SAMPLE_TOPICS)
-        # Rerun: blocks of samples are sent in batches (one send_columns per ~8 blocks, not per block)
-        self.batches = {topic: _SampleBatch(8 * block) for topic in SAMPLE_TOPICS}
         self.create_timer(max(self.flush_interval_s, 0.05), self.flush, clock=WALL)
         self.checks = {topic: BlockCounter() for topic in SAMPLE_TOPICS}
         self.closed = False
@@ -178,20 +138,16 @@ class RecorderNode(RigNode):
             self.acks.joined(round(t_ns * self.config.vibrometer.sample_rate_hz / 1e9))
         if topic in ("/frf", "/frf/modes") and self.frf_file:
             self.note_frf(topic, deserialize_message(raw, self.types[topic]).step_index)
-        if topic in SAMPLE_TOPICS or (self.rec is not None and topic in ("/spindle/state", "/frf")):
+        if topic in SAMPLE_TOPICS:
             msg = deserialize_message(raw, self.types[topic])
-            if topic in SAMPLE_TOPICS:
-                values = msg.displacement_m if topic == "/ldv" else msg.force_n
-                self.acks.consumed(topic, msg.first_sample_index + len(values))
-                if topic == "/ldv" and self.frf_file and self.frf_steps:
-                    self.ldv_end_s = max(self.ldv_end_s, (msg.first_sample_index + len(values)) / msg.sample_rate_hz)
-                    if time.monotonic() - self._t_mirror >= MIRROR_PERIOD_S:
-                        self.mirror_frf_file()
-                self.watch.block()
-                self.count_block(topic, msg.first_sample_index, len(values))
-            if self.rec is not None:
-                with self.busy("rerun"):
-                    self.log_rerun(topic, msg, t_ns / 1e9)
+            values = msg.displacement_m if topic == "/ldv" else msg.force_n
+            self.acks.consumed(topic, msg.first_sample_index + len(values))
+            if topic == "/ldv" and self.frf_file and self.frf_steps:
+                self.ldv_end_s = max(self.ldv_end_s, (msg.first_sample_index + len(values)) / msg.sample_rate_hz)
+                if time.monotonic() - self._t_mirror >= MIRROR_PERIOD_S:
+                    self.mirror_frf_file()
+            self.watch.block()
+            self.count_block(topic, msg.first_sample_index, len(values))
 
     def count_block(self, topic: str, first: int, n: int) -> None:
         """Count the block with the analyzer's counter (reordering tolerated); log each duplicate and gap."""
@@ -209,23 +165,6 @@ class RecorderNode(RigNode):
             self.get_logger().warning(f"{topic}: {fault} at first_sample_index={first} ({c.n_gaps} gaps, "
                                       f"{c.n_missing_samples} samples missing, {c.n_duplicate_blocks} duplicates "
                                       f"so far)")
-
-    def log_rerun(self, topic: str, msg, t_s: float) -> None:
-        if topic in SAMPLE_TOPICS:
-            values = msg.displacement_m if topic == "/ldv" else msg.force_n
-            batch = self.batches[topic]
-            if not batch.append(msg.first_sample_index, t_s, msg.sample_rate_hz, values):
-                self.send_batch(topic)
-                batch.append(msg.first_sample_index, t_s, msg.sample_rate_hz, values)
-            if batch.full:
-                self.send_batch(topic)
-        elif topic == "/spindle/state":
-            rerun_log.log_scalar(self.rec, "/spindle/speed_rad_s", t_s, msg.speed_rad_s)
-        elif topic == "/frf":
-            h = np.asarray(msg.response_real_m_per_n) + 1j * np.asarray(msg.response_imag_m_per_n)
-            f = np.asarray(msg.frequency_hz)
-            rerun_log.log_frf(self.rec, "/frf", msg.speed_rad_s, f, h, np.asarray(msg.coherence), time_s=t_s)
-            self.waterfall[msg.step_index] = (msg.speed_rad_s, f, np.abs(h))
 
     def note_frf(self, topic: str, step_index: int) -> None:
         """Mirror the step indices of the recorded /frf and /frf/modes into ``frf_file`` (written whole,
@@ -251,13 +190,6 @@ class RecorderNode(RigNode):
         if self.ldv_end_s > self._ldv_end_mirrored:
             self.mirror_frf_file()
 
-    def send_batch(self, topic: str) -> None:
-        batch = self.batches[topic]
-        if batch.values:
-            rerun_log.log_samples(self.rec, RERUN_PATHS[topic], batch.t0_s, batch.sample_rate_hz,
-                                  np.concatenate(batch.values))
-        batch.clear()
-
     def stream_stats(self) -> dict:
         """``stream_faults``: gaps/duplicates per sample topic (``ldv_n_gaps``, ``force_n_duplicate_blocks`` ...)."""
         out = {}
@@ -267,31 +199,14 @@ class RecorderNode(RigNode):
         return {"stream_faults": out}
 
     def close(self) -> None:
-        """Finish both files (idempotent): the waterfall into the .rrd, the bag's summary."""
+        """Finish the bag (idempotent): its summary and metadata.yaml."""
         if self.closed:
             return
         self.closed = True
         try:
-            if self.rec is not None:
-                for topic in SAMPLE_TOPICS:
-                    self.send_batch(topic)
-                rows = [self.waterfall[k] for k in sorted(self.waterfall)]
-                rows = [r for r in rows if r[1].shape == rows[0][1].shape] if rows else []
-                if rows:
-                    rerun_log.log_waterfall(self.rec, "/waterfall", [r[0] for r in rows], rows[0][1],
-                                            np.array([r[2] for r in rows]))
-                rerun_log.close_recording(self.rec)
-        except (SpindleSimError, RuntimeError, OSError) as err:   # rerun: "File-writer thread shut down" (disk full)
-            self.get_logger().error(f"rrd_path={self.rrd_path!r}: {err}; removed (no half-written .rrd)")
-            try:
-                os.unlink(self.rrd_path)
-            except OSError:
-                pass
-        finally:
-            try:
-                self.bag.close()
-            except SpindleSimError as err:   # e.g. a full disk: the bag stays valid up to its last checkpoint
-                self.get_logger().error(f"bag: {err}")
+            self.bag.close()
+        except SpindleSimError as err:   # e.g. a full disk: the bag stays valid up to its last checkpoint
+            self.get_logger().error(f"bag: {err}")
 
 
 def _finish(node: RecorderNode) -> None:
@@ -303,8 +218,7 @@ def _finish(node: RecorderNode) -> None:
 
 
 def main(args=None) -> None:
-    # bad parameter, unwritable bag path, full disk: one line, exit 2 -- closing first: on a full disk
-    # removing the unfinished .rrd makes room for the line
+    # bad parameter, unwritable bag path, full disk: one line, exit 2 (the bag closed first)
     run_node("recorder", RecorderNode, args=args, errors=(SpindleSimError,), on_error=RecorderNode.close,
              finish=_finish)
 

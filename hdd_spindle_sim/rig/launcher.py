@@ -6,8 +6,10 @@ domain (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, a ``ROS_DOMAIN_ID`` no othe
 :mod:`.domain`), follows the sweep
 through the status file the sweep node mirrors /sweep/status into (no rclpy here: only
 :mod:`hdd_spindle_sim.nodes` imports it), and when the sweep is done or failed, a node dies, or
-SIGINT/SIGTERM arrives, stops the nodes (SIGINT, then SIGTERM, then SIGKILL after timeouts). It
-leaves in ``out_dir``: ``bag/``, ``rig.rrd``, ``waterfall.png``, ``campbell.png``, ``report.json``,
+SIGINT/SIGTERM arrives, stops the nodes (SIGINT, then SIGTERM, then SIGKILL after timeouts). Then
+it builds the Rerun view from the bag (:mod:`.rerun_export`, in a process of its own while the
+plots are drawn; a failure there is a warning and leaves no ``rig.rrd``). It leaves in
+``out_dir``: ``bag/``, ``rig.rrd``, ``waterfall.png``, ``campbell.png``, ``report.json``,
 ``report.md``, ``params.yaml`` and ``logs/``.
 """
 
@@ -61,7 +63,7 @@ class RunReport:
         return self.exit_status == "ok"
 
 
-def _params(config_path: str, overrides: Sequence[str], out: Path, stall_timeout_s: float, rrd: bool,
+def _params(config_path: str, overrides: Sequence[str], out: Path, stall_timeout_s: float,
             node_params: Mapping[str, Mapping[str, Any]] | None = None) -> Path:
     common = {"config_file": str(Path(config_path).resolve()), "overrides": list(overrides) or [""],
               "use_sim_time": True}
@@ -77,8 +79,7 @@ def _params(config_path: str, overrides: Sequence[str], out: Path, stall_timeout
                                       "wait_for_subscribers": 2, "wait_for_status_subscribers": 3}},
         "analyzer": {"ros__parameters": {"stats_file": stats["analyzer"]}},
         "recorder": {"ros__parameters": {"stats_file": stats["recorder"], "bag_path": str(out / "bag"),
-                                         "frf_file": str(out / "logs" / "frf.json"),
-                                         "rrd_path": str(out / "rig.rrd") if rrd else ""}},
+                                         "frf_file": str(out / "logs" / "frf.json")}},
     }
     for node, extra in (node_params or {}).items():
         if node not in params:
@@ -249,7 +250,6 @@ def _stats(out: Path, wall_s: float) -> dict[str, Any]:
             "analysis": stats["analyzer"].get("busy_s", {}).get("analysis", 0.0),
             "modal_fit": stats["analyzer"].get("busy_s", {}).get("modal_fit", 0.0),
             "recording": stats["recorder"].get("busy_s", {}).get("recording", 0.0),
-            "rerun": stats["recorder"].get("busy_s", {}).get("rerun", 0.0),
             "sweep": stats["sweep"].get("busy_s", {}).get("sweep", 0.0)}
     cpu = {name: float(s.get("process_cpu_s", 0.0)) for name, s in stats.items()}
     total_cpu = sum(cpu.values())
@@ -263,6 +263,40 @@ def _stats(out: Path, wall_s: float) -> dict[str, Any]:
             # gaps / duplicates of the LDV and force blocks (by first_sample_index) as each consumer saw them
             "stream_faults_analyzer": stats["analyzer"].get("stream_faults", {}),
             "stream_faults_recorder": stats["recorder"].get("stream_faults", {})}
+
+
+def _start_rrd_export(out: Path) -> subprocess.Popen | None:
+    """Start building ``out/rig.rrd`` from ``out/bag`` in a process of its own (it runs beside the
+    plots: two cores, two jobs); None if there is no bag."""
+    if not (out / "bag").is_dir():
+        return None
+    log = open(out / "logs" / "rerun_export.log", "w", encoding="utf-8")
+    try:
+        return subprocess.Popen([sys.executable, "-m", "hdd_spindle_sim.rig.rerun_export", str(out / "bag"),
+                                 str(out / "rig.rrd")], stdout=log, stderr=subprocess.STDOUT,
+                                env=dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1"))
+    finally:
+        log.close()
+
+
+def _finish_rrd_export(proc: subprocess.Popen | None, out: Path, *, kill: bool = False) -> None:
+    """Wait for the .rrd export (or stop it); its failure is one warning line, and no rig.rrd."""
+    import warnings
+
+    if proc is None:
+        return
+    try:
+        if kill:
+            proc.terminate()
+        code = proc.wait()
+    except KeyboardInterrupt:
+        proc.terminate()
+        proc.wait()
+        raise
+    if code != 0 and not kill:
+        lines = (out / "logs" / "rerun_export.log").read_text(encoding="utf-8", errors="replace").splitlines()
+        why = next((ln for ln in reversed(lines) if "error" in ln), lines[-1] if lines else f"exit code {code}")
+        warnings.warn(f"rig.rrd not written: {why}", UserWarning, stacklevel=3)
 
 
 def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str], *,
@@ -296,7 +330,7 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     out = Path(out_dir)
     _prepare_out(out, config)
     try:
-        params = _params(str(config_path), overrides, out, stall_timeout_s, rrd, node_params)
+        params = _params(str(config_path), overrides, out, stall_timeout_s, node_params)
     except OSError as err:
         raise RigError(f"out_dir={str(out)!r}: cannot write params.yaml: {err.strerror}") from None
     lease = lease_domain(ros_domain_id)
@@ -410,6 +444,7 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     stats["exit_codes"] = codes
     frfs, step_modes, status, message = collect_results(out / "bag", config, status, message,
                                                         sweep_message=st.get("message") or "")
+    export = _start_rrd_export(out) if rrd else None
     model = assemble_spindle(config)
     report = build_report(config, model, frfs, stats=stats, exit_status=status, message=message,
                           step_modes=step_modes)
@@ -420,9 +455,11 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     except (OSError, OutputError) as err:   # e.g. a full disk: no half-written report is left behind
         for name in ("report.json", "report.md", "waterfall.png", "campbell.png", "modes.png"):
             (out / name).unlink(missing_ok=True)
+        _finish_rrd_export(export, out, kill=True)
         why = err.strerror if isinstance(err, OSError) else str(err)
         raise RigError(f"{message + '; ' if message else ''}out_dir={str(out)!r}: cannot write the report: "
                        f"{why}") from None
+    _finish_rrd_export(export, out)
     result = RunReport(out_dir=out, exit_status=status, message=message, report=report, frfs=frfs)
     if status != "ok":
         raise RigError(f"{message}; partial report in {out / 'report.md'}")

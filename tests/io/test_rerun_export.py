@@ -1,0 +1,107 @@
+"""Tests of hdd_spindle_sim.rig.rerun_export (a rig bag -> rig.rrd) and ``hdd-spindle-rig view``.
+
+References: the samples written into the bag (the view's force series must hold every sample of each
+hit exactly, its peak the configured 0.1 N, Yang & Chen 2002 Sec. 6.1); rclpy's and the
+pure-Python CDR decoders must give the same file content; ``rerun rrd verify`` for the footer.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+rr = pytest.importorskip("rerun")
+
+from analysis._offline_rig import short_config, write_offline_bag  # noqa: E402
+from hdd_spindle_sim.errors import BagError  # noqa: E402
+from hdd_spindle_sim.io.bag import read_bag  # noqa: E402
+from hdd_spindle_sim.rig import rerun_export  # noqa: E402
+from hdd_spindle_sim.rig.rerun_export import bag_to_rrd  # noqa: E402
+
+from rrd_read import read as _read, series as _series, verify as _verify  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def bag(tmp_path_factory):
+    config = short_config(records_s=0.05, speeds_rpm=(0.0, 5850.0))
+    path = tmp_path_factory.mktemp("bag") / "bag"
+    write_offline_bag(path, config, with_frf=True)
+    return path, config
+
+
+def _force(path):
+    t, f = _series(_read(path)["/force/force_n"])
+    return t, f
+
+
+def test_view_of_a_bag_holds_every_hit_sample(bag, tmp_path):
+    """The force series of the .rrd: every sample it holds equals the bag's, and each hit's peak is there."""
+    path, config = bag
+    out = bag_to_rrd(path, tmp_path / "rig.rrd")
+    assert out == tmp_path / "rig.rrd" and not (tmp_path / "rig.rrd.tmp").exists()
+    assert _verify(out).returncode == 0
+    force = np.concatenate([np.asarray(m.force_n) for t, _, m in read_bag(path, ["/hammer/force"])])
+    t, f = _force(out)
+    k = np.rint(t * config.vibrometer.sample_rate_hz).astype(int)
+    np.testing.assert_array_equal(f, force[k])
+    assert f.max() == force.max() == pytest.approx(config.hammer.peak_force_n, rel=0.02)
+    data = _read(out)
+    assert "/waterfall/image" in data and "/campbell/model/mode_00" in data
+
+
+def test_rclpy_and_python_decoders_give_the_same_view(bag, tmp_path, monkeypatch):
+    """The fast path (rclpy's deserializer) and read_bag's schema decoder feed the same messages."""
+    pytest.importorskip("rclpy")
+    path, _ = bag
+    fast = bag_to_rrd(path, tmp_path / "fast.rrd")
+    monkeypatch.setattr(rerun_export, "_ros_types", lambda topics: None)
+    slow = bag_to_rrd(path, tmp_path / "slow.rrd")
+    for a, b in zip(_force(fast), _force(slow)):
+        np.testing.assert_array_equal(a, b)
+    ta, la = _series(_read(fast)["/ldv/displacement_um"])
+    tb, lb = _series(_read(slow)["/ldv/displacement_um"])
+    np.testing.assert_array_equal(ta, tb)
+    np.testing.assert_array_equal(la, lb)
+
+
+def test_a_bag_without_rig_topics_is_refused_and_nothing_is_written(tmp_path):
+    from hdd_spindle_sim.io.bag import BagWriter
+
+    path = tmp_path / "other"
+    with BagWriter(path) as w:
+        w.add_topic("/chatter", "std_msgs/msg/String")
+        w.write_message("/chatter", {"data": "hi"}, log_time_ns=1)
+    with pytest.raises(BagError, match=r"^bag path=.*: no custom_data config_text|none of /ldv"):
+        bag_to_rrd(path, tmp_path / "rig.rrd")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["other"]
+
+
+@pytest.mark.parametrize("args, expect", [
+    (["/nonexistent/bag", "--out", "OUT/v.rrd"], "bag path='/nonexistent/bag': does not exist"),
+    (["BAG", "--out", "OUT/v.rrd", "--detail-s", "0"], "--detail-s='0': must be > 0"),
+    (["BAG", "--out", "OUT/v.rrd", "--frames-per-impact", "-1"], "--frames-per-impact='-1': must be a whole number"),
+    (["BAG", "--out", "/proc/nope/v.rrd"], "--out='/proc/nope/v.rrd': not writable"),
+])
+def test_view_cli_errors_are_one_line(bag, tmp_path, args, expect):
+    """Bad input to ``hdd-spindle-rig view``: exit 2, one line naming the option, no file."""
+    out = tmp_path / "out"
+    out.mkdir()
+    args = [str(bag[0]) if a == "BAG" else a.replace("OUT", str(out)) for a in args]
+    proc = subprocess.run([sys.executable, "-m", "hdd_spindle_sim", "view", *args], capture_output=True, text=True,
+                          timeout=120)
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert proc.returncode == 2 and len(lines) == 1 and expect in lines[0], proc.stderr
+    assert list(out.iterdir()) == []
+
+
+def test_view_cli_writes_the_file(bag, tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "hdd_spindle_sim", "view", str(bag[0]), "--out",
+                           str(tmp_path / "v.rrd"), "--frames-per-impact", "0", "--no-progress"],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert _verify(tmp_path / "v.rrd").returncode == 0
+    assert Path(tmp_path / "v.rrd").stat().st_size > 10_000
