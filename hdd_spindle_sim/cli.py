@@ -34,7 +34,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from . import units
-from .config import MAX_SPEEDS, SpindleConfig, load_config, parse_rpm, parse_rpm_range
+from .config import FRF_ESTIMATORS, MAX_SPEEDS, SpindleConfig, load_config, parse_rpm, parse_rpm_range
 from .errors import ConfigError, SpindleSimError
 from .io.atomic import check_output_dir, check_output_file
 
@@ -362,7 +362,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="replay a bag offline through the analysis")
     p.add_argument("bag", metavar="BAG")
     p.add_argument("--out", required=True, metavar="DIR")
-    p.add_argument("--estimator", choices=("H1", "H2", "Hv"), default=None,
+    p.add_argument("--estimator", choices=FRF_ESTIMATORS, default=None,
                    help="FRF estimator (default: the live analyzer's, else the bag config's frf.estimator)")
     p.add_argument("--window", choices=("rectangular", "force_exponential"), default=None,
                    help="records as cut, or a force window plus the same exponential on force and response")
