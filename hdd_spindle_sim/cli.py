@@ -282,7 +282,12 @@ def cmd_view(args: argparse.Namespace) -> int:
         bar.update(0)
 
     try:
-        path = bag_to_rrd(args.bag, args.rrd_out, progress=progress if args.progress else None, **options)
+        try:   # rclpy's decoder where ROS is installed (12x faster), else the schema-driven one
+            from .nodes._bag_decode import ros_messages as decoder
+        except ImportError:
+            decoder = None
+        path = bag_to_rrd(args.bag, args.rrd_out, progress=progress if args.progress else None, decoder=decoder,
+                          **options)
     finally:
         if bar is not None:
             bar.close()

@@ -32,7 +32,6 @@ from typing import Any, Mapping
 import yaml
 
 from . import units
-from .analysis.frf_estimate import ESTIMATORS as FRF_ESTIMATORS   # the estimators' one list
 from .errors import ConfigError
 
 class _Yaml12Loader(yaml.SafeLoader):
@@ -321,6 +320,9 @@ class SweepConfig(_Checked):
 
 FRF_WINDOWS = ("rectangular", "force_exponential")
 
+
+# the FRF estimators (analysis/frf_estimate.py implements them; its ESTIMATORS is this tuple)
+FRF_ESTIMATORS = ("H1", "H2", "Hv")
 
 @dataclass(frozen=True)
 class FrfConfig(_Checked):

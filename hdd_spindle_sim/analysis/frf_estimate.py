@@ -60,6 +60,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hdd_spindle_sim.analysis.windows import ImpactWindow, impact_windows
+from hdd_spindle_sim.config import FRF_ESTIMATORS
 from hdd_spindle_sim.errors import ConfigError
 
 __all__ = [
@@ -76,7 +77,7 @@ __all__ = [
 
 Estimator = Literal["H1", "H2", "Hv"]
 ResponseQuantity = Literal["displacement", "velocity", "acceleration"]
-ESTIMATORS: tuple[str, ...] = ("H1", "H2", "Hv")
+ESTIMATORS: tuple[str, ...] = FRF_ESTIMATORS   # the config's list: one place
 
 
 def check_estimator(estimator: str) -> None:

@@ -7,7 +7,8 @@ domain (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, a ``ROS_DOMAIN_ID`` no othe
 through the status file the sweep node mirrors /sweep/status into (no rclpy here: only
 :mod:`hdd_spindle_sim.nodes` imports it), and when the sweep is done or failed, a node dies, or
 SIGINT/SIGTERM arrives, stops the nodes (SIGINT, then SIGTERM, then SIGKILL after timeouts). Then
-it builds the Rerun view from the bag (:mod:`.rerun_export`, in a process of its own while the
+it builds the Rerun view from the bag (:mod:`.rerun_export`, decoded by rclpy in a process of its
+own, ``python -m hdd_spindle_sim.nodes._bag_decode``, while the
 plots are drawn; a failure there is a warning and leaves no ``rig.rrd``). It leaves in
 ``out_dir``: ``bag/``, ``rig.rrd``, ``waterfall.png``, ``campbell.png``, ``report.json``,
 ``report.md``, ``params.yaml`` and ``logs/``.
@@ -272,7 +273,7 @@ def _start_rrd_export(out: Path) -> subprocess.Popen | None:
         return None
     log = open(out / "logs" / "rerun_export.log", "w", encoding="utf-8")
     try:
-        return subprocess.Popen([sys.executable, "-m", "hdd_spindle_sim.rig.rerun_export", str(out / "bag"),
+        return subprocess.Popen([sys.executable, "-m", "hdd_spindle_sim.nodes._bag_decode", str(out / "bag"),
                                  str(out / "rig.rrd")], stdout=log, stderr=subprocess.STDOUT,
                                 env=dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1"))
     finally:

@@ -6,10 +6,10 @@ the plots, instead of the recorder doing it live: the recorder is a paced consum
 critical path, and the per-block layout work made it the slowest one. A user runs it on any rig
 bag, a replayed one or an interrupted one: ``hdd-spindle-rig view BAG --out FILE.rrd``.
 
-Decoding: rclpy's C deserializer when the rig's interfaces are importable and decode the bag's
-first message of every topic (about 12 times faster than the pure-Python CDR decoder on Example 2:
-2 s against 25 s for 14,000 messages), else :func:`~hdd_spindle_sim.io.bag.read_bag`'s schema-driven
-decoder (no ROS needed; also a bag written with older message definitions).
+Decoding: :func:`~hdd_spindle_sim.io.bag.read_bag`'s schema-driven decoder (no ROS needed; also a
+bag written with older message definitions), or a faster ``decoder``: where ROS is installed the
+launcher and the CLI pass rclpy's C deserializer (:mod:`hdd_spindle_sim.nodes._bag_decode`, about
+12 times faster on Example 2: 2 s against 25 s for 14,000 messages).
 
 The file is written to ``FILE.rrd.tmp`` and renamed when complete: an interrupted or failed export
 leaves no half-written ``.rrd``.
@@ -27,75 +27,44 @@ from .rerun_view import RigView
 TOPICS = RigView.TOPICS
 
 
-def _ros_types(topics: dict[str, str]) -> dict[str, Any] | None:
-    """The rclpy message class of every topic (``pkg/msg/Type``), or None without rclpy or the interfaces."""
-    try:
-        import importlib
-
-        out = {}
-        for topic, type_name in topics.items():
-            pkg, _, name = type_name.split("/")
-            out[topic] = getattr(importlib.import_module(f"{pkg}.msg"), name)
-        return out
-    except (ImportError, AttributeError, ValueError):
-        return None
-
-
-def _fast_messages(bag: Path, types: dict[str, Any]) -> Iterator[tuple[str, int, Any]] | None:
-    """``(topic, log_time_ns, message)`` decoded by rclpy, or None if rclpy cannot decode a topic of
-    the bag (its first message: definitions that differ from the installed ones)."""
-    from rclpy.serialization import deserialize_message
-
-    from ..io.bag import read_bag_raw
-
-    unchecked = set(types)
-    for raw in read_bag_raw(bag, topics=list(types)):
-        if raw.topic in unchecked:
-            try:
-                deserialize_message(raw.data, types[raw.topic])
-            except Exception:  # noqa: BLE001 - rclpy raises RMWError/RuntimeError/TypeError on a mismatch
-                return None
-            unchecked.discard(raw.topic)
-            if not unchecked:
-                break
-
-    def messages() -> Iterator[tuple[str, int, Any]]:
-        for raw in read_bag_raw(bag, topics=list(types)):
-            try:
-                msg = deserialize_message(raw.data, types[raw.topic])
-            except Exception as err:  # noqa: BLE001
-                raise BagError(f"topic={raw.topic!r} log_time_ns={raw.log_time_ns}: cannot decode: "
-                               f"{type(err).__name__}") from None
-            yield raw.topic, raw.log_time_ns, msg
-
-    return messages()
-
-
-def rig_messages(bag_path: str | os.PathLike[str]) -> Iterator[tuple[str, int, Any]]:
-    """The bag's messages on :data:`TOPICS` as ``(topic, log_time_ns, message)``, in file order."""
+def rig_topics(bag_path: str | os.PathLike[str]) -> dict[str, str]:
+    """The topics of :data:`TOPICS` that the bag holds messages on, with their type names."""
     import warnings
 
-    from ..io.bag import bag_summary, read_bag
+    from ..io.bag import bag_summary
 
-    bag = Path(bag_path)
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")   # a truncated bag: read_bag warns once, below
-        summary = bag_summary(bag)
+        warnings.simplefilter("ignore")   # a truncated bag: read_bag warns once, when it is read
+        summary = bag_summary(bag_path)
     present = {t: s.type_name for t, s in summary.topics.items() if t in TOPICS and s.message_count}
     if not present:
-        raise BagError(f"bag path={str(bag)!r}: none of {', '.join(TOPICS)} in the bag")
-    types = _ros_types(present)
-    fast = _fast_messages(bag, types) if types is not None else None
+        raise BagError(f"bag path={str(bag_path)!r}: none of {', '.join(TOPICS)} in the bag")
+    return present
+
+
+Decoder = Callable[[Path, dict], "Iterator[tuple[str, int, Any]] | None"]
+
+
+def rig_messages(bag_path: str | os.PathLike[str], decoder: Decoder | None = None) -> Iterator[tuple[str, int, Any]]:
+    """The bag's messages on :data:`TOPICS` as ``(topic, log_time_ns, message)``, in file order:
+    from ``decoder(bag, topics)`` if it gives them (nodes/_bag_decode: rclpy's), else from read_bag."""
+    from ..io.bag import read_bag
+
+    bag = Path(bag_path)
+    present = rig_topics(bag)
+    fast = decoder(bag, present) if decoder is not None else None
     return fast if fast is not None else read_bag(bag, topics=list(present))
 
 
 def bag_to_rrd(bag_path: str | os.PathLike[str], rrd_path: str | os.PathLike[str], config: Any | None = None, *,
-               progress: Callable[[float], None] | None = None, **view_options: Any) -> Path:
+               progress: Callable[[float], None] | None = None, decoder: Decoder | None = None,
+               **view_options: Any) -> Path:
     """Write the Rerun view of the rig bag ``bag_path`` to ``rrd_path``; return that path.
 
     ``config`` defaults to the one stored in the bag (:func:`~hdd_spindle_sim.rig.replay.bag_config`);
     ``view_options`` go to :class:`~hdd_spindle_sim.rig.rerun_view.RigView` (``detail_s``,
-    ``envelope_s``, ``frames_per_impact`` ...); ``progress(fraction)`` is called as the bag is read.
+    ``envelope_s``, ``frames_per_impact`` ...); ``progress(fraction)`` is called as the bag is read;
+    ``decoder``: a faster message source (:func:`rig_messages`).
     Raises BagError (unreadable bag) or OutputError (the .rrd cannot be written); nothing is left
     at ``rrd_path`` or its ``.tmp`` then.
     """
@@ -105,7 +74,7 @@ def bag_to_rrd(bag_path: str | os.PathLike[str], rrd_path: str | os.PathLike[str
     bag, out = Path(bag_path), Path(rrd_path)
     if config is None:
         config = bag_config(bag)
-    messages = rig_messages(bag)
+    messages = rig_messages(bag, decoder)
     if not out.parent.is_dir():
         raise OutputError(f"rrd path={str(out)!r}: directory does not exist")
     tmp = out.with_name(out.name + ".tmp")
@@ -151,23 +120,3 @@ def _sim_end_s(bag: Path) -> float:
         warnings.simplefilter("ignore")
         end = bag_summary(bag).end_time_ns
     return (end or 0) / 1e9
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``python -m hdd_spindle_sim.rig.rerun_export BAG RRD``: the launcher's separate process."""
-    import sys
-
-    args = sys.argv[1:] if argv is None else argv
-    if len(args) != 2:
-        print("usage: python -m hdd_spindle_sim.rig.rerun_export BAG RRD", file=sys.stderr)
-        return 2
-    try:
-        bag_to_rrd(args[0], args[1])
-    except SpindleSimError as err:
-        print(f"rerun_export: error: {err}", file=sys.stderr)
-        return 2
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -53,12 +53,15 @@ def test_view_of_a_bag_holds_every_hit_sample(bag, tmp_path):
     assert "/waterfall/image" in data and "/campbell/model/mode_00" in data
 
 
-def test_rclpy_and_python_decoders_give_the_same_view(bag, tmp_path, monkeypatch):
-    """The fast path (rclpy's deserializer) and read_bag's schema decoder feed the same messages."""
+def test_rclpy_and_python_decoders_give_the_same_view(bag, tmp_path):
+    """The fast path (rclpy's deserializer, nodes/_bag_decode) and read_bag's schema decoder feed the
+    same messages: the two files hold the same series."""
     pytest.importorskip("rclpy")
+    from hdd_spindle_sim.nodes._bag_decode import ros_messages
+
     path, _ = bag
-    fast = bag_to_rrd(path, tmp_path / "fast.rrd")
-    monkeypatch.setattr(rerun_export, "_ros_types", lambda topics: None)
+    assert ros_messages(path, rerun_export.rig_topics(path)) is not None   # the fast path is taken
+    fast = bag_to_rrd(path, tmp_path / "fast.rrd", decoder=ros_messages)
     slow = bag_to_rrd(path, tmp_path / "slow.rrd")
     for a, b in zip(_force(fast), _force(slow)):
         np.testing.assert_array_equal(a, b)

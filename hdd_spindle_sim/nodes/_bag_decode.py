@@ -1,0 +1,67 @@
+"""A rig bag decoded by rclpy's C deserializer: the fast message source of rig.rerun_export.
+
+``python -m hdd_spindle_sim.nodes._bag_decode BAG RRD`` is the launcher's export process (the
+layering keeps rclpy in nodes/, so the process that decodes with it starts here).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Any, Iterator
+
+from rclpy.serialization import deserialize_message
+
+from ..errors import BagError, SpindleSimError
+from ..io.bag import read_bag_raw
+from ..rig.rerun_export import bag_to_rrd
+from ._qos import message_class
+
+
+def ros_messages(bag: Path, topics: dict[str, str]) -> Iterator[tuple[str, int, Any]] | None:
+    """``(topic, log_time_ns, message)`` of ``topics`` (name -> ``pkg/msg/Type``) decoded by rclpy, or
+    None if the interfaces are not importable or do not decode the first message of every topic (a
+    bag written with other definitions: the caller falls back to the schema-driven decoder)."""
+    try:
+        types = {topic: message_class(type_name) for topic, type_name in topics.items()}
+    except (ImportError, AttributeError, ValueError):
+        return None
+    unchecked = set(types)
+    for raw in read_bag_raw(bag, topics=list(types)):
+        if raw.topic in unchecked:
+            try:
+                deserialize_message(raw.data, types[raw.topic])
+            except Exception:  # noqa: BLE001 - rclpy raises RMWError/RuntimeError/TypeError on a mismatch
+                return None
+            unchecked.discard(raw.topic)
+            if not unchecked:
+                break
+
+    def messages() -> Iterator[tuple[str, int, Any]]:
+        for raw in read_bag_raw(bag, topics=list(types)):
+            try:
+                msg = deserialize_message(raw.data, types[raw.topic])
+            except Exception as err:  # noqa: BLE001
+                raise BagError(f"topic={raw.topic!r} log_time_ns={raw.log_time_ns}: cannot decode: "
+                               f"{type(err).__name__}") from None
+            yield raw.topic, raw.log_time_ns, msg
+
+    return messages()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``BAG RRD``: write the Rerun view of BAG to RRD (the launcher's export process)."""
+    args = sys.argv[1:] if argv is None else argv
+    if len(args) != 2:
+        print("usage: python -m hdd_spindle_sim.nodes._bag_decode BAG RRD", file=sys.stderr)
+        return 2
+    try:
+        bag_to_rrd(args[0], args[1], decoder=ros_messages)
+    except SpindleSimError as err:
+        print(f"rerun_export: error: {err}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
