@@ -107,7 +107,10 @@ class Engine:
                               "distributed.worker.daemon": False}):
             self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                         memory_limit=self.memory_limit, dashboard_address=":0",
-                                        env=SINGLE_THREAD_ENV, silence_logs=logging.ERROR)
+                                        # CRITICAL: at shutdown a worker's heartbeat to the closed scheduler
+                                        # logs a 30-line ERROR traceback into the user's output (seen at the
+                                        # end of a 10,000-sample study); task errors still reach the client
+                                        env=SINGLE_THREAD_ENV, silence_logs=logging.CRITICAL)
         self.client = Client(self.cluster)
         return self
 
