@@ -27,15 +27,20 @@ from .rerun_view import RigView
 TOPICS = RigView.TOPICS
 
 
-def rig_topics(bag_path: str | os.PathLike[str]) -> dict[str, str]:
-    """The topics of :data:`TOPICS` that the bag holds messages on, with their type names."""
+def _summary(bag_path: str | os.PathLike[str]) -> Any:
     import warnings
 
     from ..io.bag import bag_summary
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")   # a truncated bag: read_bag warns once, when it is read
-        summary = bag_summary(bag_path)
+        return bag_summary(bag_path)
+
+
+def rig_topics(bag_path: str | os.PathLike[str], summary: Any | None = None) -> dict[str, str]:
+    """The topics of :data:`TOPICS` that the bag holds messages on, with their type names (from
+    ``summary``, the bag's :func:`~hdd_spindle_sim.io.bag.bag_summary`, if given)."""
+    summary = summary if summary is not None else _summary(bag_path)
     present = {t: s.type_name for t, s in summary.topics.items() if t in TOPICS and s.message_count}
     if not present:
         raise BagError(f"bag path={str(bag_path)!r}: none of {', '.join(TOPICS)} in the bag")
@@ -45,13 +50,14 @@ def rig_topics(bag_path: str | os.PathLike[str]) -> dict[str, str]:
 Decoder = Callable[[Path, dict], "Iterator[tuple[str, int, Any]] | None"]
 
 
-def rig_messages(bag_path: str | os.PathLike[str], decoder: Decoder | None = None) -> Iterator[tuple[str, int, Any]]:
+def rig_messages(bag_path: str | os.PathLike[str], decoder: Decoder | None = None, *,
+                 summary: Any | None = None) -> Iterator[tuple[str, int, Any]]:
     """The bag's messages on :data:`TOPICS` as ``(topic, log_time_ns, message)``, in file order:
     from ``decoder(bag, topics)`` if it gives them (nodes/_bag_decode: rclpy's), else from read_bag."""
     from ..io.bag import read_bag
 
     bag = Path(bag_path)
-    present = rig_topics(bag)
+    present = rig_topics(bag, summary)
     fast = decoder(bag, present) if decoder is not None else None
     return fast if fast is not None else read_bag(bag, topics=list(present))
 
@@ -74,7 +80,9 @@ def bag_to_rrd(bag_path: str | os.PathLike[str], rrd_path: str | os.PathLike[str
     bag, out = Path(bag_path), Path(rrd_path)
     if config is None:
         config = bag_config(bag)
-    messages = rig_messages(bag, decoder)
+    summary = _summary(bag)   # read once: the topics and the end time for the progress
+    messages = rig_messages(bag, decoder, summary=summary)
+    t_end = (summary.end_time_ns or 0) / 1e9
     if not out.parent.is_dir():
         raise OutputError(f"rrd path={str(out)!r}: directory does not exist")
     tmp = out.with_name(out.name + ".tmp")
@@ -84,11 +92,9 @@ def bag_to_rrd(bag_path: str | os.PathLike[str], rrd_path: str | os.PathLike[str
 
         rec = rl.open_recording(tmp, blueprint=rl.default_blueprint(speed_axis_rpm(config)))
         view = RigView(rec, config, **view_options)
-        t_end = None
         for topic, t_ns, msg in messages:
             view.message(topic, t_ns / 1e9, msg)
             if progress is not None and topic == "/spindle/state":
-                t_end = t_end or _sim_end_s(bag)
                 progress(min(1.0, t_ns / 1e9 / t_end) if t_end else 0.0)
         view.close()
         rl.close_recording(rec)
@@ -109,14 +115,3 @@ def bag_to_rrd(bag_path: str | os.PathLike[str], rrd_path: str | os.PathLike[str
         tmp.unlink(missing_ok=True)
         raise
     return out
-
-
-def _sim_end_s(bag: Path) -> float:
-    import warnings
-
-    from ..io.bag import bag_summary
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        end = bag_summary(bag).end_time_ns
-    return (end or 0) / 1e9
