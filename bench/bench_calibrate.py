@@ -14,7 +14,10 @@ time of one evaluation of ``(params) -> residual vector``:
 
 * **package**: the reduced disk derived for a new density (``model.disk.with_density``), one
   eigendecomposition per speed for the poles and every FRF line (``solve.frf.modal_receptance``);
-* **naive**: the disk assembled again at every evaluation, and one ``numpy.linalg.solve`` per FRF line.
+* **naive**: the disk assembled again at every evaluation, and one ``numpy.linalg.solve`` per FRF line;
+
+and of one Jacobian: analytic (:meth:`~hdd_spindle_sim.calibrate.residuals.CalibrationResidual.jacobian`)
+against forward differences of the residual (one evaluation per parameter, and one at the point).
 
 On a shared machine the wall time depends on the load; the CPU time of the process is printed too.
 """
@@ -27,7 +30,10 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"):   # one BLAS thread, as hdd-spindle-rig sets it
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
@@ -58,7 +64,7 @@ class PerLineReceptance:
 
     def __init__(self, model, speed_rad_s, input_vector, output_vector):
         self._modal = modal_receptance(model, speed_rad_s, input_vector, output_vector)
-        self.eigenvalues, self.shapes = self._modal.eigenvalues, self._modal.shapes
+        self.eigenvalues, self.vectors, self.shapes = self._modal.eigenvalues, self._modal.vectors, self._modal.shapes
         self._model, self._speed = model, speed_rad_s
         self._b, self._c = np.asarray(input_vector), np.asarray(output_vector)
 
@@ -97,7 +103,8 @@ def main() -> None:
     cal = calibrate(start, args.bag, ",".join(KEYS), progress=lambda s: print("  " + s))
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     print(f"\n3-parameter calibration, {len(cal.measurement.waterfall.speed_rad_s)} speeds: {wall:.1f} s wall, "
-          f"{cpu:.1f} s CPU of this process ({cal.fit.n_evaluations} residual evaluations; target <= 60 s); "
+          f"{cpu:.1f} s CPU of this process ({cal.fit.n_evaluations} residual evaluations, {cal.fit.n_jacobians} analytic Jacobians; "
+          f"target <= 60 s); "
           f"load average now {os.getloadavg()[0]:.1f}")
     print(f"{'key':<32} {'start':>12} {'fitted':>14} {'std. error':>11} {'truth':>12} {'error':>9}")
     for e in cal.fit.estimates:
@@ -119,13 +126,28 @@ def main() -> None:
         naive = time_evaluations(fresh, xs, args.repeat)
     finally:
         residuals_module.modal_receptance = saved
+    t0 = time.perf_counter()
+    for x in xs:
+        residual.jacobian(x)
+    analytic = (time.perf_counter() - t0) / len(xs)
+    t0 = time.perf_counter()
+    for x in xs:
+        steps = 1e-6 * np.maximum(1.0, np.abs(x))
+        r0 = residual(x)
+        [(residual(x + np.eye(len(x))[j] * steps[j]) - r0) / steps[j] for j in range(len(x))]
+    forward = (time.perf_counter() - t0) / len(xs)
     n_lines = sum(len(b.lines) for b in residual.bands)
     print(f"\none residual evaluation ({len(residual.poles)} poles, {len(residual.bands)} bands, {n_lines} FRF lines, "
           f"{len(np.unique(residual.poles.speed_index))} speeds):")
     print(f"  package (disk derived for the density, batched FRF): {package:.3f} s")
     print(f"  naive (disk assembled each time, one solve per line): {naive:.3f} s")
-    print(f"  ratio naive / package: {naive / package:.1f}x; the calibration's {cal.fit.n_evaluations} evaluations "
-          f"would take ~{naive * cal.fit.n_evaluations:.0f} s naive (extrapolated)")
+    print(f"  ratio naive / package: {naive / package:.1f}x")
+    print(f"one Jacobian ({len(KEYS)} parameters), each from a new point: analytic (eigenvalue and resolvent "
+          f"sensitivities) {analytic:.3f} s, forward differences of the residual ({len(KEYS) + 1} evaluations) "
+          f"{forward:.3f} s, ratio {forward / analytic:.1f}x")
+    n_fd = cal.fit.n_evaluations + len(KEYS) * cal.fit.n_jacobians
+    print(f"  the calibration with difference Jacobians and the naive residual: ~{n_fd} evaluations, "
+          f"~{naive * n_fd:.0f} s (extrapolated)")
 
 
 if __name__ == "__main__":

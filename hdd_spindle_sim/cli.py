@@ -26,12 +26,19 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import warnings
 from pathlib import Path
 from typing import Any, Sequence
 
-import numpy as np
+# The model's matrices are small (26 reduced DOFs for the paper's spindle): a multi-threaded BLAS
+# spends more on waking its threads than it saves (a calibration residual: 0.41 s wall and 0.81 s
+# CPU with two threads, 0.28 s and 0.28 s with one; BENCHMARKS.md). Set before numpy loads OpenBLAS.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
 
 from . import units
 from .config import FRF_ESTIMATORS, MAX_SPEEDS, SpindleConfig, load_config, parse_rpm, parse_rpm_range

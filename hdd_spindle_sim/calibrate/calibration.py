@@ -103,7 +103,7 @@ def calibrate(config: SpindleConfig, measured: str | os.PathLike[str], fit_keys:
     # pass 1 on the poles alone (their residual is nearly linear in a frequency shift), multi-start; pass 2
     # identifies again with the pass-1 model (bands, pairing, reference shapes) and fits every residual asked for
     passes = [("poles",), kinds] if "poles" in kinds and kinds != ("poles",) else [kinds, kinds]
-    model_ref, result, starts, n_evaluations = model0, None, [], 0
+    model_ref, result, starts, n_evaluations, n_jacobians = model0, None, [], 0, 0
     for n_pass, pass_kinds in enumerate(passes, start=1):
         bands = resonance_bands(wf, model_ref, min_frequency_hz=bottom, max_frequency_hz=top)
         if n_pass > 1:
@@ -123,7 +123,8 @@ def calibrate(config: SpindleConfig, measured: str | os.PathLike[str], fit_keys:
         model_ref = residual.model(result.x)
         starts += [dict(st, pass_index=n_pass) for st in result.starts]
         n_evaluations += result.n_evaluations
-    result = dataclasses.replace(result, starts=starts, n_evaluations=n_evaluations)
+        n_jacobians += result.n_jacobians
+    result = dataclasses.replace(result, starts=starts, n_evaluations=n_evaluations, n_jacobians=n_jacobians)
     fitted_values = {e.key: e.fitted for e in result.estimates if e.identifiable}
     fitted_config = space.config_at(fitted_values) if fitted_values else config
     cal = Calibration(config=config, fitted_config=fitted_config, initial_model=model0,

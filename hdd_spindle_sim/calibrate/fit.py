@@ -4,8 +4,9 @@ Procedure (:func:`fit_calibration`):
 
 1. **Screen** ``n_starts`` points (the initial values and a Latin hypercube in the bounds; in
    ``log`` for positive bounds): one residual evaluation each.
-2. **Local solves**: :func:`scipy.optimize.least_squares` (trust-region reflective, bounds, 2-point
-   Jacobian) from the initial values, then from the ``n_local - 1`` best screened points. After
+2. **Local solves**: :func:`scipy.optimize.least_squares` (trust-region reflective, bounds, the
+   residual's analytic Jacobian, :meth:`.residuals.CalibrationResidual.jacobian`) from the initial
+   values, then from the ``n_local - 1`` best screened points. After
    the first solve each group's resolution ``sigma_g`` is set to the rms of its residuals there,
    never below the group's floor (:mod:`.residuals`); the solve is repeated from its own solution
    with these weights, and so are the others.
@@ -80,6 +81,7 @@ class FitResult:
     fitted_rms: dict[str, float]
     starts: list[dict] = field(default_factory=list)
     n_evaluations: int = 0
+    n_jacobians: int = 0
 
     @property
     def unidentifiable(self) -> tuple[str, ...]:
@@ -139,12 +141,18 @@ def fit_calibration(residual: CalibrationResidual, *, start: np.ndarray | None =
     n = len(x0)
 
     def solve(start: np.ndarray, free: np.ndarray, base: np.ndarray) -> scipy.optimize.OptimizeResult:
-        def fun(z):
+        def full(z):
             x = base.copy()
             x[free] = z
-            return residual(x)
+            return x
+
+        def fun(z):
+            return residual(full(z))
+
+        def jac(z):
+            return residual.jacobian(full(z))[:, free]
         z0 = np.clip(start[free], lo[free], hi[free])
-        res = scipy.optimize.least_squares(fun, z0, bounds=(lo[free], hi[free]), method="trf", diff_step=1e-6,
+        res = scipy.optimize.least_squares(fun, z0, jac=jac, bounds=(lo[free], hi[free]), method="trf",
                                            x_scale=1.0, xtol=1e-10, ftol=1e-10, gtol=1e-10, max_nfev=200 * len(z0))
         x = base.copy()
         x[free] = res.x
@@ -214,4 +222,4 @@ def fit_calibration(residual: CalibrationResidual, *, start: np.ndarray | None =
             bound_hit=bool(active[k]), identifiable=ok, reason=reasons.get(k, "")))
     return FitResult(estimates=tuple(estimates), correlation=corr, result=best, x=x_best, sigma=dict(residual.sigma),
                      initial_rms=_rms(initial_raw), fitted_rms=_rms(residual.raw(x_best)), starts=starts,
-                     n_evaluations=residual.n_evaluations)
+                     n_evaluations=residual.n_evaluations, n_jacobians=residual.n_jacobians)

@@ -80,7 +80,8 @@ def calibration_payload(cal) -> dict[str, Any]:
                         "matrix": [[None if not math.isfinite(v) else float(v) for v in row] for row in fit.correlation]},
         "resolution": fit.sigma, "rms_initial": fit.initial_rms, "rms_fitted": fit.fitted_rms,
         "optimizer": {"status": int(res.status), "message": str(res.message), "cost": float(res.cost),
-                      "nfev": int(res.nfev), "n_evaluations": int(fit.n_evaluations), "starts": fit.starts},
+                      "nfev": int(res.nfev), "n_evaluations": int(fit.n_evaluations),
+                      "n_jacobians": int(fit.n_jacobians), "starts": fit.starts},
         "safe_window_initial": _window(cal.config, cal.initial_model),
         "safe_window_fitted": _window(cal.fitted_config, cal.fitted_model),
         "wall_s": cal.wall_s,
@@ -129,7 +130,8 @@ def _markdown(payload: dict[str, Any], pngs: list[str]) -> str:
              f"- residuals fitted: {', '.join(payload['residuals'])}; {payload['n_poles']} identified poles, "
              f"{payload['n_bands']} resonance bands",
              f"- optimizer: {payload['optimizer']['message']} (cost {payload['optimizer']['cost']:.4g}, "
-             f"{payload['optimizer']['n_evaluations']} model evaluations, {payload['wall_s']:.1f} s)", "",
+             f"{payload['optimizer']['n_evaluations']} model evaluations and "
+             f"{payload['optimizer']['n_jacobians']} Jacobians, {payload['wall_s']:.1f} s)", "",
              "## Parameters", "", "| key | initial | fitted | standard error | bound hit |", "|---|---:|---:|---:|---|"]
     for key, e in payload["parameters"].items():
         if e["fitted"] is None:

@@ -10,6 +10,16 @@ The vector stacks up to three groups, each divided by its resolution ``sigma_g``
   (by modal superposition, :func:`~hdd_spindle_sim.solve.frf.modal_receptance`: one
   eigendecomposition per speed serves the poles and every line) and ``gamma^2`` the measured coherence.
 
+The Jacobian (:meth:`CalibrationResidual.jacobian`) is analytic in the eigendata the residual
+already holds: with ``A = V diag(lambda) V^-1`` the state matrix at one speed and ``dA`` its
+derivative by a parameter, a simple eigenvalue moves by ``d lambda_k = (V^-1 dA V)_kk`` and the
+resolvent by ``d (sI - A)^-1 = (sI - A)^-1 dA (sI - A)^-1``, so
+``dH(s) = sum_kq (c_x V)_k W_kq (V^-1 b_x)_q / ((s - lambda_k)(s - lambda_q))`` with
+``W = V^-1 dA V``, plus the terms of ``d c_x`` and ``d b_x`` [3]_ (sec. 7.2). ``dA``, ``d b_x`` and
+``d c_x`` come from the assembled model at a forward step of each parameter (assembly is linear in
+the stiffnesses and cheap against the eigensolutions), so a Jacobian costs one set of model
+assemblies and matrix products per speed instead of one eigendecomposition per speed and parameter.
+
 A residual whose group resolution is right is of order one; :mod:`.fit` sets ``sigma_g`` from the
 rms of the group at the fit, never below the group's floor (:data:`SIGMA_FLOORS`): a pole's
 frequency is not known better than a tenth of a frequency line (the local rational fits of
@@ -20,6 +30,11 @@ tests/analysis/test_rig_frf_accuracy.py).
 
 The model at ``x`` is assembled from the config the parameters give (:class:`.parameters.ParameterSpace`);
 the reduced disk is reused while no disk property but its damping changes.
+
+References
+----------
+.. [3] G. H. Golub, C. F. Van Loan, *Matrix Computations*, 4th ed., Johns Hopkins University Press,
+   2013 (eigenvalue sensitivity, sec. 7.2.2).
 """
 
 from __future__ import annotations
@@ -46,6 +61,7 @@ __all__ = ["RESIDUAL_KINDS", "GROUPS", "SIGMA_FLOORS", "CalibrationResidual"]
 RESIDUAL_KINDS = ("poles", "frf")
 GROUPS = ("pole_frequency", "pole_damping", "frf")
 SIGMA_FLOORS = {"pole_frequency": 0.1, "pole_damping": 0.01, "frf": 0.01}   # pole_frequency: x line spacing
+JACOBIAN_STEP = 1e-6   # forward step of the scaled parameters for the model matrices' derivatives
 
 
 class _ModelCache:
@@ -104,7 +120,9 @@ class CalibrationResidual:
         self.kinds = kinds
         self.max_frequency_hz = float(max_frequency_hz)
         self.n_evaluations = 0
+        self.n_jacobians = 0
         self._cache = _ModelCache()
+        self._eigen: tuple[bytes, SpindleModel, dict, np.ndarray] | None = None   # the last x's eigendata
         f = waterfall.frequency_hz
         self.line_spacing_hz = float(f[1] - f[0])
         self._frf_rows: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
@@ -146,13 +164,16 @@ class CalibrationResidual:
         p = self.poles
         f_model = np.full(len(p) if p is not None else 0, np.nan)
         z_model = np.full(len(f_model), np.nan)
+        paired = np.zeros(len(f_model), dtype=np.int64)   # index of each pole's model mode in the eigenvalues
         frf_parts = []
+        eigen = {}
         speeds = set() if p is None else set(np.unique(p.speed_index).tolist())
         if not poles_only:
             speeds |= set(self._frf_rows)
         top = TWO_PI * self.max_frequency_hz
         for i in sorted(speeds):
             mr = modal_receptance(model, float(self.waterfall.speed_rad_s[i]), b, c)
+            eigen[i] = mr
             if p is not None and i in p.index_of_speed:
                 lam = mr.eigenvalues
                 keep = np.flatnonzero((lam.imag > 0) & (lam.imag <= top))
@@ -160,18 +181,21 @@ class CalibrationResidual:
                 freq = lam.imag / TWO_PI
                 for j in p.index_of_speed[i]:
                     k = pair_modes(shapes, freq, p.reference_shapes[:, j], p.frequency_hz[j])
-                    f_model[j], z_model[j] = freq[k], -lam[k].real / abs(lam[k])
+                    f_model[j], z_model[j], paired[j] = freq[k], -lam[k].real / abs(lam[k]), keep[k]
             if not poles_only and i in self._frf_rows:
                 lines, weight, h_meas = self._frf_rows[i]
                 h = mr.H(self.waterfall.frequency_hz[lines], exponential_tau_s=self.tau)
                 frf_parts.append(weight * (h - h_meas))
-        return (f_model, z_model), frf_parts
+        return (f_model, z_model), frf_parts, eigen, paired
 
     def raw(self, x: npt.ArrayLike, model: SpindleModel | None = None) -> dict[str, np.ndarray]:
         """Unscaled residuals by group at ``x`` (module notes for the units)."""
         self.n_evaluations += 1
+        given = model is not None
         model = self.model(x) if model is None else model
-        (f_model, z_model), frf_parts = self._evaluate(model, poles_only="frf" not in self.kinds)
+        (f_model, z_model), frf_parts, eigen, paired = self._evaluate(model, poles_only="frf" not in self.kinds)
+        if not given:
+            self._eigen = (np.asarray(x, dtype=float).tobytes(), model, eigen, paired)
         out: dict[str, np.ndarray] = {}
         if self.poles is not None:
             out["pole_frequency"] = f_model - self.poles.frequency_hz
@@ -187,6 +211,79 @@ class CalibrationResidual:
 
     def __call__(self, x: npt.ArrayLike) -> np.ndarray:
         return self.scaled(self.raw(x))
+
+    def jacobian(self, x: npt.ArrayLike) -> np.ndarray:
+        """The Jacobian of :meth:`__call__` at ``x``, ``(n_residuals, n_parameters)`` (module notes).
+
+        Analytic in the eigendata of the evaluation at ``x`` (reused when ``x`` was the last point
+        evaluated, as :func:`scipy.optimize.least_squares` asks for it); each pole keeps the model
+        mode it was paired with there.
+        """
+        x = np.asarray(x, dtype=float)
+        if self._eigen is None or self._eigen[0] != x.tobytes():
+            self.raw(x)
+        _, model, eigen, paired = self._eigen
+        self.n_jacobians += 1
+        n, nx = model.n_dof, len(x)
+        steps = JACOBIAN_STEP * np.maximum(1.0, np.abs(x))
+        stepped = []
+        for j in range(nx):
+            xj = x.copy()
+            xj[j] += steps[j]
+            stepped.append(self._cache.model(self.space.config(xj)))
+        b, c = self._points(model)
+        points = [self._points(m) for m in stepped]
+        zeros = np.zeros(n)
+        p = self.poles
+        d_freq = np.zeros((len(paired), nx))
+        d_damp = np.zeros((len(paired), nx))
+        d_frf = []
+        for i in sorted(eigen):
+            speed = float(self.waterfall.speed_rad_s[i])
+            mr = eigen[i]
+            lam, vec = mr.eigenvalues, mr.vectors
+            inv_vec = np.linalg.inv(vec)
+            a, m_inv = model.state_space(speed)
+            bx = np.concatenate([zeros, m_inv @ b])
+            cx_v = c @ vec[:n]
+            ub = inv_vec @ bx
+            poles_here = np.asarray(p.index_of_speed[i]) if p is not None and i in p.index_of_speed else None
+            rows = self._frf_rows.get(i) if "frf" in self.kinds else None
+            if rows is not None:
+                s = 1j * TWO_PI * self.waterfall.frequency_hz[rows[0]]
+                if self.tau:
+                    s = s + 1.0 / self.tau
+                resolvent = 1.0 / (s[:, None] - lam[None, :])
+                left, right = resolvent * cx_v, resolvent * ub
+                dh = np.empty((len(s), nx), dtype=complex)
+            for j, (m_j, (b_j, c_j)) in enumerate(zip(stepped, points)):
+                a_j, m_inv_j = m_j.state_space(speed)
+                w = inv_vec @ ((a_j - a) / steps[j]) @ vec
+                if poles_here is not None:
+                    k = paired[poles_here]
+                    lk, dl = lam[k], np.diagonal(w)[k]
+                    mag = np.abs(lk)
+                    d_mag = (lk.real * dl.real + lk.imag * dl.imag) / mag
+                    d_freq[poles_here, j] = dl.imag / TWO_PI
+                    d_damp[poles_here, j] = -(dl.real * mag - lk.real * d_mag) / mag ** 2
+                if rows is not None:
+                    d_bx = (np.concatenate([zeros, m_inv_j @ b_j]) - bx) / steps[j]
+                    d_cx_v = ((c_j - c) / steps[j]) @ vec[:n]
+                    dh[:, j] = (np.einsum("lk,lk->l", left @ w, right) + resolvent @ (d_cx_v * ub)
+                                + left @ (inv_vec @ d_bx))
+            if rows is not None:
+                d_frf.append(rows[1][:, None] * dh)
+        blocks = []
+        for g in self.groups:
+            if g == "pole_frequency":
+                blocks.append(d_freq)
+            elif g == "pole_damping":
+                blocks.append(d_damp / p.damping_ratio[:, None])
+            else:
+                d = np.concatenate(d_frf) if d_frf else np.zeros((0, nx), dtype=complex)
+                blocks.append(np.concatenate([d.real, d.imag]))
+            blocks[-1] = blocks[-1] / self.sigma[g]
+        return np.concatenate(blocks) if blocks else np.zeros((0, nx))
 
     def observation_change(self, r_a: np.ndarray, r_b: np.ndarray) -> np.ndarray:
         """How much each observation differs between two scaled residual vectors, in resolutions.

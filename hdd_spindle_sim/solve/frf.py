@@ -79,14 +79,19 @@ class ModalReceptance:
     Attributes
     ----------
     eigenvalues : (2 n,) complex ndarray [rad/s]
-    shapes : (n_dof, 2 n) complex ndarray
-        Displacement part of the right eigenvectors (columns, as the eigensolver scaled them).
+    vectors : (2 n, 2 n) complex ndarray
+        Right eigenvectors of the state matrix ``V`` (columns, as the eigensolver scaled them).
     residues : (2 n,) complex ndarray [m/(N s)]
     """
 
     eigenvalues: npt.NDArray[np.complex128]
-    shapes: npt.NDArray[np.complex128]
+    vectors: npt.NDArray[np.complex128]
     residues: npt.NDArray[np.complex128]
+
+    @property
+    def shapes(self) -> npt.NDArray[np.complex128]:
+        """Displacement part of the right eigenvectors, ``(n_dof, 2 n)``."""
+        return self.vectors[: self.vectors.shape[0] // 2]
 
     def H(self, frequency_hz: npt.ArrayLike, *, exponential_tau_s: float | None = None) -> npt.NDArray[np.complex128]:
         """Receptance [m/N] at ``frequency_hz`` [Hz] (1-D).
@@ -115,4 +120,4 @@ def modal_receptance(model: SpindleModel, speed_rad_s: float, input_vector: npt.
     bx = np.concatenate([np.zeros(n), m_inv @ np.asarray(input_vector, dtype=float)])
     left_b = np.linalg.solve(vec, bx)
     residues = (np.asarray(output_vector, dtype=float) @ vec[:n]) * left_b
-    return ModalReceptance(eigenvalues=lam, shapes=vec[:n], residues=residues)
+    return ModalReceptance(eigenvalues=lam, vectors=vec, residues=residues)

@@ -91,3 +91,37 @@ def test_the_same_from_the_uff58_and_csv_that_analyze_exports(perturbed_bag, tmp
     cal = calibrate(load_config(CONFIG), exported / "frfs.uff", ",".join(TRUTH))
     assert cal.measurement.source == "uff58"
     _assert_recovered({e.key: e.as_dict() for e in cal.fit.estimates})
+
+
+def test_the_analytic_jacobian_equals_central_differences_of_the_residual(perturbed_bag):
+    """Reference: central differences of the residual itself (steps 2e-4 and 1e-4 of the scaled
+    parameters, Richardson-extrapolated), on the pass-2 kind of residual (poles and FRF bands), away
+    from the start point, for every kind of parameter the recovery fits: two bearing stiffnesses (linear in K), the density (M^-1), the modal
+    damping (D) and the pitch (the stack's geometry). Measured column errors: 5e-9 to 1e-6, and 8e-6 for
+    the pitch, whose column is almost zero outside the few modes it moves (rounding in the matrices'
+    forward step)."""
+    from hdd_spindle_sim.calibrate.bands import resonance_bands
+    from hdd_spindle_sim.calibrate.parameters import ParameterSpace, parse_fit_keys
+    from hdd_spindle_sim.calibrate.poles import identify_poles
+    from hdd_spindle_sim.calibrate.residuals import CalibrationResidual
+
+    config = load_config(CONFIG)
+    space = ParameterSpace(config, parse_fit_keys(",".join(TRUTH) + ",stack.pitch_m=0.002:0.004", config))
+    measurement = load_measurement(perturbed_bag)
+    wf, tau = measurement.waterfall, measurement.exponential_tau_s
+    model = CalibrationResidual(space, wf, [], poles=None, kinds=(), max_frequency_hz=1.0).model(space.x0)
+    bands = resonance_bands(wf, model, min_frequency_hz=1.0, max_frequency_hz=2500.0)
+    poles = identify_poles(wf, model, bands, max_frequency_hz=3750.0, exponential_tau_s=tau)
+    residual = CalibrationResidual(space, wf, bands, poles=poles, kinds=("poles", "frf"), max_frequency_hz=3750.0,
+                                   exponential_tau_s=tau)
+    assert len(poles) > 10 and len(bands) > 10
+    x = space.x0 * np.array([1.03, 0.95, 1.01, 1.2, 1.1])
+    jac = residual.jacobian(x)
+    assert jac.shape == (len(residual(x)), len(x))
+    for k, key in enumerate(space.keys):
+        step = np.zeros(len(x))
+        step[k] = 2e-4 * max(1.0, abs(x[k]))
+        wide, narrow = ((residual(x + h) - residual(x - h)) / (2 * h[k]) for h in (step, step / 2))
+        central = (4 * narrow - wide) / 3   # Richardson: the h^2 error term cancels
+        assert np.linalg.norm(central) > 0, key
+        assert np.linalg.norm(jac[:, k] - central) <= 2e-5 * np.linalg.norm(central), key
