@@ -52,29 +52,55 @@ def ours_hz(cfg: SpindleConfig, speed_rad_s: float) -> np.ndarray:
     return np.sort(md.frequency_hz[keep])
 
 
-def ross_hz(cfg: SpindleConfig, speed_rad_s: float, n_modes: int) -> np.ndarray:
-    import ross as rs
-
+def rigid_bodies(cfg: SpindleConfig) -> tuple[np.ndarray, list[tuple[float, float, float, float]]]:
+    """Bearing heights [m] and the rigid bodies ``(height m, mass kg, diametral, polar inertia kg m^2)``:
+    the hub at its CM, and each disk as a thin rigid annulus at its height."""
     model = assemble_spindle(cfg)
-    d, h, b = cfg.disk, cfg.hub, cfg.bearings
+    d, h = cfg.disk, cfg.hub
     m_d = model.disk.mass_kg
     ip_d = m_d * (d.inner_radius_m**2 + d.outer_radius_m**2) / 2   # thin rigid annulus
     bodies = [(float(h.cm_offset_m), h.mass_kg, h.diametral_inertia_kg_m2, h.polar_inertia_kg_m2)]
     bodies += [(float(z), m_d, ip_d / 2, ip_d) for z in model.disk_z_m]
-    z_nodes = np.unique(np.round(np.concatenate([model.bearing_z_m, [z for z, *_ in bodies]]), 12))
+    return np.asarray(model.bearing_z_m, dtype=float), bodies
+
+
+def ross_tie_shaft(z_m: list[float]) -> tuple[list, dict[float, int]]:
+    """ROSS's stiff, light tie shaft with a node at each height of ``z_m``, and the node of each height
+    (keys rounded to 1e-12 m, see :func:`ross_node`)."""
+    import ross as rs
+
+    z_nodes = np.unique(np.round(np.asarray(z_m, dtype=float), 12))
     steel_like_rigid = rs.Material(name="rigid_tie", rho=1e-3, E=2e16, G_s=8e15)
     shaft = [rs.ShaftElement(L=float(z1 - z0), idl=0.0, odl=0.005, material=steel_like_rigid, n=i)
              for i, (z0, z1) in enumerate(zip(z_nodes[:-1], z_nodes[1:]))]
-    node = {round(float(z), 12): i for i, z in enumerate(z_nodes)}
-    disks = [rs.DiskElement(n=node[round(z, 12)], m=m, Id=i_d, Ip=i_p) for z, m, i_d, i_p in bodies]
-    bearings = [rs.BearingElement(n=node[round(float(z), 12)], kxx=b.radial_stiffness_n_m, cxx=0.0)
-                for z in model.bearing_z_m]
+    return shaft, {round(float(z), 12): i for i, z in enumerate(z_nodes)}
+
+
+def ross_node(nodes: dict[float, int], z_m: float) -> int:
+    return nodes[round(float(z_m), 12)]
+
+
+def ross_lateral_hz(wd_rad_s: np.ndarray, n_modes: int) -> np.ndarray:
+    """The ``n_modes`` lowest lateral/rocking frequencies [Hz] among ROSS's damped frequencies [rad/s].
+
+    ROSS's elements also carry axial and torsional freedoms that nothing holds here: zero-frequency
+    modes (computed at 1-3 Hz), far below the rigid-body modes of the spindle (> 1.5 kHz).
+    """
+    f = np.sort(np.abs(np.asarray(wd_rad_s)) / (2 * np.pi))
+    return f[f > 100.0][:n_modes]
+
+
+def ross_hz(cfg: SpindleConfig, speed_rad_s: float, n_modes: int) -> np.ndarray:
+    import ross as rs
+
+    bearing_z, bodies = rigid_bodies(cfg)
+    shaft, nodes = ross_tie_shaft(list(bearing_z) + [z for z, *_ in bodies])
+    disks = [rs.DiskElement(n=ross_node(nodes, z), m=m, Id=i_d, Ip=i_p) for z, m, i_d, i_p in bodies]
+    bearings = [rs.BearingElement(n=ross_node(nodes, z), kxx=cfg.bearings.radial_stiffness_n_m, cxx=0.0)
+                for z in bearing_z]
     rotor = rs.Rotor(shaft, disks, bearings)
     result = rotor.run_modal(speed_rad_s, num_modes=2 * n_modes + 8, sparse=False)
-    f = np.sort(np.abs(np.asarray(result.wd)) / (2 * np.pi))
-    # ROSS's elements also carry axial and torsional freedoms that nothing holds here: zero-frequency
-    # modes (computed at 1-3 Hz), far below the rigid-body modes of the spindle (> 1.5 kHz)
-    return f[f > 100.0][:n_modes]
+    return ross_lateral_hz(result.wd, n_modes)
 
 
 def main() -> int:
