@@ -75,6 +75,17 @@ def _plot_view(origin: str, name: str, *, colour_bar: bool = False) -> Any:
                              visual_bounds=rrb.VisualBounds2D(x_range=[left, right], y_range=[mid - half, mid + half]))
 
 
+def labelled_range(lo: float, hi: float) -> tuple[float, float]:
+    """``(lo, hi)`` widened to whole steps of ``10^floor(log10(hi - lo))`` when fewer than two such
+    steps fall inside: the time-series views label their y axis at powers of ten only, so a
+    6344-7856 rpm axis would carry the one label 7000 (it becomes 6000-8000: three labels)."""
+    step = 10.0 ** np.floor(np.log10(hi - lo))
+    first, last = np.ceil(lo / step), np.floor(hi / step)
+    if last - first >= 1:
+        return (float(lo), float(hi))
+    return (float(np.floor(lo / step) * step), float(np.ceil(hi / step) * step))
+
+
 def default_blueprint(speed_range_rpm: tuple[float, float] | None = None) -> Any:
     """Return the default layout, read like an NVH bench.
 
@@ -87,7 +98,7 @@ def default_blueprint(speed_range_rpm: tuple[float, float] | None = None) -> Any
     import rerun.blueprint as rrb
 
     series = dict(axis_x=_whole_run_axis(), plot_legend=rrb.PlotLegend(visible=True))
-    speed_axis = None if speed_range_rpm is None else rrb.ScalarAxis(range=speed_range_rpm)
+    speed_axis = None if speed_range_rpm is None else rrb.ScalarAxis(range=labelled_range(*speed_range_rpm))
     return rrb.Blueprint(
         rrb.Vertical(
             rrb.Horizontal(
@@ -328,14 +339,22 @@ def log_text_marks(rec: "rr.RecordingStream", path: str, frame: PlotFrame, x: np
 
 
 def log_band(rec: "rr.RecordingStream", path: str, frame: PlotFrame, x0: float, x1: float, *,
-             colour=(60, 180, 75, 60), label: str = "") -> None:
-    """A translucent vertical band from ``x0`` to ``x1`` across the box (static), e.g. a safe window."""
+             colour=(60, 180, 75), label: str = "", label_row: int = 0) -> None:
+    """A speed band from ``x0`` to ``x1`` (static), e.g. a safe window: a bar along the top of the box
+    and its edges as lines across it, with its label ``label_row`` rows below the bar.
+
+    Lines, not a translucent fill: a filled image of one RGBA pixel rendered as an opaque grey block
+    in the web viewer's software rasterizer and hid the curves under it.
+    """
     rr = _rr()
     a, b = float(frame.x(x0)), float(frame.x(x1))
-    rec.log(f"{path}/fill", rr.Image(np.array([[colour]], dtype=np.uint8), draw_order=-20.0), static=True)
-    rec.log(f"{path}/fill", rr.Transform3D(translation=[a, 0.0, 0.0], scale=[b - a, PLOT_H, 1.0]), static=True)
-    rec.log(f"{path}/label", rr.Points2D([[(a + b) / 2, 14.0]], radii=0.1, labels=[label], show_labels=True,
-                                         colors=[colour[:3]]), static=True)
+    colour = tuple(colour[:3])
+    edges = [np.array([[x, 0.0], [x, PLOT_H]], np.float32) for x in (a, b)]
+    rec.log(f"{path}/edges", rr.LineStrips2D(edges, colors=[colour] * 2, radii=0.6, draw_order=-8.0), static=True)
+    rec.log(f"{path}/bar", rr.LineStrips2D([np.array([[a, 3.0], [b, 3.0]], np.float32)], colors=[colour], radii=3.0,
+                                           labels=[label], show_labels=False, draw_order=-7.0), static=True)
+    rec.log(f"{path}/label", rr.Points2D([[(a + b) / 2, 16.0 + 18.0 * label_row]], radii=0.1, labels=[label],
+                                         show_labels=True, colors=[colour]), static=True)
 
 
 _LUTS: dict[str, np.ndarray] = {}

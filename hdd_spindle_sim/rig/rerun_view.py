@@ -17,10 +17,10 @@ sweep status, FRFs) and lays them out for the default blueprint of
 - At the end: the waterfall of all FRFs with the bearing lines; the Campbell diagram of the model
   (:func:`~hdd_spindle_sim.solve.campbell.campbell`) with the configured bearing defect lines
   (eq. 22-28), the first three spin orders, the measured modes (the analyzer's per-step modal fit
-  when it publishes /frf/modes, else the FRF peaks), the crossings and the safe
+  when it publishes /frf/modes, else the FRF peaks), the crossings (numbered) and the safe
   operating window (:func:`~hdd_spindle_sim.rig.report.safe_window_section`, paper Sec. 6.2); the
   crossings and the safe window also as marks in the speed plot and as text-log lines at the time
-  the speed passes them.
+  the speed passes them (``crossing N (R rpm): line x mode``).
 - The disk stack in 3D: for each impact, the axial motion ``w = c p`` (eq. 4: hub rigid motion plus
   the disks' clamped modes) on a grid of points of every disk, reconstructed from the recorded force
   with the model at the step's speed (:class:`~hdd_spindle_sim.solve.time_response.ExactStepper`,
@@ -441,17 +441,21 @@ class RigView:
                               show_labels=False, static=True)
         window = plots["window"]
         for k, (a, b) in enumerate(window["safe_ranges_rpm"]):
-            rl.log_band(rec, f"/campbell/safe_window/{k}", fr, a, b, label=f"safe {a:.0f}-{b:.0f} rpm")
+            # labels of neighbouring narrow bands on three staggered rows, so that they do not overprint
+            rl.log_band(rec, f"/campbell/safe_window/{k}", fr, a, b, label=f"safe {a:.0f}-{b:.0f} rpm",
+                        label_row=k % 3)
             self._speed_mark(f"safe_{k}_from", a, (60, 180, 75), f"safe window from {a:.0f} rpm")
             self._speed_mark(f"safe_{k}_to", b, (60, 180, 75), f"safe window to {b:.0f} rpm")
         crossings = window["crossings"]
         if crossings:
+            # numbers at the points (crossings a few rpm apart would overprint full texts); the log
+            # names each number's line and mode when the speed passes it
             rl.log_text_marks(rec, "/campbell/crossings", fr, [c["speed_rpm"] for c in crossings],
                               [c["frequency_hz"] for c in crossings],
-                              [f"{c['line']} x {c['mode_label']}" for c in crossings], static=True)
+                              [str(k + 1) for k in range(len(crossings))], static=True)
         for k, c in enumerate(crossings):
             self._speed_mark(f"crossing_{k}", c["speed_rpm"], (200, 0, 0),
-                             f"crossing {c['speed_rpm']:.0f} rpm: {c['line']} x {c['mode_label']}")
+                             f"crossing {k + 1} ({c['speed_rpm']:.0f} rpm): {c['line']} x {c['mode_label']}")
 
     def _speed_mark(self, name: str, rpm: float, colour: tuple, text: str) -> None:
         """A horizontal line at ``rpm`` in the speed plot, and a log line when the speed first passes it."""

@@ -174,6 +174,20 @@ def test_nice_ticks():
     np.testing.assert_allclose(rl.nice_ticks(-190.0, -90.0), [-180, -160, -140, -120, -100])
 
 
+def test_labelled_range_holds_two_power_of_ten_labels():
+    """Hand-checked: the time-series views label at multiples of a power of ten only. Example 2's
+    padded sweep (6344-7856 rpm) holds one multiple of 1000 and widens to 6000-8000; Example 1's
+    (0-12168 rpm) holds 0 and 10000 and stays; a range is never narrowed."""
+    assert rl.labelled_range(6344.0, 7856.0) == (6000.0, 8000.0)
+    assert rl.labelled_range(0.0, 12168.0) == (0.0, 12168.0)
+    assert rl.labelled_range(150.0, 260.0) == (100.0, 300.0)
+    assert rl.labelled_range(5150.0, 5650.0) == (5150.0, 5650.0)
+    for lo, hi in ((6344.0, 7856.0), (123.0, 149.0), (0.5, 0.9)):
+        a, b = rl.labelled_range(lo, hi)
+        step = 10.0 ** np.floor(np.log10(hi - lo))
+        assert a <= lo and b >= hi and np.floor(b / step) - np.ceil(a / step) >= 1
+
+
 def test_plot_frame_maps_corners():
     """The data range maps onto the box [0, PLOT_W] x [0, PLOT_H] with y up (screen y down)."""
     fr = rl.PlotFrame((100.0, 300.0), (-1.0, 1.0), "x", "y")
