@@ -10,7 +10,7 @@
 3. The full Monte Carlo of config/study_example2.yaml with ``--samples`` samples (default 10,000)
    on 2 workers: wall time (target: at most 10 min on the 2-core CI machine).
 
-Run: tools/env.sh python bench/bench_study.py [--samples 10000] [--scale-samples 200] [--skip-full]
+Run: tools/env.sh python bench/bench_study.py [--samples 10000] [--scale-samples 400] [--skip-full]
 The load of the machine (1-min load average) is printed before and after each part: the machine is
 shared, so absolute times are pessimistic; the ratios are measured side by side.
 """
@@ -156,7 +156,7 @@ def part3(tmp: Path, samples: int) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=10000)
-    ap.add_argument("--scale-samples", type=int, default=200)
+    ap.add_argument("--scale-samples", type=int, default=400)
     ap.add_argument("--window-samples", type=int, default=4)
     ap.add_argument("--skip-full", action="store_true")
     args = ap.parse_args()

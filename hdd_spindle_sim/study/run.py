@@ -61,8 +61,11 @@ def _jsonable(x: Any) -> Any:
 
 
 def default_batch_size(n: int) -> int:
-    """Samples per task: about 200 tasks, 1 to 64 samples each (from the sample count only)."""
-    return int(min(64, max(1, math.ceil(n / 200))))
+    """Samples per task, from the sample count only (a resumed study may have other workers): about
+    200 tasks of at most 64 samples, but at least 8 samples (about 1 s of Example 2's window) while
+    that leaves 16 tasks or more. One-sample tasks spent a third of a worker's time in the task and
+    batch-file overhead (BENCHMARKS.md: 177 ms per sample on one worker against 121 ms in-process)."""
+    return int(min(64, max(math.ceil(n / 200), min(8, math.ceil(n / 16)), 1)))
 
 
 def _fingerprint(spec: StudySpec, batch_size: int) -> str:
