@@ -1,10 +1,10 @@
 """Time a 3-parameter calibration of the paper's Example 2 from its 94-step bag (issue 12: <= 60 s).
 
-Run: ``python bench/bench_calibrate.py [--bag runs/example2/bag] [--record-s 0.5] [--repeat 3]``.
+Run: ``python bench/bench_calibrate.py [--bag runs/example2/bag] [--repeat 3]``.
 
-The bag: ``hdd-spindle-rig run config/paper_example2.yaml`` (6400-7800 rpm in 15-rpm steps, 94 steps)
-with ``sweep.record_length_s`` set to ``--record-s`` and one hit per step (made once into ``--bag`` when it is missing;
-not timed). The calibration starts from Example 2 with the bearing stiffnesses and the disk density
+The bag: the main job's, ``hdd-spindle-rig run config/paper_example2.yaml`` as configured (6400-7800 rpm
+in 15-rpm steps, 94 steps, 0.5 s records, three hits per step; made once into ``--bag`` when it is
+missing; not timed). The calibration starts from Example 2 with the bearing stiffnesses and the disk density
 moved (``START``) and fits those three keys back (:func:`hdd_spindle_sim.calibrate.calibrate`, the
 default residuals: poles, then poles + FRF bands); its wall time is the number to hold against 60 s,
 and the fitted values are compared with the values the bag was made with.
@@ -49,14 +49,12 @@ KEYS = ("bearings.radial_stiffness_n_m", "bearings.axial_stiffness_n_m", "disk.d
 START = ["bearings.radial_stiffness_n_m=2.7e7", "bearings.axial_stiffness_n_m=2.8e7", "disk.density_kg_m3=2650"]
 
 
-def make_bag(bag: Path, record_s: float) -> None:
+def make_bag(bag: Path) -> None:
     from hdd_spindle_sim.rig.launcher import run_rig
 
-    out = bag.parent
     t0 = time.perf_counter()
-    run_rig(ROOT / "config/paper_example2.yaml", out, overrides=[f"sweep.record_length_s={record_s}",
-                                                                 "sweep.impacts_per_step=1"], progress=False)
-    print(f"made {bag} in {time.perf_counter() - t0:.0f} s (hdd-spindle-rig run, record {record_s} s)")
+    run_rig(ROOT / "config/paper_example2.yaml", bag.parent, progress=False)
+    print(f"made {bag} in {time.perf_counter() - t0:.0f} s (hdd-spindle-rig run config/paper_example2.yaml)")
 
 
 class PerLineReceptance:
@@ -91,11 +89,10 @@ def time_evaluations(residual, xs, repeat: int) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--bag", type=Path, default=ROOT / "runs/bench_calibrate/bag")
-    ap.add_argument("--record-s", type=float, default=0.5)
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
     if not args.bag.exists():
-        make_bag(args.bag, args.record_s)
+        make_bag(args.bag)
     start = load_config(ROOT / "config/paper_example2.yaml", START)
     truth = load_config(ROOT / "config/paper_example2.yaml")
     print(f"machine load (1-min average) {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
