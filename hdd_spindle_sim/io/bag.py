@@ -730,6 +730,14 @@ def _mcap_files(path: Path) -> list[Path]:
     return files
 
 
+def bag_custom_data(path: str | os.PathLike[str]) -> dict[str, str]:
+    """The run metadata of a bag (metadata.yaml ``custom_data``; empty for a lone .mcap file),
+    without reading its messages. Raises BagError if ``path`` is not a bag."""
+    root = Path(path)
+    _mcap_files(root)
+    return _custom_data(root)
+
+
 def _custom_data(path: Path) -> dict[str, str]:
     meta = path / METADATA_FILE
     if not path.is_dir() or not meta.is_file():
@@ -805,29 +813,72 @@ def _warn_truncated(mcap_path: Path, state: dict[str, Any]) -> None:
         )
 
 
-def _bag_records(path: str | os.PathLike[str], topics: Iterable[str] | None) -> Iterator[tuple[Path, Any, Any, Any]]:
-    """Yield ``(mcap_path, schema, channel, message_record)`` of the wanted topics, file after file."""
+def _bag_records(path: str | os.PathLike[str], topics: Iterable[str] | None, *,
+                 missing_ok: bool = False) -> Iterator[tuple[Path, Any, Any, Any]]:
+    """Yield ``(mcap_path, schema, channel, message_record)`` of the wanted topics, file after file.
+
+    One linear pass: the check that a wanted topic exists is made from the channels the pass met
+    (and, when none had a message, the files' summary sections), not by a summary pass first.
+    """
     root = Path(path)
     files = _mcap_files(root)
     wanted = None if topics is None else set(topics)
-    if wanted is not None:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", BagWarning)
-            present = set(bag_summary(root).topics) if wanted else set()
-        if not wanted & present:
-            raise BagError(
-                f"bag path={str(root)!r}: none of topics={sorted(wanted)} present (has {sorted(present)})"
-            )
+    seen: set[str] = set()
     for mcap_path in files:
         state: dict[str, Any] = {}
         for schema, channel, message in _iter_records(mcap_path, state):
+            seen.add(channel.topic)
             if wanted is None or channel.topic in wanted:
                 yield mcap_path, schema, channel, message
         _warn_truncated(mcap_path, state)
+    if wanted and not wanted & seen and not missing_ok:
+        present: dict[str, list[Any]] = {t: [] for t in seen}
+        for mcap_path in files:
+            _add_empty_channels(mcap_path, present)
+        if not wanted & set(present):
+            raise BagError(
+                f"bag path={str(root)!r}: none of topics={sorted(wanted)} present (has {sorted(present)})"
+            )
+
+
+_CDR_ARRAYS = {"float64_array": "f8", "float32_array": "f4", "int64_array": "i8", "uint64_array": "u8",
+               "int32_array": "i4", "uint32_array": "u4", "int16_array": "i2", "uint16_array": "u2"}
+
+
+def _fast_cdr_arrays() -> None:
+    """Read mcap_ros2's numeric CDR arrays in one ``numpy.frombuffer`` instead of one ``struct``
+    call per element (a 4097-line Frf message: ~30x faster), returning the same Python lists.
+
+    mcap_ros2 (pinned to 0.6.*, whose private CDR code io/bag.py uses already) aligns before each
+    element; in an array only the first alignment can move the offset.
+    """
+    import numpy as np
+    from mcap_ros2._cdr import CdrReader
+
+    if getattr(CdrReader, "_hdd_spindle_sim_fast", False):
+        return
+
+    def make(code: str):
+        size = int(code[1])
+
+        def read_array(self, length: int) -> list:
+            if length <= 0:
+                return []
+            if size > 1:
+                self._align(size)
+            dtype = np.dtype(code).newbyteorder("<" if self.little_endian else ">")
+            values = np.frombuffer(self.data, dtype=dtype, count=length, offset=self.offset).tolist()
+            self.offset += size * length
+            return values
+        return read_array
+
+    for name, code in _CDR_ARRAYS.items():
+        setattr(CdrReader, name, make(code))
+    CdrReader._hdd_spindle_sim_fast = True
 
 
 def read_bag(
-    path: str | os.PathLike[str], topics: Iterable[str] | None = None
+    path: str | os.PathLike[str], topics: Iterable[str] | None = None, *, missing_ok: bool = False
 ) -> Iterator[tuple[str, int, Any]]:
     """Iterate over ``(topic, log_time_ns, message)`` in file order, decoded without ROS.
 
@@ -837,7 +888,8 @@ def read_bag(
         A bag directory (metadata.yaml and/or .mcap files; a split bag's files in the order
         metadata.yaml lists them) or one .mcap file.
     topics : iterable of str, optional
-        Only these topics. If none of them is in the bag, raise BagError.
+        Only these topics. If none of them is in the bag, raise BagError (after the pass), unless
+        ``missing_ok``.
 
     Notes
     -----
@@ -848,9 +900,10 @@ def read_bag(
     """
     from mcap_ros2.decoder import DecoderFactory  # lazy: optional dependency
 
+    _fast_cdr_arrays()
     factory = DecoderFactory()
     decoders: dict[tuple[Path, int], Any] = {}   # channel ids are per file (a split bag registers them anew)
-    for mcap_path, schema, channel, message in _bag_records(path, topics):
+    for mcap_path, schema, channel, message in _bag_records(path, topics, missing_ok=missing_ok):
         decoder = decoders.get((mcap_path, channel.id))
         if decoder is None:
             if schema is None or channel.message_encoding != "cdr":

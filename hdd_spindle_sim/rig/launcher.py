@@ -32,7 +32,7 @@ import numpy as np
 import yaml
 
 from ..analysis.frf_estimate import FrfEstimate
-from .replay import live_frfs, live_step_modes
+from .replay import live_results
 from ..analysis.spinup import StepFrf, stamp_ns
 from ..config import load_config
 from ..errors import BagError, OutputError, RigError
@@ -209,8 +209,9 @@ def collect_results(bag: Path, config: Any, status: str = "ok", message: str = "
     frfs: list[StepFrf] = []
     step_modes: list[Any] = []
     try:
-        frfs = sorted((frf_from_message(m) for m in live_frfs(bag)), key=lambda s: s.step_index)
-        step_modes = sorted(live_step_modes(bag), key=lambda m: m.step_index)
+        messages, modes = live_results(bag)
+        frfs = sorted((frf_from_message(m) for m in messages), key=lambda s: s.step_index)
+        step_modes = sorted(modes, key=lambda m: m.step_index)
     except BagError as err:
         return [], [], "failed", f"{message + '; ' if message else ''}no FRF results: {err}"
     if status == "ok":
@@ -443,21 +444,29 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     stats["startup_wall_s"] = (t_first_status - t0) if t_first_status is not None else wall_s
     stats["sweep_real_time_factor"] = stats["sim_time_s"] / stats["sweep_wall_s"] if stats["sweep_wall_s"] else 0.0
     stats["exit_codes"] = codes
-    frfs, step_modes, status, message = collect_results(out / "bag", config, status, message,
-                                                        sweep_message=st.get("message") or "")
-    export = _start_rrd_export(out) if rrd else None
-    model = assemble_spindle(config)
-    report = build_report(config, model, frfs, stats=stats, exit_status=status, message=message,
-                          step_modes=step_modes)
+    export = _start_rrd_export(out) if rrd else None   # the longest of the post-run jobs: first
     try:
-        if frfs:
-            write_plots(out, config, model, frfs, step_modes=step_modes, safe_window=report["safe_window"])
-        write_report(out, report)
-    except (OSError, OutputError) as err:   # e.g. a full disk: no half-written report is left behind
+        frfs, step_modes, status, message = collect_results(out / "bag", config, status, message,
+                                                            sweep_message=st.get("message") or "")
+        model = assemble_spindle(config)
+        report = build_report(config, model, frfs, stats=stats, exit_status=status, message=message,
+                              step_modes=step_modes)
+        try:
+            if frfs:
+                write_plots(out, config, model, frfs, step_modes=step_modes, safe_window=report["safe_window"])
+            write_report(out, report)
+        except (OSError, OutputError) as err:
+            write_error = err
+        else:
+            write_error = None
+    except BaseException:
+        _finish_rrd_export(export, out, kill=True)   # no export left running behind an error
+        raise
+    if write_error is not None:   # e.g. a full disk: no half-written report is left behind
         for name in ("report.json", "report.md", "waterfall.png", "campbell.png", "modes.png"):
             (out / name).unlink(missing_ok=True)
         _finish_rrd_export(export, out, kill=True)
-        why = err.strerror if isinstance(err, OSError) else str(err)
+        why = write_error.strerror if isinstance(write_error, OSError) else str(write_error)
         raise RigError(f"{message + '; ' if message else ''}out_dir={str(out)!r}: cannot write the report: "
                        f"{why}") from None
     _finish_rrd_export(export, out)

@@ -18,18 +18,15 @@ import yaml
 from hdd_spindle_sim.analysis.spinup import TOPICS, SpinupAnalyzer, StepFrf
 from hdd_spindle_sim.errors import BagError, ConfigError
 
-__all__ = ["analyze_bag", "bag_config", "live_frfs"]
+__all__ = ["analyze_bag", "bag_config", "live_frfs", "live_results", "live_step_modes"]
 
 
 def bag_config(bag_path: str | os.PathLike[str]) -> Any:
     """Return the :class:`~hdd_spindle_sim.config.SpindleConfig` stored in the bag's ``custom_data``."""
     from hdd_spindle_sim.config import config_from_dict, parse_yaml
-    from hdd_spindle_sim.io.bag import BagWarning, bag_summary
+    from hdd_spindle_sim.io.bag import bag_custom_data
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", BagWarning)
-        summary = bag_summary(bag_path)
-    text = summary.custom_data.get("config_text")
+    text = bag_custom_data(bag_path).get("config_text")
     if not text:
         raise BagError(f"bag path={str(bag_path)!r}: no custom_data config_text (not a hdd_spindle_sim rig bag)")
     try:
@@ -38,19 +35,23 @@ def bag_config(bag_path: str | os.PathLike[str]) -> Any:
         raise BagError(f"bag path={str(bag_path)!r}: bad custom_data config_text: {err}") from None
 
 
-def _first_per_step(bag_path: str | os.PathLike[str], topic: str, missing_ok: bool) -> list[Any]:
-    """The decoded messages of ``topic``, the first per ``step_index``, in the order published."""
+def _first_per_step(bag_path: str | os.PathLike[str], topics: dict[str, bool]) -> dict[str, list[Any]]:
+    """The decoded messages of each topic, the first per ``step_index``, in the order published, in one
+    pass over the bag. ``topics`` maps each topic to whether it may be missing (else BagError)."""
     from hdd_spindle_sim.io.bag import BagWarning, bag_summary, read_bag
 
-    if missing_ok:
+    first: dict[str, dict[int, Any]] = {t: {} for t in topics}
+    for topic, _, msg in read_bag(bag_path, list(topics), missing_ok=True):
+        first[topic].setdefault(msg.step_index, msg)
+    required = [t for t, missing_ok in topics.items() if not missing_ok and not first[t]]
+    if required:   # no message: is the topic there at all? (a rig bag always has /frf)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", BagWarning)
-            if topic not in bag_summary(bag_path).topics:
-                return []
-    first: dict[int, Any] = {}
-    for _, _, msg in read_bag(bag_path, [topic]):
-        first.setdefault(msg.step_index, msg)
-    return list(first.values())
+            present = set(bag_summary(bag_path).topics)
+        absent = [t for t in required if t not in present]
+        if absent:
+            raise BagError(f"bag path={str(bag_path)!r}: none of topics={absent} present (has {sorted(present)})")
+    return {t: list(v.values()) for t, v in first.items()}
 
 
 def live_frfs(bag_path: str | os.PathLike[str], topic: str = "/frf", *, missing_ok: bool = False) -> list[Any]:
@@ -64,7 +65,7 @@ def live_frfs(bag_path: str | os.PathLike[str], topic: str = "/frf", *, missing_
         The bag is missing or corrupt, or has no ``topic`` at all (a rig bag always has it; with
         ``missing_ok``, e.g. for another rig's bag, that gives an empty list).
     """
-    return _first_per_step(bag_path, topic, missing_ok)
+    return _first_per_step(bag_path, {topic: missing_ok})[topic]
 
 
 def live_step_modes(bag_path: str | os.PathLike[str], topic: str = "/frf/modes") -> list[Any]:
@@ -73,7 +74,16 @@ def live_step_modes(bag_path: str | os.PathLike[str], topic: str = "/frf/modes")
     (a run with ``frf.modal_fit`` off, or a bag from before it)."""
     from hdd_spindle_sim.analysis.step_modes import step_modes_from_message
 
-    return [step_modes_from_message(m) for m in _first_per_step(bag_path, topic, True)]
+    return [step_modes_from_message(m) for m in _first_per_step(bag_path, {topic: True})[topic]]
+
+
+def live_results(bag_path: str | os.PathLike[str], frf_topic: str = "/frf",
+                 modes_topic: str = "/frf/modes") -> tuple[list[Any], list[Any]]:
+    """:func:`live_frfs` and :func:`live_step_modes` of a rig bag from one pass over it."""
+    from hdd_spindle_sim.analysis.step_modes import step_modes_from_message
+
+    got = _first_per_step(bag_path, {frf_topic: False, modes_topic: True})
+    return got[frf_topic], [step_modes_from_message(m) for m in got[modes_topic]]
 
 
 def frf_settings_of_message(msg: Any) -> dict[str, Any]:

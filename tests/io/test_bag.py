@@ -571,3 +571,36 @@ def test_sigkill_loses_at_most_one_flush_interval(tmp_path):
     with open(path / "killed_0.mcap", "rb") as f:
         n_mcap = sum(1 for _ in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages())
     assert n_mcap == summary.message_count
+
+
+@pytest.mark.parametrize("big_endian", [False, True])
+def test_numeric_cdr_arrays_read_as_mcap_ros2_writes_them(big_endian):
+    """Reference: mcap_ros2's own CdrWriter, which writes (and aligns) element by element. Each array
+    starts off its alignment (after a uint8), in both byte orders; io.bag reads the numeric arrays
+    in one frombuffer each and must give the same Python lists and end at the same offset."""
+    import io
+
+    from mcap_ros2._cdr import CdrReader, CdrWriter, EncapsulationKind
+
+    from hdd_spindle_sim.io.bag import _CDR_ARRAYS, _fast_cdr_arrays
+
+    _fast_cdr_arrays()
+    rng = np.random.default_rng(3)
+    values = {"float64_array": rng.standard_normal(7).tolist(), "float32_array": [0.5, -1.25, 3.0],
+              "int64_array": [-(2 ** 62), 5, -1], "uint64_array": [2 ** 63 + 1, 0], "int32_array": [-7, 2 ** 30],
+              "uint32_array": [2 ** 32 - 1, 1, 2], "int16_array": [-300, 301], "uint16_array": [65535, 1, 0]}
+    assert set(values) == set(_CDR_ARRAYS)
+    buf = io.BytesIO()
+    writer = CdrWriter(buf, EncapsulationKind.CDR_BE if big_endian else EncapsulationKind.CDR_LE)
+    for name, vals in values.items():
+        writer.write_uint8(9)
+        for v in vals:
+            getattr(writer, "write_" + name.removesuffix("_array"))(v)
+    writer.write_uint8(42)
+    reader = CdrReader(buf.getvalue())
+    for name, vals in values.items():
+        assert reader.uint8() == 9
+        got = getattr(reader, name)(len(vals))
+        assert type(got) is list and got == (np.float32(vals).tolist() if name == "float32_array" else vals), name
+        assert getattr(reader, name)(0) == []
+    assert reader.uint8() == 42
