@@ -226,6 +226,7 @@ class CalibrationResidual:
         self.n_jacobians += 1
         n, nx = model.n_dof, len(x)
         steps = JACOBIAN_STEP * np.maximum(1.0, np.abs(x))
+        steps = np.where(x + steps > self.space.upper, -steps, steps)   # inside the bounds (the config's range)
         stepped = []
         for j in range(nx):
             xj = x.copy()

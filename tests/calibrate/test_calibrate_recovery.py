@@ -125,3 +125,11 @@ def test_the_analytic_jacobian_equals_central_differences_of_the_residual(pertur
         central = (4 * narrow - wide) / 3   # Richardson: the h^2 error term cancels
         assert np.linalg.norm(central) > 0, key
         assert np.linalg.norm(jac[:, k] - central) <= 2e-5 * np.linalg.norm(central), key
+    # at an upper bound the matrices' step goes inward (a step outside could leave the config's range)
+    at_bound = x.copy()
+    at_bound[0] = space.upper[0]
+    h = np.zeros(len(x))
+    h[0] = 1e-4 * at_bound[0]
+    one_sided = (3 * residual(at_bound) - 4 * residual(at_bound - h) + residual(at_bound - 2 * h)) / (2 * h[0])
+    column = residual.jacobian(at_bound)[:, 0]   # second-order backward difference as the reference
+    assert np.linalg.norm(column - one_sided) <= 1e-4 * np.linalg.norm(one_sided)
