@@ -26,6 +26,7 @@ analyzer:
 recorder:
   ros__parameters:
     bag_path: rig_example2/bag
+    rrd_path: rig_example2/rig.rrd  # the Rerun view, built from the bag when the recorder stops ('' = none)
     flush_interval_s: 1.0
     chunk_size_bytes: 1048576
     compression: zstd               # MCAP chunk compression: zstd, lz4 or none

@@ -50,15 +50,27 @@ def ros_messages(bag: Path, topics: dict[str, str]) -> Iterator[tuple[str, int, 
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``BAG RRD``: write the Rerun view of BAG to RRD (the launcher's export process)."""
-    args = sys.argv[1:] if argv is None else argv
+    """``BAG RRD [--error-log FILE]``: write the Rerun view of BAG to RRD (the export process of the
+    launcher and of the recorder's ``rrd_path``); an error is one line, on stderr or in FILE."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    error_log = None
+    if len(args) == 4 and args[2] == "--error-log":
+        error_log = args.pop(3)
+        args.pop(2)
     if len(args) != 2:
-        print("usage: python -m hdd_spindle_sim.nodes._bag_decode BAG RRD", file=sys.stderr)
+        print("usage: python -m hdd_spindle_sim.nodes._bag_decode BAG RRD [--error-log FILE]", file=sys.stderr)
         return 2
     try:
         bag_to_rrd(args[0], args[1], decoder=ros_messages)
     except SpindleSimError as err:
-        print(f"rerun_export: error: {err}", file=sys.stderr)
+        line = f"rerun_export: error: {err}"
+        if error_log is None:
+            print(line, file=sys.stderr)
+        else:
+            try:
+                Path(error_log).write_text(line + "\n", encoding="utf-8")
+            except OSError:
+                print(line, file=sys.stderr)
         return 2
     return 0
 

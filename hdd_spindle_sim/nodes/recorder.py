@@ -6,9 +6,11 @@ every node stamps with the sim time it last saw, at the newest stamp recorded so
 checkpointed every ``flush_interval_s`` (MCAP chunks of ``chunk_size_bytes``, ``compression`` zstd by
 default) and split as rosbag2 splits (``max_bag_size_bytes``, ``max_bag_duration_s``; every file is
 listed in the bag's metadata.yaml). SIGINT/SIGTERM: the bag is closed properly before the process
-exits. The Rerun .rrd is not written here: the recorder is a paced consumer on the rig's critical
-path, and laying out the Rerun view per block made it the slowest one (a recorder-fault run fell
-from 3.8x to 0.6-0.9x real time); :mod:`hdd_spindle_sim.rig.rerun_export` builds it from the bag.
+exits. The Rerun .rrd is not laid out here while recording: the recorder is a paced consumer on the
+rig's critical path, and laying out the Rerun view per block made it the slowest one (a
+recorder-fault run fell from 3.8x to 0.6-0.9x real time). With ``rrd_path`` set, the recorder
+starts :mod:`hdd_spindle_sim.rig.rerun_export` on the closed bag when it stops, in a background
+process that outlives it (``RRD.tmp``, renamed when complete; an error in ``RRD.error.log``).
 /diagnostics: the sample streams' gaps, duplicates and stalls, and the free disk at the bag (an error
 below ``min_free_disk_bytes`` or a minute of recording at the current rate, a warning below ten times
 that).
@@ -69,6 +71,10 @@ class RecorderNode(RigNode):
         self.frf_file = declare(self, "frf_file", "", "JSON file listing the step_index of every /frf and "
                                 "/frf/modes written to the bag (for a launcher without ROS; '' = none)",
                                 read_only=True)
+        self.rrd_path = declare(self, "rrd_path", "", "Rerun .rrd built from the bag when the recorder stops, "
+                                "in a background process ('' = none)", read_only=True)
+        if self.rrd_path and not self.rrd_path.endswith(".rrd"):
+            raise ConfigError(f"rrd_path={self.rrd_path!r}: must end in .rrd (or be '' for none)")
         self.frf_steps: dict[str, list[int]] = {}
         self.ldv_end_s = 0.0   # sim time up to which /ldv is recorded (mirrored into frf_file)
         self._ldv_end_mirrored, self._t_mirror = 0.0, 0.0
@@ -215,6 +221,16 @@ def _finish(node: RecorderNode) -> None:
         node.busy.write(node.stats_file, **node.stream_stats())
     except OSError:
         pass
+    if node.rrd_path and node.bag.files:
+        from ..rig.rerun_export import start_export
+
+        try:
+            proc = start_export(node.bag.path, node.rrd_path, error_log=f"{node.rrd_path}.error.log", detach=True)
+        except OSError as err:
+            node.get_logger().error(f"rrd_path={node.rrd_path!r}: cannot start the Rerun export: {err.strerror}")
+        else:
+            node.get_logger().info(f"building the Rerun view of {node.bag.path} in {node.rrd_path} (background "
+                                   f"process {proc.pid}; an error goes to {node.rrd_path}.error.log)")
 
 
 def main(args=None) -> None:

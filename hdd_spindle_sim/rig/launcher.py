@@ -272,11 +272,11 @@ def _start_rrd_export(out: Path) -> subprocess.Popen | None:
     plots: two cores, two jobs); None if there is no bag."""
     if not (out / "bag").is_dir():
         return None
+    from .rerun_export import start_export
+
     log = open(out / "logs" / "rerun_export.log", "w", encoding="utf-8")
     try:
-        return subprocess.Popen([sys.executable, "-m", "hdd_spindle_sim.nodes._bag_decode", str(out / "bag"),
-                                 str(out / "rig.rrd")], stdout=log, stderr=subprocess.STDOUT,
-                                env=dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1"))
+        return start_export(out / "bag", out / "rig.rrd", stdout=log)
     finally:
         log.close()
 

@@ -3,8 +3,10 @@
 :func:`bag_to_rrd` reads the rig's topics from a bag (``TOPICS``) in file order and feeds them to
 :class:`~hdd_spindle_sim.rig.rerun_view.RigView`. The launcher runs it after the sweep, next to
 the plots, instead of the recorder doing it live: the recorder is a paced consumer on the rig's
-critical path, and the per-block layout work made it the slowest one. A user runs it on any rig
-bag, a replayed one or an interrupted one: ``hdd-spindle-rig view BAG --out FILE.rrd``.
+critical path, and the per-block layout work made it the slowest one; a recorder started on its
+own (``ros2 run``) with ``rrd_path`` starts it (:func:`start_export`) on its bag when it stops. A
+user runs it on any rig bag, a replayed one or an interrupted one: ``hdd-spindle-rig view BAG
+--out FILE.rrd``.
 
 Decoding: :func:`~hdd_spindle_sim.io.bag.read_bag`'s schema-driven decoder (no ROS needed; also a
 bag written with older message definitions), or a faster ``decoder``: where ROS is installed the
@@ -18,6 +20,8 @@ leaves no half-written ``.rrd``.
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
@@ -25,6 +29,22 @@ from ..errors import BagError, OutputError, SpindleSimError
 from .rerun_view import RigView
 
 TOPICS = RigView.TOPICS
+EXPORT_MODULE = "hdd_spindle_sim.nodes._bag_decode"   # rclpy's decoder lives in nodes/ (the layering)
+
+
+def start_export(bag_path: str | os.PathLike[str], rrd_path: str | os.PathLike[str], *,
+                 error_log: str | os.PathLike[str] | None = None, stdout: Any = None,
+                 detach: bool = False) -> subprocess.Popen:
+    """Start ``python -m hdd_spindle_sim.nodes._bag_decode BAG RRD`` (:func:`bag_to_rrd` with rclpy's
+    decoder) in a process of its own, with one BLAS thread; its error line goes to ``error_log`` if
+    given (created only on an error), else to ``stdout``. ``detach``: in a session of its own, so
+    that the terminal's Ctrl-C that stopped its parent does not stop it."""
+    cmd = [sys.executable, "-m", EXPORT_MODULE, str(bag_path), str(rrd_path)]
+    if error_log is not None:
+        cmd += ["--error-log", str(error_log)]
+    return subprocess.Popen(cmd, stdout=stdout if stdout is not None else subprocess.DEVNULL,
+                            stderr=subprocess.STDOUT, start_new_session=detach,
+                            env=dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1"))
 
 
 def _summary(bag_path: str | os.PathLike[str]) -> Any:

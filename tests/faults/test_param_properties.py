@@ -87,6 +87,7 @@ def test_invalid_parameter_values_are_refused_with_one_line(nodes, which, value)
     ("recorder", "chunk_size_bytes", "100", "chunk_size_bytes=100: must be an integer in [4096, 1073741824]"),
     ("recorder", "compression", "gzip", "compression='gzip': must be one of zstd, lz4, none"),
     ("recorder", "max_bag_duration_s", "-1.0", "max_bag_duration_s=-1.0: must be a float in [0, 1e+09]"),
+    ("recorder", "rrd_path", "view.txt", "rrd_path='view.txt': must end in .rrd (or be '' for none)"),
 ])
 def test_bad_start_up_values_exit_2_with_one_line(tmp_path, node, param, value, expect):
     """A bad ``--ros-args -p`` value at start: exit code 2, the one line on stdout, nothing written."""

@@ -60,7 +60,7 @@ def test_gaps_duplicates_stalls_and_disk_are_reported(tmp_path):
         listener = Listener(lease.domain_id)
         arrays = listener.subscribe(DiagnosticArray, "/diagnostics", DIAGNOSTICS)
         try:
-            graph.start("recorder", min_free_disk_bytes=1 << 62)
+            graph.start("recorder", min_free_disk_bytes=1 << 62, rrd_path="")
             graph.start("analyzer")
             graph.start("spindle_sim", wait_for_command=False, ack_topics=["/nobody/ack"])
             with listener.lock:

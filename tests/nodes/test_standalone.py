@@ -62,12 +62,16 @@ def standalone(tmp_path_factory):
             free_disk = shutil.disk_usage(bag).free
             t_stop = time.monotonic()
             codes = graph.stop()
+            rrd = cwd / "rig_example2" / "rig.rrd"   # the params file's rrd_path: built after the recorder stops
+            deadline = time.monotonic() + 180.0
+            while not rrd.exists() and time.monotonic() < deadline and not rrd.with_suffix(".rrd.error.log").exists():
+                time.sleep(0.5)
         finally:
             listener.close()
             graph.stop()
     return {"cwd": cwd, "bag": bag, "graph": graph, "codes": codes, "idle_growth": size1 - size0,
             "idle_wall_s": t1 - t0, "wall_done_to_stop_s": t_stop - t_done, "diagnostics": idle_diagnostics,
-            "free_disk": free_disk}
+            "free_disk": free_disk, "rrd": rrd}
 
 
 def test_recorder_split_the_bag_by_sim_time(standalone):
@@ -79,6 +83,22 @@ def test_recorder_split_the_bag_by_sim_time(standalone):
     assert len(files) >= 3 and info["relative_file_paths"] == [f"bag_{i}.mcap" for i in range(len(files))]
     assert all(f["duration"]["nanoseconds"] <= 2_000_000_000 for f in files)
     assert sum(f["message_count"] for f in files) == info["message_count"] == bag_summary(standalone["bag"]).message_count
+
+
+def test_recorder_builds_the_rerun_view_of_its_bag_when_it_stops(standalone):
+    """rrd_path (set in config/params_example2.yaml): after the recorder stopped, its background export
+    wrote the .rrd (complete: no .tmp left, no error log), `rerun rrd verify` accepts it, and its force
+    series holds the bag's force samples (the reference: the bag, read back by io.bag)."""
+    from rrd_read import read, series, verify
+
+    rrd = standalone["rrd"]
+    assert rrd.is_file() and not rrd.with_suffix(".rrd.tmp").exists(), sorted(rrd.parent.iterdir())
+    assert not rrd.with_suffix(".rrd.error.log").exists()
+    assert "building the Rerun view of" in standalone["graph"].log("recorder")
+    assert verify(rrd).returncode == 0
+    force = np.concatenate([m.force_n for _, _, m in read_bag(standalone["bag"], ["/hammer/force"])])
+    _, values = series(read(rrd)["/force/force_n"])
+    assert len(values) > 0 and np.max(values) == pytest.approx(np.max(force), rel=1e-12)
 
 
 def test_sweep_finishes_and_every_node_logs_in_rpm_and_hz(standalone):

@@ -62,8 +62,8 @@ def action_run(tmp_path_factory):
         graph = Graph(cwd, lease.domain_id)
         listener = Listener(lease.domain_id)
         try:
-            for node in ("recorder", "analyzer"):
-                graph.start(node)
+            graph.start("recorder", rrd_path="")   # no Rerun export after the test
+            graph.start("analyzer")
             graph.start("sweep", autostart=False)
             graph.start("spindle_sim")
             with listener.lock:
