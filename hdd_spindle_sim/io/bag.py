@@ -39,6 +39,8 @@ import yaml
 from hdd_spindle_sim.errors import BagError
 from hdd_spindle_sim.io import msg_schema
 
+_SAFE_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)   # C emitter if PyYAML was built with libyaml
+
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 METADATA_FILE = "metadata.yaml"
 ROSBAG2_VERSION = 9
@@ -616,7 +618,9 @@ class BagWriter:
     def _write_metadata(self) -> None:
         target = self.path / METADATA_FILE
         tmp = self.path / f".{METADATA_FILE}.tmp"
-        text = yaml.safe_dump(self._metadata(), sort_keys=False, default_flow_style=False)
+        # libyaml's emitter where PyYAML has it: the pure-Python one took 74 ms per checkpoint on the
+        # main job's metadata (the config text in custom_data): a quarter of the recorder's py-spy samples
+        text = yaml.dump(self._metadata(), Dumper=_SAFE_DUMPER, sort_keys=False, default_flow_style=False)
         try:
             with open(tmp, "w", encoding="utf-8") as f:
                 f.write(text)
