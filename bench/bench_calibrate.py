@@ -30,14 +30,15 @@ import sys
 import time
 from pathlib import Path
 
-for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"):   # one BLAS thread, as hdd-spindle-rig sets it
-    os.environ.setdefault(_var, "1")
-
-import numpy as np  # noqa: E402
-
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
+
+from hdd_spindle_sim.threads import default_to_single_thread  # noqa: E402
+
+default_to_single_thread()   # one BLAS thread, as hdd-spindle-rig runs; before numpy loads
+
+import numpy as np  # noqa: E402
 
 from hdd_spindle_sim.calibrate import calibrate  # noqa: E402
 from hdd_spindle_sim.calibrate import residuals as residuals_module  # noqa: E402

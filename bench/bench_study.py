@@ -19,8 +19,9 @@ from __future__ import annotations
 
 import os
 
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")   # as in the study workers: one BLAS thread
-os.environ.setdefault("OMP_NUM_THREADS", "1")
+from hdd_spindle_sim.threads import default_to_single_thread
+
+default_to_single_thread()   # as in the study workers: one BLAS thread; before numpy loads
 
 import argparse  # noqa: E402
 import shutil  # noqa: E402

@@ -26,17 +26,14 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
 import warnings
 from pathlib import Path
 from typing import Any, Sequence
 
-# The model's matrices are small (26 reduced DOFs for the paper's spindle): a multi-threaded BLAS
-# spends more on waking its threads than it saves (a calibration residual: 0.41 s wall and 0.81 s
-# CPU with two threads, 0.28 s and 0.28 s with one; BENCHMARKS.md). Set before numpy loads OpenBLAS.
-for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
+from .threads import default_to_single_thread
+
+default_to_single_thread()   # before numpy loads OpenBLAS (hdd_spindle_sim.threads)
 
 import numpy as np  # noqa: E402
 

@@ -1,7 +1,7 @@
 """Package layering (docs/design.md): imports only point downward, only nodes/ imports rclpy, only
 study/ imports Dask.
 
-``nodes -> rig -> io, analysis -> solve -> model -> config/units/errors``; ``study`` (design studies)
+``nodes -> rig -> io, analysis -> solve -> model -> config/units/errors/threads``; ``study`` (design studies)
 sits beside ``rig``, above ``analysis``; ``cli`` sits on top. Checked
 statically on every module's imports, and dynamically by importing every non-node module with rclpy
 made unimportable (a user must be able to run the model, the analysis and bag replay without ROS).
@@ -14,7 +14,7 @@ from pathlib import Path
 
 PKG = Path(__file__).resolve().parents[1] / "hdd_spindle_sim"
 LAYERS = {"base": 0, "model": 1, "solve": 2, "analysis": 3, "io": 3, "rig": 4, "calibrate": 4, "study": 4, "nodes": 5, "cli": 6}
-BASE = {"config", "units", "errors", "__init__", "__main__"}
+BASE = {"config", "units", "errors", "threads", "__init__", "__main__"}
 
 
 def _layer(module: str) -> str:

@@ -36,6 +36,7 @@ from .replay import live_results
 from ..analysis.spinup import StepFrf, stamp_ns
 from ..config import load_config
 from ..errors import BagError, OutputError, RigError
+from ..threads import default_to_single_thread
 from ..model.spindle import assemble_spindle
 from .domain import lease_domain
 from .report import build_report, run_status, write_plots, write_report
@@ -241,9 +242,6 @@ def _wait_for_recorded_frf(frf_file: Path, step_index: int, timeout_s: float,
         time.sleep(0.02)
 
 
-BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
-
-
 def _stats(out: Path, wall_s: float) -> dict[str, Any]:
     stats = {name: _read_json(out / "logs" / f"{name}.stats.json") for name in NODES}
     sim_time_s = float(stats["simulation"].get("sim_time_s", 0.0))
@@ -341,8 +339,7 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
                HDD_SPINDLE_SIM_LAUNCHER_PID=str(os.getpid()))   # nodes/_main.py: they stop if it dies
     # Four node processes share the cores: a multi-threaded BLAS in each would spin its worker threads
     # against the other nodes (measured: 4x the simulator's CPU). One BLAS thread per node, unless set.
-    for var in BLAS_THREAD_VARIABLES:
-        env.setdefault(var, "1")
+    default_to_single_thread(env)
     stop = threading.Event()
     reason = {"signal": ""}
 

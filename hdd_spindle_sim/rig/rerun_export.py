@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterator
 
 from ..errors import BagError, OutputError, SpindleSimError
+from ..threads import SINGLE_THREAD_ENV
 from .rerun_view import RigView
 
 TOPICS = RigView.TOPICS
@@ -44,7 +45,7 @@ def start_export(bag_path: str | os.PathLike[str], rrd_path: str | os.PathLike[s
         cmd += ["--error-log", str(error_log)]
     return subprocess.Popen(cmd, stdout=stdout if stdout is not None else subprocess.DEVNULL,
                             stderr=subprocess.STDOUT, start_new_session=detach,
-                            env=dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1"))
+                            env={**os.environ, **SINGLE_THREAD_ENV})
 
 
 def _summary(bag_path: str | os.PathLike[str]) -> Any:

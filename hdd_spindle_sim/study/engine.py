@@ -29,11 +29,11 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..io.atomic import atomic_path
+from ..threads import SINGLE_THREAD_ENV
 from .evaluate import Evaluator, evaluate_batch
 
 __all__ = ["Engine", "write_table", "read_table", "batch_path", "SINGLE_THREAD_ENV"]
 
-SINGLE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
 def write_table(path: Path, table: dict[str, np.ndarray]) -> Path:
