@@ -452,20 +452,15 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
             if frfs:
                 write_plots(out, config, model, frfs, step_modes=step_modes, safe_window=report["safe_window"])
             write_report(out, report)
-        except (OSError, OutputError) as err:
-            write_error = err
-        else:
-            write_error = None
+        except (OSError, OutputError) as err:   # e.g. a full disk: no half-written report is left behind
+            for name in ("report.json", "report.md", "waterfall.png", "campbell.png", "modes.png"):
+                (out / name).unlink(missing_ok=True)
+            why = err.strerror if isinstance(err, OSError) else str(err)
+            raise RigError(f"{message + '; ' if message else ''}out_dir={str(out)!r}: cannot write the report: "
+                           f"{why}") from None
     except BaseException:
         _finish_rrd_export(export, out, kill=True)   # no export left running behind an error
         raise
-    if write_error is not None:   # e.g. a full disk: no half-written report is left behind
-        for name in ("report.json", "report.md", "waterfall.png", "campbell.png", "modes.png"):
-            (out / name).unlink(missing_ok=True)
-        _finish_rrd_export(export, out, kill=True)
-        why = write_error.strerror if isinstance(write_error, OSError) else str(write_error)
-        raise RigError(f"{message + '; ' if message else ''}out_dir={str(out)!r}: cannot write the report: "
-                       f"{why}") from None
     _finish_rrd_export(export, out)
     result = RunReport(out_dir=out, exit_status=status, message=message, report=report, frfs=frfs)
     if status != "ok":
