@@ -50,6 +50,7 @@ from hdd_spindle_sim.config import SpindleConfig
 from hdd_spindle_sim.model.disk import DiskComponent, assemble_disk, with_density
 from hdd_spindle_sim.model.spindle import SpindleModel, assemble_spindle
 from hdd_spindle_sim.solve.frf import hammer_point, modal_receptance, vibrometer_point
+from hdd_spindle_sim.solve.time_response import input_matrix
 from hdd_spindle_sim.units import TWO_PI
 
 from .bands import Band
@@ -234,7 +235,9 @@ class CalibrationResidual:
             stepped.append(self._cache.model(self.space.config(xj)))
         b, c = self._points(model)
         points = [self._points(m) for m in stepped]
-        zeros = np.zeros(n)
+        bx = input_matrix(model, b[:, None])[:, 0]   # the state input [0; M^-1 b]: one per model, any speed
+        d_bx = [(input_matrix(m_j, b_j[:, None])[:, 0] - bx) / h for m_j, (b_j, _), h in zip(stepped, points, steps)]
+        d_c = [(c_j - c) / h for (_, c_j), h in zip(points, steps)]
         p = self.poles
         d_freq = np.zeros((len(paired), nx))
         d_damp = np.zeros((len(paired), nx))
@@ -244,8 +247,7 @@ class CalibrationResidual:
             mr = eigen[i]
             lam, vec = mr.eigenvalues, mr.vectors
             inv_vec = np.linalg.inv(vec)
-            a, m_inv = model.state_space(speed)
-            bx = np.concatenate([zeros, m_inv @ b])
+            a, _ = model.state_space(speed)
             cx_v = c @ vec[:n]
             ub = inv_vec @ bx
             poles_here = np.asarray(p.index_of_speed[i]) if p is not None and i in p.index_of_speed else None
@@ -257,8 +259,8 @@ class CalibrationResidual:
                 resolvent = 1.0 / (s[:, None] - lam[None, :])
                 left, right = resolvent * cx_v, resolvent * ub
                 dh = np.empty((len(s), nx), dtype=complex)
-            for j, (m_j, (b_j, c_j)) in enumerate(zip(stepped, points)):
-                a_j, m_inv_j = m_j.state_space(speed)
+            for j, m_j in enumerate(stepped):
+                a_j, _ = m_j.state_space(speed)
                 w = inv_vec @ ((a_j - a) / steps[j]) @ vec
                 if poles_here is not None:
                     k = paired[poles_here]
@@ -268,10 +270,8 @@ class CalibrationResidual:
                     d_freq[poles_here, j] = dl.imag / TWO_PI
                     d_damp[poles_here, j] = -(dl.real * mag - lk.real * d_mag) / mag ** 2
                 if rows is not None:
-                    d_bx = (np.concatenate([zeros, m_inv_j @ b_j]) - bx) / steps[j]
-                    d_cx_v = ((c_j - c) / steps[j]) @ vec[:n]
-                    dh[:, j] = (np.einsum("lk,lk->l", left @ w, right) + resolvent @ (d_cx_v * ub)
-                                + left @ (inv_vec @ d_bx))
+                    dh[:, j] = (np.einsum("lk,lk->l", left @ w, right) + resolvent @ ((d_c[j] @ vec[:n]) * ub)
+                                + left @ (inv_vec @ d_bx[j]))
             if rows is not None:
                 d_frf.append(rows[1][:, None] * dh)
         blocks = []
