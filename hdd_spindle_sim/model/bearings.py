@@ -132,16 +132,23 @@ def waviness_lines(model: SpindleModel, speed_rad_s: float) -> tuple[list[Defect
     return lines, np.array([waviness_force_amplitude(line, cfg.waviness, model.rotor_mass_kg) for line in lines])
 
 
+def waviness_phasors(lines: list[DefectLine], amplitudes_n: FloatArray,
+                     contact_angle_rad: float) -> npt.NDArray[np.complex128]:
+    """Complex amplitudes ``(n_lines, 3)`` of the bearing force components ``(F_x, F_y, F_z)`` [N]: a line at
+    phase ``phi`` contributes ``Re(exp(1j phi) * row)`` (``F_x`` radial cosine, ``F_y`` radial sine in the
+    line's whirl direction, ``F_z`` axial sine; module docstring for the directions)."""
+    direction = np.array([line.direction for line in lines], dtype=float)
+    radial = np.asarray(amplitudes_n, dtype=float) * math.cos(contact_angle_rad)
+    axial = np.asarray(amplitudes_n, dtype=float) * math.sin(contact_angle_rad)
+    return np.column_stack([radial + 0j, -1j * radial * direction, -1j * axial]).reshape(len(lines), 3)
+
+
 def waviness_components(lines: list[DefectLine], amplitudes_n: FloatArray, phases_rad: FloatArray,
                         contact_angle_rad: float) -> FloatArray:
     """Bearing force components ``(F_x, F_y, F_z)`` [N], shape ``(n_samples, 3)``, for line phases
-    ``phases_rad`` of shape ``(n_samples, n_lines)`` (module docstring for the directions)."""
-    direction = np.array([line.direction for line in lines], dtype=float)
-    radial = amplitudes_n * math.cos(contact_angle_rad)
-    fx = np.cos(phases_rad) @ radial
-    fy = np.sin(phases_rad) @ (radial * direction)
-    fz = np.sin(phases_rad) @ (amplitudes_n * math.sin(contact_angle_rad))
-    return np.column_stack([fx, fy, fz])
+    ``phases_rad`` of shape ``(n_samples, n_lines)`` (:func:`waviness_phasors`)."""
+    phases = np.asarray(phases_rad, dtype=float)
+    return np.real(np.exp(1j * phases) @ waviness_phasors(lines, amplitudes_n, contact_angle_rad))
 
 
 def waviness_force(model: SpindleModel, speed_rad_s: float, t_s: npt.ArrayLike) -> FloatArray:

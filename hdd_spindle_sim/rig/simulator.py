@@ -11,7 +11,9 @@ held constant over sub-blocks of ``speed_update_samples`` samples (quantised to 
 so the discretisations are reused), and the waviness phases are integrated sample by sample so the
 lines sweep continuously with the speed. The waviness force is held linearly between samples, which
 scales a line at frequency f by about 1 - (pi f / fs)^2 / 3 (0.4 % at 650 Hz and 16 kHz): immaterial
-for an excitation whose amplitude Q the paper leaves open.
+for an excitation whose amplitude Q the paper leaves open. At a constant speed and away from a hammer
+contact that held waviness input is a sum of sinusoids, and the stepper solves it in closed form
+(:meth:`~hdd_spindle_sim.solve.time_response.ExactStepper.step_sinusoids`, the same samples as the recursion).
 
 The vibrometer reports the axial displacement ``w = c p`` of the disk at its ground-fixed spot and the
 material velocity ``c p' + Omega c_theta p`` (what a Doppler shift measures on a moving surface),
@@ -30,7 +32,7 @@ import numpy.typing as npt
 
 from ..config import SpindleConfig
 from ..errors import ConfigError
-from ..model.bearings import waviness_components, waviness_directions, waviness_lines
+from ..model.bearings import waviness_components, waviness_directions, waviness_lines, waviness_phasors
 from ..model.spindle import SpindleModel, assemble_spindle
 from ..solve.frf import hammer_point, vibrometer_point
 from ..solve.time_response import ExactStepper, half_sine
@@ -171,8 +173,10 @@ class SpindleSimulator:
 
     def _speed_profile(self, n: int) -> FloatArray:
         """Per-sample speed over the next ``n`` samples: a constant-rate ramp held over sub-blocks."""
-        speeds = np.empty(n)
         w = self.speed_rad_s
+        if w == self.target_speed_rad_s:
+            return np.full(n, w)
+        speeds = np.empty(n)
         for k0 in range(0, n, self._update):
             k1 = min(n, k0 + self._update)
             step = self.ramp_rate_rad_s2 * (k1 - k0) * self.dt
@@ -181,19 +185,42 @@ class SpindleSimulator:
             speeds[k0:k1] = w
         return speeds
 
-    def _waviness_inputs(self, speeds: FloatArray) -> FloatArray:
+    def _line_rates(self, speeds: FloatArray) -> FloatArray:
+        """Phase advance per sample [rad] of each waviness line at each speed, ``(n, n_lines)`` (eq. 22-28)."""
+        f_unit = np.array([line.frequency_hz for line in self._unit_lines[0]])
+        return TWO_PI * np.outer(speeds, f_unit) * self.dt
+
+    def _line_phasors(self, speed: float, phases: FloatArray) -> npt.NDArray[np.complex128]:
+        """Input phasors ``(n_lines, 4)`` (hammer channel 0) of the lines at ``phases``, at a constant ``speed``."""
+        lines, amp_unit = self._unit_lines
+        # eq. 30 amplitudes scale with the speed squared: the components are linear in them
+        comps = waviness_phasors(lines, amp_unit, self.config.bearings.contact_angle_rad) * speed ** 2
+        out = np.zeros((len(lines), 4), dtype=complex)
+        out[:, 1:] = comps * np.exp(1j * phases)[:, None]
+        return out
+
+    def _waviness_inputs(self, speeds: FloatArray) -> tuple[FloatArray, FloatArray | None]:
+        """Per-sample bearing forces ``(n, 3)`` and line phases ``(n, n_lines)`` of a block (phases None
+        without waviness); the line phases are integrated sample by sample and carried to the next block."""
         n = len(speeds)
         if not self.waviness_on:
-            return np.zeros((n, 3))
+            return np.zeros((n, 3)), None
         lines, amp_unit = self._unit_lines
-        f_unit = np.array([line.frequency_hz for line in lines])
-        phase_steps = TWO_PI * np.outer(speeds, f_unit) * self.dt
+        phase_steps = self._line_rates(speeds)
         phases = self._line_phases + np.cumsum(phase_steps, axis=0) - phase_steps
         self._line_phases = np.mod(phases[-1] + phase_steps[-1], TWO_PI)
-        # eq. 30 amplitudes scale with the speed squared, held over each sub-block: the components are
-        # linear in the amplitudes, so those at 1 rad/s times that square
+        # eq. 30 amplitudes scale with the speed squared, held over each sub-block
         held_sq = np.repeat(speeds[::self._update] ** 2, self._update)[:n]
-        return waviness_components(lines, amp_unit, phases, self.config.bearings.contact_angle_rad) * held_sq[:, None]
+        forces = waviness_components(lines, amp_unit, phases, self.config.bearings.contact_angle_rad)
+        return forces * held_sq[:, None], phases
+
+    def _step_lines(self, n: int, speed: float, phases: FloatArray | None) -> FloatArray:
+        """Step ``n`` samples at a constant ``speed`` without contact, where the waviness input is a sum of
+        sinusoids starting at line ``phases``: the stepper's closed form (no per-sample recursion)."""
+        if phases is None:
+            return self._stepper.step_sinusoids(n, np.zeros((0, 4)), np.zeros(0))
+        rates = self._line_rates(np.array([speed]))[0]
+        return self._stepper.step_sinusoids(n, self._line_phasors(speed, phases), rates)
 
     def _runs(self, speeds: FloatArray, fine: np.ndarray) -> list[tuple[int, int, float, bool]]:
         """Split a block into runs ``(k0, k1, held speed, contact)`` of one held speed and one stepping kind."""
@@ -221,12 +248,22 @@ class SpindleSimulator:
         first, t0 = self.sample_index, self.time_s
         index = first + np.arange(n)
         speeds = self._speed_profile(n)
-        wav = self._waviness_inputs(speeds)
         fine = self._contact_samples(index)
         out = np.empty((n, 3))
-        for k0, k1, speed, contact in self._runs(speeds, fine):
-            self._stepper.set_speed(speed)
-            out[k0:k1] = self._step_run(k0, k1, index, wav, contact)
+        if n and not fine.any() and np.all(speeds == speeds[0]):   # the common block: one speed, no hammer
+            phases = self._line_phases if self.waviness_on else None
+            if phases is not None:
+                self._line_phases = np.mod(phases + n * self._line_rates(speeds[:1])[0], TWO_PI)
+            self._stepper.set_speed(self._runs(speeds[:1], fine[:1])[0][2])
+            out[:] = self._step_lines(n, float(speeds[0]), phases)
+        else:
+            wav, phases = self._waviness_inputs(speeds)
+            for k0, k1, speed, contact in self._runs(speeds, fine):
+                self._stepper.set_speed(speed)
+                if not contact and k1 - k0 >= self._stepper.MODAL_MIN_SAMPLES and np.all(speeds[k0:k1] == speeds[k0]):
+                    out[k0:k1] = self._step_lines(k1 - k0, float(speeds[k0]), None if phases is None else phases[k0])
+                else:
+                    out[k0:k1] = self._step_run(k0, k1, index, wav, contact)
         disp = out[:, 0]
         vel = out[:, 1] + speeds * out[:, 2]
         noise = self.config.vibrometer.noise_floor_m
@@ -242,6 +279,18 @@ class SpindleSimulator:
                         displacement_m=disp, velocity_m_s=vel, force_n=force, speed_rad_s=speeds,
                         spin_angle_rad=self.spin_angle_rad, n_impacts_started=self.n_impacts_started)
 
+
+def join_blocks(parts: list[SimBlock]) -> SimBlock:
+    """One block of consecutive blocks ``parts`` (a block advanced in pieces, e.g. up to a command)."""
+    if len(parts) == 1:
+        return parts[0]
+    first, last = parts[0], parts[-1]
+    return SimBlock(first_sample_index=first.first_sample_index, t0_s=first.t0_s, sample_rate_hz=first.sample_rate_hz,
+                    displacement_m=np.concatenate([p.displacement_m for p in parts]),
+                    velocity_m_s=np.concatenate([p.velocity_m_s for p in parts]),
+                    force_n=np.concatenate([p.force_n for p in parts]),
+                    speed_rad_s=np.concatenate([p.speed_rad_s for p in parts]),
+                    spin_angle_rad=last.spin_angle_rad, n_impacts_started=last.n_impacts_started)
 
 def impact_record(config: SpindleConfig, speed_rad_s: float, record_s: float, *,
                   model: SpindleModel | None = None) -> SimBlock:

@@ -79,7 +79,8 @@ class ExactStepper:
         one speed take the modal path: in the eigenbasis of ``A`` (``x = V z``) the recursion decouples
         into ``z_{k+1} = exp(lambda dt) z_k + V^-1 (Gamma_a u_k + Gamma_b u_{k+1})``, one first-order
         recursion per mode, all modes at once as a prefix scan: the same exact discretisation at a fraction
-        of the cost.
+        of the cost. For an input that is a sum of sinusoids, :meth:`step_sinusoids` solves that recursion
+        in closed form.
     cache_size : int
         Number of speeds whose discretisation is kept.
 
@@ -106,6 +107,7 @@ class ExactStepper:
         self._cache: OrderedDict[tuple, tuple] = OrderedDict()
         self._cache_size = cache_size
         self.speed_rad_s = 0.0
+        self._powers_entry: tuple | None = None
 
     def set_speed(self, speed_rad_s: float) -> None:
         """Use spin speed ``speed_rad_s`` from the next sample on."""
@@ -186,6 +188,55 @@ class ExactStepper:
         self.u_last = u[-1].copy()
         return np.real(z @ cv.T)
 
+    def step_sinusoids(self, n: int, phasors: npt.NDArray[np.complex128], rates_rad: FloatArray) -> FloatArray:
+        """Advance by ``n`` samples of the input ``u_k = Re(sum_l phasors[l] exp(1j rates_rad[l] k))``
+        (``k = 0`` the next sample, ``phasors`` of shape ``(n_lines, n_in)``); return the outputs.
+
+        The same first-order-hold recursion as :meth:`step`, solved in closed form per mode instead of
+        stepped: after the first sample (whose interval starts at ``u_last``), the forced part of
+        ``z_k = lambda z_(k-1) + g_a u_(k-1) + g_b u_k`` for ``u_k = c exp(1j r k)`` is ``S exp(1j r k)``
+        with ``S = (g_a + g_b exp(1j r)) c / (exp(1j r) - lambda)``, so
+        ``z_k = lambda^k (z_0 - sum S) + sum S exp(1j r k)``: a few products per sample, no recursion.
+        Needs ``output_matrix``.
+        """
+        if self._c is None:
+            raise ValueError("step_sinusoids needs the output_matrix")
+        lam_d, v, v_inv, g_a, g_b, cv = self._modal()
+        phasors = np.asarray(phasors, dtype=complex).reshape(-1, len(self.u_last))
+        rates = np.asarray(rates_rad, dtype=float).reshape(-1)
+        if n <= 0:
+            return np.empty((0, len(self._c)))
+        z0 = lam_d * (v_inv @ self.x) + g_a @ self.u_last + g_b @ np.real(phasors.sum(axis=0))
+        c = np.vstack([phasors, np.conj(phasors)]) / 2.0          # u real: both rotating parts of each line
+        r = np.concatenate([rates, -rates])
+        e = np.exp(1j * r)
+        forced = (g_a @ c.T + (g_b @ c.T) * e) / (e[None, :] - lam_d[:, None])   # S, (n_modes, 2 n_lines)
+        free = z0 - forced.sum(axis=1)
+        # y_k = Re(sum_m cv_m free_m lambda_m^k + sum_l W_l e^(i r_l k)), W = Y+ + conj(Y-) (the output is
+        # real): one table of those powers per speed, one real product per block
+        out_forced = cv @ forced
+        w = out_forced[:, :len(rates)] + np.conj(out_forced[:, len(rates):])
+        amplitudes = np.vstack([free[:, None] * cv.T, w.T])
+        y = self._power_table(n, rates) @ np.vstack([amplitudes.real, amplitudes.imag])
+        last = np.exp(1j * (n - 1) * r)
+        self.x = np.real(v @ (lam_d ** (n - 1) * free + forced @ last))
+        self.u_last = np.real(c.T @ last)
+        return y
+
+    def _power_table(self, n: int, rates_rad: FloatArray) -> FloatArray:
+        """``[Re P, -Im P]`` of ``P[k] = (lambda_d^k, exp(1j rates k))``, ``k = 0..n-1``, at the current speed
+        (kept for the last speed and rates, at the longest ``n`` asked for). Built as
+        ``P[64 q + r] = P[64 q] P[r]``: 2 x 64 exponentials per column instead of ``n``."""
+        key = (self.speed_rad_s, rates_rad.tobytes())
+        entry = self._powers_entry
+        if entry is None or entry[0] != key or len(entry[1]) < n:
+            length = max(n, len(entry[1]) if entry is not None else 0)
+            exponent = np.concatenate([np.log(self._modal()[0]), 1j * rates_rad])
+            fine = np.exp(np.arange(64)[:, None] * exponent[None, :])
+            coarse = np.exp(64 * np.arange(-(-length // 64))[:, None] * exponent[None, :])
+            table = (coarse[:, None, :] * fine[None, :, :]).reshape(-1, len(exponent))[:length]
+            self._powers_entry = entry = (key, np.hstack([table.real, -table.imag]))
+        return entry[1][:n]
 
 @dataclass(frozen=True)
 class TimeResponse:

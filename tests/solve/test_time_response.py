@@ -192,3 +192,35 @@ def test_modal_path_equals_the_dense_recursion(model):
         got.append(modal.step(u[k0:k1]))
     ref, got = np.vstack(ref), np.vstack(got)
     assert np.all(np.max(np.abs(got - ref), axis=0) < 1e-9 * np.abs(ref).max(axis=0))
+
+
+def test_sinusoid_closed_form_equals_the_dense_recursion(model):
+    """ExactStepper.step_sinusoids (the forced part of each mode in closed form, the rig's path at one speed)
+    reproduces the dense matrix recursion x_(k+1) = Phi x_k + Gamma_a u_k + Gamma_b u_(k+1), the definition
+    of the exact first-order-hold discretisation, on four lines into four inputs from a non-zero state and
+    an input u_last off the sinusoids, across two calls and a speed change; and with no lines it is the
+    free decay."""
+    rng = np.random.default_rng(3)
+    directions = rng.normal(size=(model.n_dof, 4))
+    c_out = rng.normal(size=(3, 2 * model.n_dof))
+    phasors = rng.normal(size=(4, 4)) + 1j * rng.normal(size=(4, 4))
+    rates = np.array([0.21, 0.22, 0.31, 1.7])          # rad per sample: 550-4430 Hz at 16 kHz
+    x0 = rng.normal(size=2 * model.n_dof) * 1e-9
+    dense = ExactStepper(model, directions, FS, x0=x0)
+    closed = ExactStepper(model, directions, FS, x0=x0, output_matrix=c_out)
+    dense.u_last = closed.u_last = rng.normal(size=4)
+    ref, got, k0 = [], [], 0
+    for n, w in ((1000, 700.0), (1024, 700.0), (777, 900.0)):
+        dense.set_speed(w)
+        closed.set_speed(w)
+        start = phasors * np.exp(1j * rates * k0)[:, None]
+        u = np.real(np.exp(1j * np.outer(np.arange(n), rates)) @ start)
+        ref.append(dense.step(u) @ c_out.T)
+        got.append(closed.step_sinusoids(n, start, rates))
+        k0 += n
+    ref, got = np.vstack(ref), np.vstack(got)
+    assert np.all(np.max(np.abs(got - ref), axis=0) < 1e-10 * np.abs(ref).max(axis=0))
+    assert_allclose(closed.x, dense.x, rtol=0, atol=1e-10 * np.abs(dense.x).max())
+    free = dense.step(np.zeros((500, 4))) @ c_out.T
+    assert_allclose(closed.step_sinusoids(500, np.zeros((0, 4)), np.zeros(0)), free, rtol=0,
+                    atol=1e-10 * np.abs(free).max())
