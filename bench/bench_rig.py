@@ -1,6 +1,7 @@
 """Benchmark: the full Example 2 sweep (94 steps) through the rig graph with recording on, side by side
-with the settings before issue 8 (the config's ``as_measured`` variant, one 0.1 s record per step, and no
-per-step modal fit).
+with the graph as it ran before (1024-sample blocks, one impact command at a time: ``one_by_one``) and
+with the settings before issue 8 as well (the config's ``as_measured`` variant, one 0.1 s record per
+step, and no per-step modal fit: ``before``).
 
 Prints, per variant, the real-time factor of the whole run and of the sweep phase, the wall time, the
 CPU of each node process and each component's own work (as the nodes measure it), then the ratios.
@@ -19,9 +20,11 @@ from hdd_spindle_sim.rig.launcher import run_rig
 
 ROOT = Path(__file__).resolve().parents[1]
 # name -> (config overrides, node parameters): the same config and seed
+ONE_BY_ONE = (["vibrometer.block_size=1024"], {"sweep": {"impact_series": False}})
 VARIANTS = {
     "defaults": ([], {}),
-    "before": (["variant=as_measured", "frf.modal_fit=false"], {}),
+    "one_by_one": ONE_BY_ONE,
+    "before": (["variant=as_measured", "frf.modal_fit=false", *ONE_BY_ONE[0]], ONE_BY_ONE[1]),
 }
 
 

@@ -286,6 +286,9 @@ class VibrometerConfig(_Checked):
     block_size: int = _param(1024, ge=16, le=1 << 20)       # samples per published block
 
 
+HIT_MARGIN_S = 0.005   # sim time between one impact's record end and the next impact's pre-trigger
+
+
 @dataclass(frozen=True)
 class SweepConfig(_Checked):
     """Spin-up test: speed steps, settling, impacts per step and record length (paper Sec. 6)."""
@@ -311,6 +314,12 @@ class SweepConfig(_Checked):
         if self.pre_trigger_s >= self.record_length_s:
             raise ConfigError(f"sweep.pre_trigger_s={self.pre_trigger_s:g}: must be < "
                               f"sweep.record_length_s={self.record_length_s:g}")
+
+    @property
+    def hit_period_s(self) -> float:
+        """Sim time between the impacts of a step sent as one series: a record, its pre-trigger and
+        ``HIT_MARGIN_S``, so that no record holds the next impact."""
+        return self.record_length_s + self.pre_trigger_s + HIT_MARGIN_S
 
     def speeds_rad_s(self) -> "list[float]":
         """The speed steps start, start + step, ..., stop (stop included when it lands on the grid)."""

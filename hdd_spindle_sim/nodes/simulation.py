@@ -14,15 +14,17 @@ runs on from where it is when the pacing starts; a sweep status of any other sta
 decides only when a block is computed, never what it holds, so it does not touch determinism.
 
 Determinism (``command_lead_blocks`` > 0, as the launcher runs it): a speed or impact command
-stamped ``t`` takes effect at the first block boundary at or after sample ``round(t * fs) + lead``
-(``lead = command_lead_blocks * block_size``), not when it happens to arrive, and the simulator
-never starts a block later than ``lead`` samples past the newest /sweep/status stamp (the sweep
-answers every spindle state with a status, published after its commands). So the instant a command
-acts on is fixed by its stamp and two runs of one config and seed give identical samples. Before
-each block every pending callback is served, so a command sent before the status that releases
-its block is in place. A command that still comes too late is applied at once and counted
-(``n_late_commands`` in the stats, an error in the log). ``command_lead_blocks`` = 0: commands act
-on arrival and /sweep/status is not waited for (a simulator without a sweep node).
+stamped ``t`` takes effect at sample ``round(t * fs) + lead`` (``lead = command_lead_blocks *
+block_size``), inside a block if it falls there, not when it happens to arrive, and the simulator
+never computes a block that ends more than ``lead`` samples past the newest /sweep/status stamp (the
+sweep answers every spindle state with a status, published after its commands). So the instant a
+command acts on is fixed by its stamp, a command stamped no earlier than the newest status is never
+late, and two runs of one config and seed give identical samples. A command may be stamped ahead
+(the sweep sends a step's impacts together, one record apart). Before each block every pending
+callback is served, so a command sent before the status that releases its block is in place. A
+command that still comes too late is applied at once and counted (``n_late_commands`` in the stats,
+an error in the log). ``command_lead_blocks`` = 0: commands act on arrival and /sweep/status is not
+waited for (a simulator without a sweep node). /spindle/state carries that lead (``command_lead_s``).
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ from hdd_spindle_sim.srv import TriggerImpact
 
 from ..errors import ConfigError
 from ..model.bearings import defect_frequencies
-from ..rig.simulator import SpindleSimulator
+from ..rig.simulator import SpindleSimulator, join_blocks
 from ._ack import PACING_WINDOW_BLOCKS
 from ._diagnostics import Diagnostics, PacingWatch
 from ._main import run_node
@@ -49,6 +51,7 @@ from ._msg import NS, float_array, stamp, stamp_s
 from ._qos import ACKS, EVENTS, LATCHED, SAMPLES, STATE
 
 IDLE_SWEEP_STATES = ("idle", "done", "failed", "canceled")   # /sweep/status states in which no sweep is running
+MAX_SERIES = 1000   # impacts in one ImpactCommand
 
 
 class SimulationNode(RigNode):
@@ -110,7 +113,7 @@ class SimulationNode(RigNode):
             sim_time_s=self.sim.time_s, wall_paced=self._wall_paced, wall_origin=self._t_start, waiting=self.waiting,
             acks=self._acks, sample_index=self.sim.sample_index, block_size=self.sim.config.vibrometer.block_size,
             status_hold=bool(self._lead) and (self._status_index is None
-                                              or self.sim.sample_index > self._status_index + self._lead))],
+                                              or self._block_end() > self._status_index + self._lead))],
             lambda: self.sim.time_s)
 
     # -- parameters and commands -----------------------------------------------------------------
@@ -144,16 +147,16 @@ class SimulationNode(RigNode):
             callback(msg)
         return wrapped
 
-    def _schedule(self, kind: int, msg) -> None:
-        """Queue a command (kind 0 speed, 1 impact) for its block, or run it now without a lead."""
-        if not self._lead:
-            self._run_command(kind, msg)
-            return
-        block = self.sim.config.vibrometer.block_size
-        index = int(round(stamp_s(msg) * self.sim.sample_rate_hz)) + self._lead
-        index = -(-index // block) * block
-        self._n_arrivals += 1
-        self._commands.append((index, kind, self._n_arrivals, msg))
+    def _schedule(self, kind: int, msg, offsets: tuple[int, ...] = (0,)) -> None:
+        """Queue a command (kind 0 speed, 1 impact) for its sample (now without a lead), once per sample
+        offset (an impact series)."""
+        if self._lead:
+            index = int(round(stamp_s(msg) * self.sim.sample_rate_hz)) + self._lead
+        else:
+            index = self.sim.sample_index
+        for offset in offsets:
+            self._n_arrivals += 1
+            self._commands.append((index + offset, kind, self._n_arrivals, msg))
         self._commands.sort(key=lambda c: c[:3])
 
     def _run_command(self, kind: int, msg) -> None:
@@ -166,6 +169,7 @@ class SimulationNode(RigNode):
             self._refuse(err)
 
     def _apply_due_commands(self) -> None:
+        """Run the queued commands due at or before the next sample (late ones counted)."""
         while self._commands and self._commands[0][0] <= self.sim.sample_index:
             index, kind, _, msg = self._commands.pop(0)
             if index < self.sim.sample_index:
@@ -183,7 +187,12 @@ class SimulationNode(RigNode):
         if msg.impact_id in self._seen_impacts:
             return
         self._seen_impacts.add(msg.impact_id)
-        self._schedule(1, msg)
+        n = max(1, msg.n_impacts)
+        if n > MAX_SERIES or (n > 1 and not (1.0 / self.sim.sample_rate_hz <= msg.period_s <= 3600.0)):
+            self._refuse(ConfigError(f"n_impacts={msg.n_impacts}, period_s={msg.period_s:g}: a series needs "
+                                     f"n_impacts <= {MAX_SERIES} and period_s in [1 sample, 3600 s]"))
+            return
+        self._schedule(1, msg, tuple(int(round(i * msg.period_s * self.sim.sample_rate_hz)) for i in range(n)))
 
     def on_status(self, msg) -> None:
         self._sweep_running = msg.state not in IDLE_SWEEP_STATES
@@ -204,7 +213,8 @@ class SimulationNode(RigNode):
         self.pub_state.publish(stamp(SpindleState(speed_rad_s=sim.speed_rad_s, target_speed_rad_s=sim.target_speed_rad_s,
                                                    spin_angle_rad=sim.spin_angle_rad, settled=sim.settled,
                                                    waviness_on=sim.waviness_on,
-                                                   n_impacts_started=sim.n_impacts_started), sim.time_s))
+                                                   n_impacts_started=sim.n_impacts_started,
+                                                   command_lead_s=self._lead / sim.sample_rate_hz), sim.time_s))
 
     # -- the loop --------------------------------------------------------------------------------
     @property
@@ -220,16 +230,26 @@ class SimulationNode(RigNode):
             self._wall_paced, self._t_start = paced, time.monotonic() - self.sim.time_s
         if paced and self.sim.time_s > time.monotonic() - self._t_start:
             return False
-        if self._lead and (self._status_index is None or self.sim.sample_index > self._status_index + self._lead):
+        if self._lead and (self._status_index is None or self._block_end() > self._status_index + self._lead):
             return False
         limit = self.sim.sample_index - self.max_ahead * self.sim.config.vibrometer.block_size
         return all(ack is not None and ack >= limit for ack in self._acks.values())
 
+    def _block_end(self) -> int:
+        """One past the last sample of the next block."""
+        return self.sim.sample_index + self.sim.config.vibrometer.block_size
+
     def step(self) -> None:
         sim, vib = self.sim, self.sim.config.vibrometer
-        self._apply_due_commands()
         with self.busy("simulation"):
-            block = sim.advance()
+            end, parts = self._block_end(), []
+            while True:   # up to each queued command that falls inside the block, then on
+                self._apply_due_commands()
+                stop = min([end] + [c[0] for c in self._commands if c[0] < end])
+                parts.append(sim.advance(stop - sim.sample_index))
+                if sim.sample_index == end:
+                    break
+            block = join_blocks(parts)
         with self.busy("transport"):
             ldv = stamp(LdvBlock(), block.t0_s)
             ldv.first_sample_index, ldv.sample_rate_hz = block.first_sample_index, block.sample_rate_hz

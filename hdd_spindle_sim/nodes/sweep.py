@@ -2,15 +2,25 @@
 
 Time is sim time: the stamps of /spindle/state (the simulator's clock). Every spindle state is answered
 with a /sweep/status stamped like it (a heartbeat: the analysis tags impacts with the step of the
-status in force at the trigger and must know that no later status is in flight). Per step: command the speed,
-wait for a settled state plus ``settle_time_s``, fire ``impacts_per_step`` impacts, each one a full
-``record_length_s`` after the previous impact actually started (seen as ``n_impacts_started`` rising
-on /spindle/state), then the next step; at the end publish "done". No state for ``stall_timeout_s``
-wall seconds: "failed". With ``wait_for_last_frf_s`` > 0 the sweep ends in "analyzing" until the
-analyzer's /frf of the last step arrives (or that many wall seconds pass), so a run does not stop
-under a consumer that is still catching up (a restarted analyzer). It answers no spindle state in
-the meantime, which holds the simulator within ``command_lead_blocks`` of the last answered one:
-the end of the run stays at a fixed sim time.
+status in force at the trigger and must know that no later status is in flight). Per step: command
+the speed, wait for a settled state plus ``settle_time_s``, fire ``impacts_per_step`` impacts, then
+the next step; at the end publish "done".
+
+A simulator that times commands by their stamps (``command_lead_s`` > 0 on /spindle/state, as the
+launcher runs it) gets, with ``impact_series`` (the default), the step's impacts as one command, a
+series one hit period apart (``record_length_s + pre_trigger_s`` + 5 ms), sent as soon as the spindle
+is seen settled with the first impact stamped ``settle_time_s`` later, and with it the next step's
+speed command, stamped to act one hit period after the last impact: no block of sim time is lost
+waiting for states between hits. Otherwise the simulator gets one impact at a time, a full
+``record_length_s`` after the previous one was seen starting (``n_impacts_started`` rising on
+/spindle/state). A step ends when every impact has been seen started and its record has passed
+(from its planned start, or from when it was seen).
+
+No state for ``stall_timeout_s`` wall seconds: "failed". With ``wait_for_last_frf_s`` > 0 the sweep
+ends in "analyzing" until the analyzer's /frf of the last step arrives (or that many wall seconds
+pass), so a run does not stop under a consumer that is still catching up (a restarted analyzer). It
+answers no spindle state in the meantime, which holds the simulator within ``command_lead_blocks``
+of the last answered one: the end of the run stays at a fixed sim time.
 
 A sweep starts in one of three ways: at once with ``autostart`` (the configured sweep), by the
 ``/sweep/run`` service (RunSweep.srv), or as a goal of the ``/sweep`` action (Sweep.action: a list
@@ -19,8 +29,9 @@ twice a second during ramps; the result gives the status and the number of FRFs)
 waits for the last step's /frf like ``wait_for_last_frf_s`` (``stall_timeout_s`` when that is 0
 and an analyzer publishes /frf). Cancelling a goal ends the sweep at once with a "canceled"
 status, which the analysis treats as the end of the sweep (the FRF of a step cut short is
-estimated from its recorded impacts, live and in the offline replay alike); no further command
-is sent, so the spindle holds its speed. Every step is logged (rpm and Hz).
+estimated from its recorded impacts, live and in the offline replay alike). Impacts already sent still
+fire; a next-step speed command already sent is overridden by one for the current speed at the same
+instant, so the spindle holds its speed. Every step is logged (rpm and Hz).
 """
 
 from __future__ import annotations
@@ -96,6 +107,9 @@ class SweepNode(RigNode):
         self.wait_frf_s = declare(self, "wait_for_last_frf_s", 0.0, "wall seconds to wait after the last step "
                                   "for the analyzer's FRF of that step before 'done' (0 = no wait)", low=0.0,
                                   high=3600.0, read_only=True)
+        self.impact_series = declare(self, "impact_series", True, "send a step's impacts as one series, with the "
+                                     "next step's speed command, to a simulator that times commands by their "
+                                     "stamps (command_lead_s > 0); false: one impact at a time", read_only=True)
         self.status_file = declare(self, "status_file", "", "JSON file mirroring /sweep/status (for a "
                                    "launcher without ROS; '' = none)", read_only=True)
         on_set_checks(self, {}, lambda name, v: setattr(self, name, v) if name == "stall_timeout_s" else None)
@@ -117,13 +131,23 @@ class SweepNode(RigNode):
         self.speeds: list[float] = sw.speeds_rad_s() if self.autostart else []
         self.impacts_per_step = sw.impacts_per_step
         self.phase, self.step, self.impacts, self.t_mark = ("pending" if self.autostart else "idle"), 0, 0, 0.0
-        self.n_started, self.impact_id, self.t_impact = 0, 0, None
+        self.n_started, self.impact_id = 0, 0
+        self.hit_starts: list[float] = []    # sim time each impact of the step starts (planned, or first seen)
+        self.n_seen = 0                      # impacts of the step seen started on /spindle/state
+        self.n_sent = 0                      # impacts commanded in this step
+        self.next_speed_stamp: float | None = None   # stamp of the next step's speed command, sent ahead
+        self.lead_s = 0.0                    # the simulator's command lead (/spindle/state)
         self.published = False
         self.status_file_error = False
         self.t_now, self.last_state_wall, self.got_state = 0.0, time.monotonic(), False
         self.t_analyzing_wall = 0.0
         self.t_sweep_start = 0.0
         self.diagnostics = Diagnostics(self, self.health, lambda: self.t_now)
+
+    @property
+    def series(self) -> bool:
+        """Whether the step's impacts go out as one series (module docstring)."""
+        return self.impact_series and self.lead_s > 0
 
     def health(self) -> list[Health]:
         """/diagnostics: the sweep's state and how long ago the last spindle state came."""
@@ -185,6 +209,9 @@ class SweepNode(RigNode):
 
     def check_cancel(self) -> None:
         if self.goal is not None and self.goal.is_cancel_requested and self.phase not in _IDLE:
+            if self.next_speed_stamp is not None:   # the next step's speed, sent ahead: hold this one instead
+                self.send_speed(self.speeds[self.step], max(self.next_speed_stamp, self.t_now))
+                self.next_speed_stamp = None
             self.phase = "canceled"
             note = f"canceled by the /sweep client at {self.step_text()}" if self.speeds else "canceled"
             self.get_logger().info(f"sweep {note} (sim time {self.t_now:.3f} s)")
@@ -263,18 +290,36 @@ class SweepNode(RigNode):
             self.get_logger().info(f"sweep started: {len(self.speeds)} steps, {min(rpm):.0f}-{max(rpm):.0f} rpm, "
                                    f"{self.impacts_per_step} impacts per step (sim time {self.t_now:.3f} s)")
         self.get_logger().info(f"{self.step_text()}: ramping")
-        self.phase, self.impacts, self.t_impact = "ramping", 0, None
-        cmd = SpeedCommand(target_speed_rad_s=self.speeds[self.step],
-                           ramp_rate_rad_s2=self.config.sweep.ramp_rate_rad_s2)
-        self.pub_speed.publish(stamp(cmd, self.t_now))
+        self.phase, self.impacts, self.hit_starts, self.n_seen, self.n_sent = "ramping", 0, [], 0, 0
+        if self.next_speed_stamp is None:   # else sent with the last step's impacts
+            self.send_speed(self.speeds[self.step], self.t_now)
+        self.next_speed_stamp = None
         self.publish_status("ramping")
 
-    def fire(self) -> None:
-        self.phase, self.t_impact, self.impact_id = "impacting", None, self.impact_id + 1
+    def send_speed(self, speed_rad_s: float, at_s: float) -> None:
+        cmd = SpeedCommand(target_speed_rad_s=speed_rad_s, ramp_rate_rad_s2=self.config.sweep.ramp_rate_rad_s2)
+        self.pub_speed.publish(stamp(cmd, at_s))
+
+    def fire(self, at_s: float | None = None) -> None:
+        """Send the step's next impact, or all its impacts and the next step's speed (timed by stamps),
+        the first one stamped ``at_s`` (now by default)."""
+        at_s = self.t_now if at_s is None else at_s
+        self.phase = "impacting"
         hammer = self.config.hammer
-        # the command before the status: a simulator paced by /sweep/status has it when the status arrives
+        ahead = self.series
+        count = self.impacts_per_step - self.n_sent if ahead else 1
+        period = self.config.sweep.hit_period_s
         self.pub_impact.publish(stamp(ImpactCommand(peak_force_n=hammer.peak_force_n, duration_s=hammer.duration_s,
-                                                     impact_id=self.impact_id), self.t_now))
+                                                     impact_id=self.impact_id + 1, n_impacts=count, period_s=period),
+                                      at_s))
+        self.impact_id += count
+        self.n_sent += count
+        if ahead:
+            self.hit_starts += [at_s + self.lead_s + i * period for i in range(count)]
+        if ahead and self.step + 1 < len(self.speeds):
+            self.next_speed_stamp = at_s + count * period
+            self.send_speed(self.speeds[self.step + 1], self.next_speed_stamp)
+        # the commands before the status: a simulator paced by /sweep/status has them when the status arrives
         self.publish_status("impacting")
 
     def on_frf(self, msg) -> None:
@@ -295,11 +340,15 @@ class SweepNode(RigNode):
             return
         with self.busy("sweep"):
             self.t_now, self.last_state_wall, self.got_state = stamp_s(msg), time.monotonic(), True
-            self.speed_now = msg.speed_rad_s
+            self.speed_now, self.lead_s = msg.speed_rad_s, msg.command_lead_s
             self.published = False
             self.check_cancel()
             if msg.n_impacts_started > self.n_started:
-                self.n_started, self.t_impact = msg.n_impacts_started, self.t_now
+                if self.phase == "impacting":
+                    self.n_seen += msg.n_impacts_started - self.n_started
+                    if not self.series:
+                        self.hit_starts += [self.t_now] * (msg.n_impacts_started - self.n_started)
+                self.n_started = msg.n_impacts_started
             self.advance(msg)
             if not self.published:
                 self.publish_status(self.phase if self.phase in _STATES else "idle", heartbeat=True)
@@ -314,19 +363,28 @@ class SweepNode(RigNode):
             self.get_logger().info(f"{self.step_text()}: settled at sim time {self.t_now:.3f} s, "
                                    f"{sw.settle_time_s:g} s settling, then {self.impacts_per_step} impacts")
             self.publish_status("settling")
+            if self.series:   # the impacts stamped to start after the settling time: sent now
+                self.fire(self.t_mark + sw.settle_time_s)
         elif self.phase == "settling" and self.t_now >= self.t_mark + sw.settle_time_s:
             self.fire()
-        elif self.phase == "impacting" and self.t_impact is not None \
-                and self.t_now >= self.t_impact + sw.record_length_s:
-            self.impacts += 1
+        elif self.phase == "impacting":
+            recorded = sum(t + sw.record_length_s <= self.t_now for t in self.hit_starts[:self.n_seen])
+            if recorded == self.impacts:
+                return
+            self.impacts = recorded
             if self.impacts == self.impacts_per_step:
                 self.get_logger().info(f"{self.step_text()}: {self.impacts} impacts recorded "
                                        f"(sim time {self.t_now:.3f} s)")
             if self.impacts < self.impacts_per_step:
-                self.fire()
+                if self.n_sent == self.impacts:
+                    self.fire()
+                else:
+                    self.publish_status("impacting")
             elif self.step + 1 < len(self.speeds):
                 self.step += 1
                 self.start_step()
+                if self.series:   # the speed command went ahead: this state may already show it settled
+                    self.advance(msg)
             elif self.frf_wait_s() > 0 and len(self.speeds) - 1 not in self.frf_steps:
                 self.phase, self.t_analyzing_wall = "analyzing", time.monotonic()
                 self.publish_status("analyzing")

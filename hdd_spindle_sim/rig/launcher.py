@@ -121,13 +121,16 @@ MIN_FREE_BYTES = 1 << 20
 
 
 def sweep_sim_time_s(config: Any) -> float:
-    """Sim time [s] the configured sweep needs: ramps, settling, records and command leads."""
+    """Sim time [s] the configured sweep needs at most: per step the ramp, two blocks (the settled state
+    comes at a block's end), the settling, the command lead, and the impacts one hit period apart
+    (nodes/sweep.py)."""
     sw, vib = config.sweep, config.vibrometer
-    lead_s = COMMAND_LEAD_BLOCKS * vib.block_size / vib.sample_rate_hz
+    block_s = vib.block_size / vib.sample_rate_hz
+    lead_s = COMMAND_LEAD_BLOCKS * block_s
     speeds, t, w = sw.speeds_rad_s(), 0.0, 0.0
     for speed in speeds:
-        t += abs(speed - w) / sw.ramp_rate_rad_s2 + sw.settle_time_s + 2 * lead_s
-        t += sw.impacts_per_step * (sw.record_length_s + lead_s)
+        t += abs(speed - w) / sw.ramp_rate_rad_s2 + 2 * block_s + sw.settle_time_s + lead_s
+        t += sw.impacts_per_step * sw.hit_period_s
         w = speed
     return t
 

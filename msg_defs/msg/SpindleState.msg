@@ -14,3 +14,5 @@ bool settled
 bool waviness_on
 # Hammer impacts the rig has started so far (rises in the state that follows an impact's start).
 uint32 n_impacts_started
+# A command stamped t takes effect at sim time t + command_lead_s [s]; 0: on arrival.
+float64 command_lead_s

@@ -19,7 +19,7 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
 
-from _standalone import EXE, PARAMS, SHORT, Graph, Listener, bag_bytes  # noqa: E402
+from _standalone import EXE, PARAMS, ROOT, SHORT, Graph, Listener, bag_bytes  # noqa: E402
 
 from hdd_spindle_sim.io.bag import BagWarning, BagWriter, bag_summary, read_bag, read_bag_raw  # noqa: E402
 from hdd_spindle_sim.rig.domain import lease_domain  # noqa: E402
@@ -75,13 +75,20 @@ def standalone(tmp_path_factory):
 
 
 def test_recorder_split_the_bag_by_sim_time(standalone):
-    """max_bag_duration_s=2: metadata.yaml lists files of at most 2 s each, in order, covering the run."""
+    """max_bag_duration_s=2: metadata.yaml lists files of at most 2 s each, in order, covering the run.
+    A file's duration counts from its earliest log time (the header stamp), and a sample block stamped at
+    its first sample can arrive after the state stamped at its end has opened the next file: at most one
+    block (0.25 s in Example 2) more."""
     import yaml
+
+    from hdd_spindle_sim.config import load_config
 
     info = yaml.safe_load((standalone["bag"] / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     files = info["files"]
+    vib = load_config(ROOT / "config" / "paper_example2.yaml").vibrometer
+    block_ns = round(vib.block_size / vib.sample_rate_hz * 1e9)
     assert len(files) >= 3 and info["relative_file_paths"] == [f"bag_{i}.mcap" for i in range(len(files))]
-    assert all(f["duration"]["nanoseconds"] <= 2_000_000_000 for f in files)
+    assert all(f["duration"]["nanoseconds"] <= 2_000_000_000 + block_ns for f in files)
     assert sum(f["message_count"] for f in files) == info["message_count"] == bag_summary(standalone["bag"]).message_count
 
 
