@@ -40,6 +40,7 @@ from ..threads import default_to_single_thread
 from ..model.spindle import assemble_spindle
 from .domain import lease_domain
 from .report import build_report, run_status, write_plots, write_report
+from .rerun_export import release_export
 
 NODES = ("recorder", "analyzer", "sweep", "simulation")   # start order; the simulator last
 STOP_ORDER = ("sweep", "simulation", "analyzer", "recorder")
@@ -268,16 +269,18 @@ def _stats(out: Path, wall_s: float) -> dict[str, Any]:
             "stream_faults_recorder": stats["recorder"].get("stream_faults", {})}
 
 
-def _start_rrd_export(out: Path) -> subprocess.Popen | None:
+def _start_rrd_export(out: Path, *, gated: bool = False) -> subprocess.Popen | None:
     """Start building ``out/rig.rrd`` from ``out/bag`` in a process of its own (it runs beside the
-    plots: two cores, two jobs); None if there is no bag."""
-    if not (out / "bag").is_dir():
+    plots: two cores, two jobs); None if there is no bag. ``gated``: started while the sweep runs, so
+    that its imports and model plots use the core the rig leaves idle; it reads the bag when
+    released (rerun_export.start_export)."""
+    if not gated and not (out / "bag").is_dir():
         return None
     from .rerun_export import start_export
 
     log = open(out / "logs" / "rerun_export.log", "w", encoding="utf-8")
     try:
-        return start_export(out / "bag", out / "rig.rrd", stdout=log)
+        return start_export(out / "bag", out / "rig.rrd", stdout=log, gated=gated)
     finally:
         log.close()
 
@@ -361,6 +364,7 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     t0 = time.monotonic()
     status, message = "ok", ""
     st: dict[str, Any] = {}
+    export: subprocess.Popen | None = None
 
     def start(name: str, mode: str = "w") -> None:
         with open(out / "logs" / f"{name}.log", mode, encoding="utf-8") as log:
@@ -384,6 +388,7 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
             st = _read_json(out / "logs" / "status.json")
             if st and t_first_status is None:
                 t_first_status = time.monotonic()
+                export = _start_rrd_export(out, gated=True) if rrd else None
             if bar is not None and st:
                 bar.n = int(st["step_index"]) + (1 if st["state"] == "done" else 0)
                 bar.set_postfix_str(f"{st['state']} t_sim={st.get('sim_time_s', 0):.2f}s", refresh=False)
@@ -426,6 +431,9 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
             _wait_for_recorded_frf(out / "logs" / "frf.json", len(config.sweep.speeds_rad_s()) - 1,
                                    stall_timeout_s, procs.get("recorder"), modes=config.frf.modal_fit,
                                    ldv_end_s=float(st.get("sim_time_s", 0.0)))
+    except BaseException:
+        _finish_rrd_export(export, out, kill=True)
+        raise
     finally:
         codes = _stop(procs, stop_timeout_s) if procs else {}
         lease.release()
@@ -444,7 +452,10 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     stats["startup_wall_s"] = (t_first_status - t0) if t_first_status is not None else wall_s
     stats["sweep_real_time_factor"] = stats["sim_time_s"] / stats["sweep_wall_s"] if stats["sweep_wall_s"] else 0.0
     stats["exit_codes"] = codes
-    export = _start_rrd_export(out) if rrd else None   # the longest of the post-run jobs: first
+    if export is not None:   # the longest of the post-run jobs: released first
+        release_export(export)
+    elif rrd:
+        export = _start_rrd_export(out)
     try:
         frfs, step_modes, status, message = collect_results(out / "bag", config, status, message,
                                                             sweep_message=st.get("message") or "")
