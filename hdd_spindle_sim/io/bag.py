@@ -40,6 +40,7 @@ from hdd_spindle_sim.errors import BagError
 from hdd_spindle_sim.io import msg_schema
 
 _SAFE_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)   # C emitter if PyYAML was built with libyaml
+_SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)   # and its parser
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 METADATA_FILE = "metadata.yaml"
@@ -718,7 +719,7 @@ def _mcap_files(path: Path) -> list[Path]:
     files: list[Path] = []
     if meta.is_file():
         try:
-            info = yaml.safe_load(meta.read_text(encoding="utf-8"))["rosbag2_bagfile_information"]
+            info = yaml.load(meta.read_text(encoding="utf-8"), Loader=_SAFE_LOADER)["rosbag2_bagfile_information"]
             files = [path / Path(p).name for p in info["relative_file_paths"]]
         except (yaml.YAMLError, KeyError, TypeError) as err:
             raise BagError(f"bag path={str(path)!r}: unreadable {METADATA_FILE}: {type(err).__name__}") from None
@@ -747,7 +748,7 @@ def _custom_data(path: Path) -> dict[str, str]:
     if not path.is_dir() or not meta.is_file():
         return {}
     try:
-        info = yaml.safe_load(meta.read_text(encoding="utf-8"))["rosbag2_bagfile_information"]
+        info = yaml.load(meta.read_text(encoding="utf-8"), Loader=_SAFE_LOADER)["rosbag2_bagfile_information"]
         return dict(info.get("custom_data") or {})
     except (yaml.YAMLError, KeyError, TypeError, ValueError):
         return {}
@@ -876,8 +877,14 @@ def _fast_cdr_arrays() -> None:
             return values
         return read_array
 
+    from mcap_ros2 import _dynamic
+
     for name, code in _CDR_ARRAYS.items():
         setattr(CdrReader, name, make(code))
+    # the message decoder calls them through a table bound when mcap_ros2._dynamic was imported
+    for key, parser in _dynamic.ARRAY_PARSERS.items():
+        if getattr(parser, "__name__", "") in _CDR_ARRAYS:
+            _dynamic.ARRAY_PARSERS[key] = getattr(CdrReader, parser.__name__)
     CdrReader._hdd_spindle_sim_fast = True
 
 
@@ -939,7 +946,7 @@ class RawMessage:
 def _offered_qos(channel: Any) -> Qos | None:
     """The first ``offered_qos_profiles`` entry of a rosbag2 channel, or None."""
     try:
-        profiles = yaml.safe_load(channel.metadata.get("offered_qos_profiles", "")) or []
+        profiles = yaml.load(channel.metadata.get("offered_qos_profiles", ""), Loader=_SAFE_LOADER) or []
         p = profiles[0]
         return Qos(reliability=p["reliability"], durability=p["durability"], history=p["history"],
                    depth=int(p["depth"]))

@@ -604,3 +604,18 @@ def test_numeric_cdr_arrays_read_as_mcap_ros2_writes_them(big_endian):
         assert type(got) is list and got == (np.float32(vals).tolist() if name == "float32_array" else vals), name
         assert getattr(reader, name)(0) == []
     assert reader.uint8() == 42
+
+
+def test_the_message_decoder_uses_the_fast_array_reader():
+    """read_bag's decoder (mcap_ros2._dynamic) reaches the arrays through a table bound at its import:
+    after io.bag's patch that table holds the one-frombuffer readers, whatever was imported first."""
+    import mcap_ros2.decoder  # noqa: F401 - imports mcap_ros2._dynamic (and its table) first
+    from mcap_ros2 import _dynamic
+    from mcap_ros2._cdr import CdrReader
+
+    from hdd_spindle_sim.io.bag import _fast_cdr_arrays
+
+    _fast_cdr_arrays()
+    for key in ("float64", "float32", "int64", "uint64", "int32", "uint32", "int16", "uint16"):
+        assert _dynamic.ARRAY_PARSERS[key] is getattr(CdrReader, f"{key}_array"), key
+        assert _dynamic.ARRAY_PARSERS[key].__qualname__.startswith("_fast_cdr_arrays"), key
