@@ -11,37 +11,12 @@ bit for bit. In-process, with a test node standing in for the sweep.
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
 from hdd_spindle_sim.msg import ForceBlock, ImpactCommand, LdvBlock, SpeedCommand, SweepStatus  # noqa: E402
-
-CONFIG = Path(__file__).resolve().parents[2] / "config" / "paper_example1.yaml"
-LEAD_BLOCKS = 2
-
-
-@pytest.fixture
-def timed_sim(rclpy_context):
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-
-    from hdd_spindle_sim.nodes.simulation import SimulationNode
-
-    node = SimulationNode(context=rclpy_context, cli_args=[
-        "--ros-args", "-p", f"config_file:={CONFIG}", "-p", f"command_lead_blocks:={LEAD_BLOCKS}",
-        "-p", "idle_real_time:=false"])
-    client = rclpy.create_node("client", context=rclpy_context)
-    executor = SingleThreadedExecutor(context=rclpy_context)
-    executor.add_node(node)
-    executor.add_node(client)
-    yield node, client, executor
-    executor.shutdown()
-    node.destroy_node()
-    client.destroy_node()
-
 
 def _spin_until(executor, condition, timeout_s: float = 10.0) -> None:
     deadline = time.monotonic() + timeout_s
@@ -50,14 +25,14 @@ def _spin_until(executor, condition, timeout_s: float = 10.0) -> None:
         executor.spin_once(timeout_sec=0.01)
 
 
-def test_commands_act_at_the_sample_their_stamp_names(timed_sim):
+def test_commands_act_at_the_sample_their_stamp_names(timed_sim_and_client):
     from hdd_spindle_sim.nodes._msg import stamp
     from hdd_spindle_sim.nodes._qos import LATCHED, SAMPLES, STATE
     from hdd_spindle_sim.rig.simulator import SpindleSimulator
 
-    node, client, executor = timed_sim
+    node, client, executor = timed_sim_and_client
     fs, block = node.sim.sample_rate_hz, node.sim.config.vibrometer.block_size
-    lead = LEAD_BLOCKS * block
+    lead = node.lead_blocks * block
     got: dict[str, dict[int, np.ndarray]] = {"force": {}, "ldv": {}}
     client.create_subscription(ForceBlock, "/hammer/force", lambda m: got["force"].__setitem__(
         m.first_sample_index, np.array(m.force_n)), SAMPLES)
@@ -75,10 +50,10 @@ def test_commands_act_at_the_sample_their_stamp_names(timed_sim):
     status_pub.publish(stamp(SweepStatus(state="impacting"), 0.0))
     _spin_until(executor, lambda: node._status_index == 0 and len(node._commands) == 4)
     n_blocks = 0
-    while node.ready():   # blocks ending at or before status + lead: exactly LEAD_BLOCKS of them
+    while node.ready():   # blocks ending at or before status + lead: exactly the lead's
         node.step()
         n_blocks += 1
-    assert n_blocks == LEAD_BLOCKS
+    assert node.lead_blocks == 2 and n_blocks == node.lead_blocks
     t_release = 6 * block / fs
     status_pub.publish(stamp(SweepStatus(state="impacting"), t_release))
     _spin_until(executor, lambda: node._status_index == 6 * block)
