@@ -30,7 +30,6 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 import scipy.linalg
-import scipy.signal
 
 from hdd_spindle_sim.analysis.waterfall import Waterfall, magnitude_db
 from hdd_spindle_sim.errors import ConfigError
@@ -222,6 +221,8 @@ def pick_peaks(frequency_hz: npt.ArrayLike, H: npt.ArrayLike, *, prominence_db: 
         raise ConfigError(f"prominence_db={prominence_db!r}: must be a finite number > 0")
     df = f[1] - f[0] if len(f) > 1 else 1.0
     distance = max(1, int(round(min_distance_hz / df))) if min_distance_hz > 0 else None
+    import scipy.signal   # 1.6 s of imports (scipy.stats with it): not on the analyzer node's start-up
+
     idx, props = scipy.signal.find_peaks(db, prominence=prominence_db, distance=distance)
     lo = -np.inf if min_frequency_hz is None else min_frequency_hz
     hi = np.inf if max_frequency_hz is None else max_frequency_hz
