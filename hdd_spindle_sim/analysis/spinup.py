@@ -19,7 +19,8 @@ FRFs of a replay equal the live ones bit for bit. It therefore depends only on m
 * a step's FRF (:func:`~hdd_spindle_sim.analysis.frf_estimate.estimate_frf` over its accepted
   records) is emitted when ``impacts_per_step`` records of the step are finalized, when a record of
   a later step is finalized, or when the analysis has passed a ``done``/``failed``/``canceled`` sweep status
-  (and on :meth:`SpinupAnalyzer.finish`).
+  (and on :meth:`SpinupAnalyzer.finish`); a record triggered after that status is not the sweep's and
+  is dropped (the end status is known when it is finalized, since its tagging status comes later).
 
 Messages are read by attribute (``msg.header.stamp.sec``, ``msg.force_n`` ...), which rclpy
 messages and the decoded objects of :func:`hdd_spindle_sim.io.bag.read_bag` both provide.
@@ -380,6 +381,8 @@ class SpinupAnalyzer:
                                      trigger_level_n=self.trigger_level_n, rearm_level_n=self.rearm_level_n,
                                      n_record=self.n_record, n_pretrigger=self.n_pretrigger)
         record = next(r for r in records if r.trigger_index == self.n_pretrigger)
+        if self._end_idx is not None and t > self._end_idx:
+            return []   # a hit after the sweep's end (sent before a cancel, landing after it): not the sweep's
         j = bisect.bisect_right(self._status_idx, t) - 1
         if j < 0 or t < self._state_idx[0]:
             # Before the first status or state heard (a consumer that joined mid-run, a bag cut at the

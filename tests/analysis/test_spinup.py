@@ -66,6 +66,32 @@ def test_arrival_order_does_not_change_the_frfs(sweep):
         assert a.speed_rad_s == b.speed_rad_s
 
 
+def test_a_hit_after_a_cancel_is_dropped_whatever_the_arrival_order(sweep):
+    """A sweep canceled between the two hits of step 1 (as the sweep node does it: a 'canceled' status,
+    then 'canceled' heartbeats, while the simulator, running ahead, still fires the hit sent before):
+    step 0 keeps 2 records, step 1 the 1 before the cancel, and no later hit counts, in the topics'
+    own order and regrouped by topic alike (the live analyzer and the bag replay see different orders;
+    with the data ahead of the statuses the late hit used to complete step 1)."""
+    config, messages = sweep
+    impacting = [i for i, (k, m) in enumerate(messages) if k == "status" and m.state == "impacting"
+                 and m.step_index == 1]
+    cut = impacting[1]   # the status before step 1's second hit
+    t_cancel = messages[cut][1].header
+
+    def canceled(header):
+        return _ns({"header": {"stamp": {"sec": header.stamp.sec, "nanosec": header.stamp.nanosec}},
+                    "step_index": 1, "n_steps": 3, "state": "canceled"})
+
+    cancel_run = messages[:cut + 1] + [("status", canceled(t_cancel))] + [
+        (k, canceled(m.header) if k == "status" else m) for k, m in messages[cut + 1:]]
+    first = {"status": 0, "state": 1, "ldv": 2, "force": 3}   # the statuses ahead of the data
+    last = {"ldv": 0, "force": 1, "state": 2, "status": 3}    # the data ahead (a live analyzer's view)
+    for msgs in (cancel_run, sorted(cancel_run, key=lambda km: first[km[0]]),
+                 sorted(cancel_run, key=lambda km: last[km[0]])):
+        frfs = _run(config, msgs)
+        assert [(f.step_index, f.n_records) for f in frfs] == [(0, 2), (1, 1)]
+
+
 def test_bad_settings_are_refused_with_one_line():
     """Errors name the field, the value and the allowed range."""
     with pytest.raises(ConfigError, match=r"^sample_rate_hz=0: must be > 0$"):
