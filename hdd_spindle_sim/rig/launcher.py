@@ -8,10 +8,16 @@ through the status file the sweep node mirrors /sweep/status into (no rclpy here
 :mod:`hdd_spindle_sim.nodes` imports it), and when the sweep is done or failed, a node dies, or
 SIGINT/SIGTERM arrives, stops the nodes (SIGINT, then SIGTERM, then SIGKILL after timeouts). Then
 it builds the Rerun view from the bag (:mod:`.rerun_export`, decoded by rclpy in a process of its
-own, ``python -m hdd_spindle_sim.nodes._bag_decode``, while the
-plots are drawn; a failure there is a warning and leaves no ``rig.rrd``). It leaves in
-``out_dir``: ``bag/``, ``rig.rrd``, ``waterfall.png``, ``campbell.png``, ``report.json``,
-``report.md``, ``params.yaml`` and ``logs/``.
+own, ``python -m hdd_spindle_sim.nodes._bag_decode``, started when the sweep starts and released
+when the nodes have stopped, while the plots are drawn; a failure there is a warning and leaves no
+``rig.rrd``). It leaves in ``out_dir``: ``bag/``, ``rig.rrd``, ``waterfall.png``, ``campbell.png``,
+``report.json``, ``report.md``, ``params.yaml``, ``fastdds_profile.xml`` and ``logs/``.
+
+Discovery: the nodes start within 0.6-2.6 s of each other (their imports), and a Fast DDS participant
+announces itself 5 times 0.1 s apart and then every few seconds, so one that is ready early has
+stopped announcing when the last one comes up, and the sweep waited for the next round (start-up
+5.5 s). Unless the user names a Fast DDS profile (``FASTDDS_DEFAULT_PROFILES_FILE``) or another RMW,
+the nodes get ``fastdds_profile.xml``: 40 initial announcements 0.1 s apart (start-up 3.7-4.0 s).
 """
 
 from __future__ import annotations
@@ -91,6 +97,39 @@ def _params(config_path: str, overrides: Sequence[str], out: Path, stall_timeout
     path = out / "params.yaml"
     path.write_text(yaml.safe_dump(params, sort_keys=False), encoding="utf-8")
     return path
+
+
+FASTDDS_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
+<!-- hdd_spindle_sim launcher: participants keep announcing for 4 s, so nodes that start seconds apart
+     discover each other at once (module docstring of hdd_spindle_sim.rig.launcher) -->
+<dds xmlns="http://www.eprosima.com">
+  <profiles>
+    <participant profile_name="hdd_spindle_sim_rig" is_default_profile="true">
+      <rtps>
+        <builtin>
+          <discovery_config>
+            <initialAnnouncements>
+              <count>40</count>
+              <period><sec>0</sec><nanosec>100000000</nanosec></period>
+            </initialAnnouncements>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+  </profiles>
+</dds>
+"""
+FASTDDS_PROFILE_VARIABLES = ("FASTDDS_DEFAULT_PROFILES_FILE", "FASTRTPS_DEFAULT_PROFILES_FILE")
+
+
+def _discovery_env(env: dict[str, str], out: Path) -> None:
+    """Give the nodes :data:`FASTDDS_PROFILE` (``out/fastdds_profile.xml``, written with params.yaml)
+    unless the user chose a Fast DDS profile or an RMW other than Fast DDS (module docstring)."""
+    if any(env.get(name) for name in FASTDDS_PROFILE_VARIABLES):
+        return
+    if env.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp") not in ("", "rmw_fastrtps_cpp", "rmw_fastrtps_dynamic_cpp"):
+        return
+    env["FASTDDS_DEFAULT_PROFILES_FILE"] = str((out / "fastdds_profile.xml").resolve())
 
 
 def _stop(procs: dict[str, subprocess.Popen], timeout_s: float) -> dict[str, int]:
@@ -271,9 +310,9 @@ def _stats(out: Path, wall_s: float) -> dict[str, Any]:
 
 def _start_rrd_export(out: Path, *, gated: bool = False) -> subprocess.Popen | None:
     """Start building ``out/rig.rrd`` from ``out/bag`` in a process of its own (it runs beside the
-    plots: two cores, two jobs); None if there is no bag. ``gated``: started while the sweep runs, so
-    that its imports and model plots use the core the rig leaves idle; it reads the bag when
-    released (rerun_export.start_export)."""
+    plots: two cores, two jobs); None if there is no bag. ``gated``: started while the sweep runs, at
+    a lower CPU priority, so that its imports and model plots use only what the rig leaves idle; it
+    reads the bag when released (rerun_export.start_export)."""
     if not gated and not (out / "bag").is_dir():
         return None
     from .rerun_export import start_export
@@ -303,6 +342,37 @@ def _finish_rrd_export(proc: subprocess.Popen | None, out: Path, *, kill: bool =
         lines = (out / "logs" / "rerun_export.log").read_text(encoding="utf-8", errors="replace").splitlines()
         why = next((ln for ln in reversed(lines) if "error" in ln), lines[-1] if lines else f"exit code {code}")
         warnings.warn(f"rig.rrd not written: {why}", UserWarning, stacklevel=3)
+
+
+class _ModelWork(threading.Thread):
+    """The report's model-only parts (the model, its safe window) and the imports of the report's peak
+    finding (scipy.signal, 1.9 s), computed on a thread while the nodes run: off the critical path."""
+
+    def __init__(self, config: Any) -> None:
+        super().__init__(name="report-model", daemon=True)
+        self.config = config
+        self.result: tuple[Any, dict[str, Any]] | None = None
+        self.error: BaseException | None = None
+
+    def run(self) -> None:
+        try:
+            import importlib
+
+            from .report import safe_window_section
+
+            importlib.import_module("scipy.signal")   # report.frf_peaks imports it when it runs
+
+            model = assemble_spindle(self.config)
+            self.result = (model, safe_window_section(self.config, model))
+        except BaseException as err:  # noqa: BLE001 - raised where the result is used
+            self.error = err
+
+    def products(self) -> tuple[Any, dict[str, Any]]:
+        self.join()
+        if self.error is not None:
+            raise self.error
+        assert self.result is not None
+        return self.result
 
 
 def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str], *,
@@ -339,6 +409,10 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
         params = _params(str(config_path), overrides, out, stall_timeout_s, node_params)
     except OSError as err:
         raise RigError(f"out_dir={str(out)!r}: cannot write params.yaml: {err.strerror}") from None
+    try:
+        (out / "fastdds_profile.xml").write_text(FASTDDS_PROFILE, encoding="utf-8")
+    except OSError as err:
+        raise RigError(f"out_dir={str(out)!r}: cannot write fastdds_profile.xml: {err.strerror}") from None
     lease = lease_domain(ros_domain_id)
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1",
                ROS_DOMAIN_ID=str(lease.domain_id),
@@ -346,6 +420,7 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     # Four node processes share the cores: a multi-threaded BLAS in each would spin its worker threads
     # against the other nodes (measured: 4x the simulator's CPU). One BLAS thread per node, unless set.
     default_to_single_thread(env)
+    _discovery_env(env, out)
     stop = threading.Event()
     reason = {"signal": ""}
 
@@ -373,9 +448,11 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
                                            stderr=subprocess.STDOUT, start_new_session=True,
                                            pass_fds=(lease.fd,))
 
+    model_work = _ModelWork(config)
     try:
         for name in NODES:
             start(name)
+        model_work.start()
         if progress:
             from tqdm import tqdm
 
@@ -388,7 +465,8 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
             st = _read_json(out / "logs" / "status.json")
             if st and t_first_status is None:
                 t_first_status = time.monotonic()
-                export = _start_rrd_export(out, gated=True) if rrd else None
+            if rrd and export is None and st.get("sim_time_s", 0.0) > 0.0:   # streaming: every node is up
+                export = _start_rrd_export(out, gated=True)
             if bar is not None and st:
                 bar.n = int(st["step_index"]) + (1 if st["state"] == "done" else 0)
                 bar.set_postfix_str(f"{st['state']} t_sim={st.get('sim_time_s', 0):.2f}s", refresh=False)
@@ -459,9 +537,9 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     try:
         frfs, step_modes, status, message = collect_results(out / "bag", config, status, message,
                                                             sweep_message=st.get("message") or "")
-        model = assemble_spindle(config)
+        model, safe_window = model_work.products()
         report = build_report(config, model, frfs, stats=stats, exit_status=status, message=message,
-                              step_modes=step_modes)
+                              step_modes=step_modes, safe_window=safe_window)
         try:
             if frfs:
                 write_plots(out, config, model, frfs, step_modes=step_modes, safe_window=report["safe_window"])

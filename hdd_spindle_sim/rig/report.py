@@ -19,7 +19,6 @@ from typing import Any, Sequence
 
 import numpy as np
 import numpy.typing as npt
-import scipy.signal
 
 from ..analysis.spinup import StepFrf
 from ..config import SpindleConfig
@@ -43,6 +42,8 @@ def frf_peaks(frequency_hz: npt.ArrayLike, H: npt.ArrayLike, *, max_frequency_hz
     """Frequencies [Hz] of the resonance peaks of ``|H|`` (1-D) below ``max_frequency_hz``."""
     f = np.asarray(frequency_hz, dtype=float)
     db = magnitude_db(H)
+    import scipy.signal   # 1.9 s of imports: not before the launcher starts the nodes (launcher._ModelWork)
+
     idx, _ = scipy.signal.find_peaks(db, prominence=min_prominence_db)
     return f[idx[(f[idx] > 0.0) & (f[idx] <= max_frequency_hz)]]
 
@@ -227,8 +228,10 @@ def frf_settings_section(config: SpindleConfig, frfs: Sequence[StepFrf]) -> dict
 
 def build_report(config: SpindleConfig, model: SpindleModel, frfs: Sequence[StepFrf], *,
                  stats: dict[str, Any] | None = None, exit_status: str = "ok",
-                 message: str = "", step_modes: Sequence[Any] | None = None) -> dict[str, Any]:
-    """Assemble the report dictionary (what ``report.json`` holds)."""
+                 message: str = "", step_modes: Sequence[Any] | None = None,
+                 safe_window: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Assemble the report dictionary (what ``report.json`` holds); ``safe_window``: the model's
+    :func:`safe_window_section`, if computed already."""
     rows = step_rows(model, frfs)
     return {"config_name": config.name, "seed": config.seed,
             "n_steps_planned": len(config.sweep.speeds_rad_s()), "n_steps": len(frfs),
@@ -236,7 +239,7 @@ def build_report(config: SpindleConfig, model: SpindleModel, frfs: Sequence[Step
             "n_records": int(sum(r["n_records"] for r in rows)),
             "n_rejected": int(sum(r["n_rejected"] for r in rows)),
             "frf_settings": frf_settings_section(config, frfs), "stats": stats or {},
-            "safe_window": safe_window_section(config, model),
+            "safe_window": safe_window if safe_window is not None else safe_window_section(config, model),
             "modal_identification": modal_section(step_modes or []),
             "steps": rows}
 

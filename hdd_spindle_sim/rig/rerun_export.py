@@ -40,8 +40,9 @@ def start_export(bag_path: str | os.PathLike[str], rrd_path: str | os.PathLike[s
     decoder) in a process of its own, with one BLAS thread; its error line goes to ``error_log`` if
     given (created only on an error), else to ``stdout``. ``detach``: in a session of its own, so
     that the terminal's Ctrl-C that stopped its parent does not stop it. ``gated``: started with the
-    run, it does its imports and the view's model plots while the bag is recorded, and reads the bag
-    when :func:`release_export` says it is complete (closing its stdin without that: it writes nothing)."""
+    run (at niceness ``GATED_NICENESS``), it does its imports and the view's model plots while the bag
+    is recorded, and reads the bag when :func:`release_export` says it is complete (closing its stdin
+    without that: it writes nothing)."""
     cmd = [sys.executable, "-m", EXPORT_MODULE, str(bag_path), str(rrd_path)]
     if error_log is not None:
         cmd += ["--error-log", str(error_log)]
@@ -50,7 +51,16 @@ def start_export(bag_path: str | os.PathLike[str], rrd_path: str | os.PathLike[s
     return subprocess.Popen(cmd, stdout=stdout if stdout is not None else subprocess.DEVNULL,
                             stderr=subprocess.STDOUT, start_new_session=detach,
                             stdin=subprocess.PIPE if gated else subprocess.DEVNULL,
+                            preexec_fn=_background_priority if gated else None,
                             env={**os.environ, **SINGLE_THREAD_ENV})
+
+
+GATED_NICENESS = 10
+
+
+def _background_priority() -> None:
+    """In the gated export's child: yield the CPU to the rig's nodes while they run."""
+    os.nice(GATED_NICENESS)
 
 
 RELEASE_LINE = b"bag complete\n"

@@ -85,6 +85,30 @@ def test_offline_replay_equals_live_frfs(run, tmp_path):
 
 
 @pytest.mark.skipif(not RERUN.exists(), reason="rerun CLI not in .venv/bin")
+def test_the_nodes_get_the_discovery_profile_unless_the_user_chose_one(run, tmp_path):
+    """The run leaves fastdds_profile.xml: Fast DDS's participant profile with 40 initial announcements
+    0.1 s apart (launcher docstring); the launcher points the nodes at it, but never over a user's own
+    profile or another RMW."""
+    import xml.etree.ElementTree as ET
+
+    from hdd_spindle_sim.rig.launcher import _discovery_env
+
+    ns = {"d": "http://www.eprosima.com"}
+    root = ET.parse(run.out_dir / "fastdds_profile.xml").getroot()
+    announce = root.find("d:profiles/d:participant/d:rtps/d:builtin/d:discovery_config/d:initialAnnouncements", ns)
+    assert root.find("d:profiles/d:participant", ns).get("is_default_profile") == "true"
+    assert int(announce.find("d:count", ns).text) == 40
+    assert int(announce.find("d:period/d:nanosec", ns).text) == 100_000_000
+    env: dict[str, str] = {}
+    _discovery_env(env, tmp_path)
+    assert env == {"FASTDDS_DEFAULT_PROFILES_FILE": str((tmp_path / "fastdds_profile.xml").resolve())}
+    for mine in ({"FASTDDS_DEFAULT_PROFILES_FILE": "/my/profile.xml"}, {"FASTRTPS_DEFAULT_PROFILES_FILE": "/x.xml"},
+                 {"RMW_IMPLEMENTATION": "rmw_cyclonedds_cpp"}):
+        env = dict(mine)
+        _discovery_env(env, tmp_path)
+        assert env == mine
+
+
 def test_rrd_verifies(run):
     subprocess.run([str(RERUN), "rrd", "verify", str(run.out_dir / "rig.rrd")], check=True, capture_output=True)
 
