@@ -238,6 +238,7 @@ class ExactStepper:
             self._powers_entry = entry = (key, np.hstack([table.real, -table.imag]))
         return entry[1][:n]
 
+
 @dataclass(frozen=True)
 class TimeResponse:
     """States at the sample times: ``displacement`` and ``velocity`` are ``(n_samples, n_dof)``."""
