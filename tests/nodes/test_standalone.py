@@ -19,7 +19,7 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
 
-from _standalone import EXE, PARAMS, ROOT, SHORT, Graph, Listener, bag_bytes  # noqa: E402
+from _standalone import EXE, PARAMS, SHORT, Graph, Listener, bag_bytes  # noqa: E402
 
 from hdd_spindle_sim.io.bag import BagWarning, BagWriter, bag_summary, read_bag, read_bag_raw  # noqa: E402
 from hdd_spindle_sim.rig.domain import lease_domain  # noqa: E402
@@ -75,20 +75,22 @@ def standalone(tmp_path_factory):
 
 
 def test_recorder_split_the_bag_by_sim_time(standalone):
-    """max_bag_duration_s=2: metadata.yaml lists files of at most 2 s each, in order, covering the run.
-    A file's duration counts from its earliest log time (the header stamp), and a sample block stamped at
-    its first sample can arrive after the state stamped at its end has opened the next file: at most one
-    block (0.25 s in Example 2) more."""
+    """max_bag_duration_s=2: metadata.yaml lists the files in order, covering the run, and each file
+    holds at most 2 s of log time after its first message (rosbag2's split rule). Log time is the
+    header stamp, so a file may also hold a message stamped earlier than its first one: an /frf is
+    stamped at its step's first trigger and published when the step's records are complete. The
+    metadata's duration (latest minus earliest log time) counts those as well."""
     import yaml
-
-    from hdd_spindle_sim.config import load_config
+    from mcap.reader import make_reader
 
     info = yaml.safe_load((standalone["bag"] / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     files = info["files"]
-    vib = load_config(ROOT / "config" / "paper_example2.yaml").vibrometer
-    block_ns = round(vib.block_size / vib.sample_rate_hz * 1e9)
     assert len(files) >= 3 and info["relative_file_paths"] == [f"bag_{i}.mcap" for i in range(len(files))]
-    assert all(f["duration"]["nanoseconds"] <= 2_000_000_000 + block_ns for f in files)
+    for entry in files:
+        with open(standalone["bag"] / entry["path"], "rb") as f:
+            times = [m.log_time for _, _, m in make_reader(f).iter_messages(log_time_order=False)]
+        assert max(times) - times[0] <= 2_000_000_000, entry["path"]
+        assert entry["duration"]["nanoseconds"] == max(times) - min(times), entry["path"]
     assert sum(f["message_count"] for f in files) == info["message_count"] == bag_summary(standalone["bag"]).message_count
 
 
