@@ -1000,6 +1000,38 @@ def bag_summary(path: str | os.PathLike[str]) -> BagSummary:
     )
 
 
+def indexed_bag_summary(path: str | os.PathLike[str]) -> BagSummary | None:
+    """:func:`bag_summary` of a complete bag from each file's summary section (its Statistics record),
+    without reading the data; None when a file has no readable summary with statistics (then read
+    it with :func:`bag_summary`). For a bag its writer has closed: a file cut short after a checkpoint
+    may still end in an older summary, which only the linear read detects."""
+    from mcap.reader import make_reader
+
+    root = Path(path)
+    topics: dict[str, list[Any]] = {}
+    start = end = None
+    n = 0
+    for mcap_path in _mcap_files(root):
+        try:
+            with open(mcap_path, "rb") as f:
+                summary = make_reader(f).get_summary()
+        except Exception:  # noqa: BLE001 - mcap raises several kinds on a damaged summary
+            return None
+        stats = summary.statistics if summary is not None else None
+        if stats is None:
+            return None
+        for channel_id, channel in summary.channels.items():
+            schema = summary.schemas.get(channel.schema_id)
+            entry = topics.setdefault(channel.topic, [schema.name if schema else "", 0])
+            entry[1] += stats.channel_message_counts.get(channel_id, 0)
+        if stats.message_count:
+            n += stats.message_count
+            start = stats.message_start_time if start is None else min(start, stats.message_start_time)
+            end = stats.message_end_time if end is None else max(end, stats.message_end_time)
+    return BagSummary(path=root, topics={k: TopicSummary(v[0], v[1]) for k, v in topics.items()}, message_count=n,
+                      start_time_ns=start, end_time_ns=end, truncated=False, custom_data=_custom_data(root))
+
+
 def _add_empty_channels(mcap_path: Path, topics: dict[str, list[Any]]) -> None:
     """Add topics that have a channel in the summary section but no message."""
     try:

@@ -71,15 +71,16 @@ def _line_labels(ax, ends: Sequence[tuple[str, float]], *, along_x: bool, fontsi
     gap = (hi - lo) * (1.25 * fontsize / 72.0) / max(size_in, 1e-6)
     inside = [(name, v) for name, v in ends if lo <= v <= hi]
     pos = spread_positions([v for _, v in inside], gap, lo + gap / 2, hi - gap / 2)
+    # text plus a plain leader line: an annotate() arrow clips its path against the text box (bezier
+    # splitting), a third of the waterfall's drawing time
     for (name, v), p in zip(inside, pos):
         if along_x:
-            ax.annotate(name, xy=(v, 1.0), xycoords=("data", "axes fraction"), xytext=(p, 1.06),
-                        textcoords=("data", "axes fraction"), rotation=90, ha="center", va="bottom",
-                        fontsize=fontsize, arrowprops=dict(arrowstyle="-", lw=0.5, color="0.3"))
+            ax.text(p, 1.06, name, transform=ax.get_xaxis_transform(), rotation=90, ha="center", va="bottom",
+                    fontsize=fontsize)
+            ax.plot([v, p], [1.0, 1.06], transform=ax.get_xaxis_transform(), color="0.3", lw=0.5, clip_on=False)
         else:
-            ax.annotate(name, xy=(1.0, v), xycoords=("axes fraction", "data"), xytext=(1.03, p),
-                        textcoords=("axes fraction", "data"), ha="left", va="center", fontsize=fontsize,
-                        arrowprops=dict(arrowstyle="-", lw=0.5, color="0.3"))
+            ax.text(1.03, p, name, transform=ax.get_yaxis_transform(), ha="left", va="center", fontsize=fontsize)
+            ax.plot([1.0, 1.03], [v, p], transform=ax.get_yaxis_transform(), color="0.3", lw=0.5, clip_on=False)
 
 
 def _bearing_overlay(ax, speeds_rad_s: npt.NDArray[np.float64], bearing_lines_fn: BearingLinesFn | None,
@@ -174,8 +175,12 @@ def plot_waterfall(path: str | Path, speeds_rad_s: npt.ArrayLike, frequency_hz: 
     if coherence is not None:
         images.append((np.asarray(coherence, dtype=float), "magma", 0.0, 1.0, "coherence [-]",
                        "coherence (low: response not caused by the hammer)", "tab:blue"))
+    # only the shown frequencies go into the image (resampling the rest is most of its drawing time)
+    shown = slice(0, len(f) if not max_frequency_hz else min(len(f), int(np.searchsorted(f, max_frequency_hz)) + 2))
+    if len(f) > 1:
+        extent[1] = f[shown][-1]
     for ax, (data, cmap, lo, hi, label, name, colour) in zip(axes[0], images):
-        im = ax.imshow(data, aspect="auto", origin="lower", extent=extent, cmap=cmap, vmin=lo, vmax=hi,
+        im = ax.imshow(data[:, shown], aspect="auto", origin="lower", extent=extent, cmap=cmap, vmin=lo, vmax=hi,
                        interpolation="nearest")
         fig.colorbar(im, ax=ax, label=label, pad=0.02)
         ends = _bearing_overlay(ax, speeds, bearing_lines, y_is_speed=True, orders=orders, colour=colour)

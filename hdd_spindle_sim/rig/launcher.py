@@ -41,12 +41,12 @@ from ..analysis.frf_estimate import FrfEstimate
 from .replay import live_results
 from ..analysis.spinup import StepFrf, stamp_ns
 from ..config import load_config
-from ..errors import BagError, OutputError, RigError
+from ..errors import BagError, OutputError, RigError, SpindleSimError
 from ..threads import default_to_single_thread
 from ..model.spindle import assemble_spindle
 from .domain import lease_domain
 from .report import build_report, run_status, write_plots, write_report
-from .rerun_export import release_export
+from .rerun_export import GATED_NICENESS, release_export
 
 NODES = ("recorder", "analyzer", "sweep", "simulation")   # start order; the simulator last
 STOP_ORDER = ("sweep", "simulation", "analyzer", "recorder")
@@ -345,12 +345,14 @@ def _finish_rrd_export(proc: subprocess.Popen | None, out: Path, *, kill: bool =
 
 
 class _ModelWork(threading.Thread):
-    """The report's model-only parts (the model, its safe window) and the imports of the report's peak
-    finding (scipy.signal, 1.9 s), computed on a thread while the nodes run: off the critical path."""
+    """The report's model-only parts (the model, its safe window, ``campbell.png`` into ``campbell_png``)
+    and the imports of the report's peak finding (scipy.signal, 1.9 s), computed on a thread while the
+    nodes run, at the export's lower CPU priority: off the critical path."""
 
-    def __init__(self, config: Any) -> None:
+    def __init__(self, config: Any, campbell_png: Path) -> None:
         super().__init__(name="report-model", daemon=True)
         self.config = config
+        self.campbell_png = campbell_png
         self.result: tuple[Any, dict[str, Any]] | None = None
         self.error: BaseException | None = None
 
@@ -358,14 +360,22 @@ class _ModelWork(threading.Thread):
         try:
             import importlib
 
-            from .report import safe_window_section
+            from .report import safe_window_section, write_campbell_plot
 
+            try:   # Linux: a thread's niceness is its own
+                os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), GATED_NICENESS)
+            except (AttributeError, OSError):
+                pass
             importlib.import_module("scipy.signal")   # report.frf_peaks imports it when it runs
-
             model = assemble_spindle(self.config)
             self.result = (model, safe_window_section(self.config, model))
         except BaseException as err:  # noqa: BLE001 - raised where the result is used
             self.error = err
+            return
+        try:
+            write_campbell_plot(self.campbell_png, self.config, *self.result)
+        except (OSError, SpindleSimError):   # e.g. a full disk: write_plots tries again and reports it
+            self.campbell_png.unlink(missing_ok=True)
 
     def products(self) -> tuple[Any, dict[str, Any]]:
         self.join()
@@ -448,7 +458,7 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
                                            stderr=subprocess.STDOUT, start_new_session=True,
                                            pass_fds=(lease.fd,))
 
-    model_work = _ModelWork(config)
+    model_work = _ModelWork(config, out / "logs" / "campbell.png")
     try:
         for name in NODES:
             start(name)
@@ -542,7 +552,8 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
                               step_modes=step_modes, safe_window=safe_window)
         try:
             if frfs:
-                write_plots(out, config, model, frfs, step_modes=step_modes, safe_window=report["safe_window"])
+                write_plots(out, config, model, frfs, step_modes=step_modes, safe_window=report["safe_window"],
+                            campbell_png=model_work.campbell_png)
             write_report(out, report)
         except (OSError, OutputError) as err:   # e.g. a full disk: no half-written report is left behind
             for name in ("report.json", "report.md", "waterfall.png", "campbell.png", "modes.png"):
@@ -553,6 +564,8 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     except BaseException:
         _finish_rrd_export(export, out, kill=True)   # no export left running behind an error
         raise
+    finally:
+        model_work.campbell_png.unlink(missing_ok=True)   # not moved into place: no FRFs, or an error
     _finish_rrd_export(export, out)
     result = RunReport(out_dir=out, exit_status=status, message=message, report=report, frfs=frfs)
     if status != "ok":

@@ -100,21 +100,15 @@ def unsafe_ranges_rpm(safe_ranges_rpm: Sequence[Sequence[float]], start_rpm: flo
 
 def write_plots(out_dir: str | os.PathLike[str], config: SpindleConfig, model: SpindleModel,
                 frfs: Sequence[StepFrf], *, step_modes: Sequence[Any] | None = None,
-                safe_window: dict[str, Any] | None = None) -> list[Path]:
+                safe_window: dict[str, Any] | None = None, campbell_png: Path | None = None) -> list[Path]:
     """Write ``waterfall.png`` (measured |H| and coherence, bearing and 1x/2x order lines, crossings,
-    unsafe speeds), ``campbell.png`` (model) and, with ``step_modes``, ``modes.png`` (identified
-    against model frequency and damping over speed)."""
-    from ..io.plots import plot_campbell, plot_step_modes, plot_waterfall
+    unsafe speeds), ``campbell.png`` (model: :func:`write_campbell_plot`, or the file ``campbell_png``
+    it wrote before, moved into place) and, with ``step_modes``, ``modes.png`` (identified against
+    model frequency and damping over speed)."""
+    from ..io.plots import plot_step_modes, plot_waterfall
 
     out = Path(out_dir)
-    names = config.waviness.lines
-
-    def lines(speed_rad_s: float) -> list[tuple[str, float]]:
-        return [(ln.name, ln.frequency_hz) for ln in
-                defect_frequencies(config.bearings, speed_rad_s).lines(names, config.waviness.n_harmonics)]
-
     written = []
-    speeds = np.asarray(config.sweep.speeds_rad_s(), dtype=float)
     window = safe_window if safe_window is not None else safe_window_section(config, model)
     crossings = [(c["speed_rpm"], c["frequency_hz"]) for c in window["crossings"]]
     if frfs:
@@ -123,23 +117,44 @@ def write_plots(out_dir: str | os.PathLike[str], config: SpindleConfig, model: S
         rpm = rad_s_to_rpm(s)
         unsafe = unsafe_ranges_rpm(window["safe_ranges_rpm"], float(rpm.min()), float(rpm.max())) \
             if len(rpm) > 1 else []
-        written.append(plot_waterfall(out / "waterfall.png", s, f, magnitude_db(mag), bearing_lines=lines,
-                                      title=f"{config.name}: spin-up waterfall |H|", max_frequency_hz=limit,
-                                      coherence=coh, unsafe_ranges_rpm=unsafe, crossings=crossings))
+        written.append(plot_waterfall(out / "waterfall.png", s, f, magnitude_db(mag), bearing_lines=lambda w:
+                                      _bearing_lines(config, w), title=f"{config.name}: spin-up waterfall |H|",
+                                      max_frequency_hz=limit, coherence=coh, unsafe_ranges_rpm=unsafe,
+                                      crossings=crossings))
         if step_modes:
             written.append(plot_step_modes(out / "modes.png", step_modes, title=f"{config.name}: identified "
                                            f"modes against the model"))
-        speeds = s
+    if campbell_png is not None and campbell_png.is_file():
+        os.replace(campbell_png, out / "campbell.png")
+        written.append(out / "campbell.png")
+    else:
+        written.append(write_campbell_plot(out / "campbell.png", config, model, window))
+    return written
+
+
+def _bearing_lines(config: SpindleConfig, speed_rad_s: float) -> list[tuple[str, float]]:
+    """``(name, frequency_hz)`` of the configured bearing defect lines at ``speed_rad_s`` (eq. 22-28)."""
+    return [(ln.name, ln.frequency_hz) for ln in
+            defect_frequencies(config.bearings, speed_rad_s).lines(config.waviness.lines, config.waviness.n_harmonics)]
+
+
+def write_campbell_plot(path: str | os.PathLike[str], config: SpindleConfig, model: SpindleModel,
+                        safe_window: dict[str, Any] | None = None) -> Path:
+    """The model's Campbell diagram over the planned sweep (60 speeds), with the bearing and 1x/2x
+    order lines, the crossings and the unsafe speeds of ``safe_window`` (:func:`safe_window_section`)."""
+    from ..io.plots import plot_campbell
+
+    window = safe_window if safe_window is not None else safe_window_section(config, model)
+    speeds = np.asarray(config.sweep.speeds_rad_s(), dtype=float)
     grid = np.linspace(float(speeds.min()), float(speeds.max()), min(60, max(2, speeds.size)))
-    result = campbell(model, grid)
     grid_rpm = rad_s_to_rpm(grid)
     unsafe = unsafe_ranges_rpm(window["safe_ranges_rpm"], float(grid_rpm.min()), float(grid_rpm.max())) \
         if grid_rpm.max() > grid_rpm.min() else []
-    written.append(plot_campbell(out / "campbell.png", result, bearing_lines_fn=lines,
-                                 title=f"{config.name}: Campbell diagram",
-                                 max_frequency_hz=disk_mode_limit_hz(model, float(grid.max())) * 1.3,
-                                 orders=(1, 2), unsafe_ranges_rpm=unsafe, crossings=crossings))
-    return written
+    return plot_campbell(path, campbell(model, grid), bearing_lines_fn=lambda w: _bearing_lines(config, w),
+                         title=f"{config.name}: Campbell diagram",
+                         max_frequency_hz=disk_mode_limit_hz(model, float(grid.max())) * 1.3, orders=(1, 2),
+                         unsafe_ranges_rpm=unsafe,
+                         crossings=[(c["speed_rpm"], c["frequency_hz"]) for c in window["crossings"]])
 
 
 def safe_window_section(config: SpindleConfig, model: SpindleModel) -> dict[str, Any]:

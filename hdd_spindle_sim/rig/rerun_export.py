@@ -75,10 +75,16 @@ def release_export(proc: subprocess.Popen) -> None:
         pass
 
 
-def _summary(bag_path: str | os.PathLike[str]) -> Any:
+def _summary(bag_path: str | os.PathLike[str], *, complete: bool = False) -> Any:
+    """The bag's summary; of a ``complete`` bag (its recorder closed it) from the files' summary
+    sections, without a first pass over the data."""
     import warnings
 
-    from ..io.bag import bag_summary
+    from ..io.bag import bag_summary, indexed_bag_summary
+
+    summary = indexed_bag_summary(bag_path) if complete else None
+    if summary is not None:
+        return summary
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")   # a truncated bag: read_bag warns once, when it is read
@@ -140,8 +146,11 @@ def bag_to_rrd(bag_path: str | os.PathLike[str], rrd_path: str | os.PathLike[str
         rec = rl.open_recording(tmp, blueprint=rl.default_blueprint(speed_axis_rpm(config)))
         view = RigView(rec, config, **view_options)
         if bag_complete is not None:
+            import importlib
+
+            importlib.import_module("scipy.signal")   # the FRF peaks' 1.9 s of imports: before the wait
             bag_complete()
-        summary = _summary(bag)   # read once: the topics and the end time for the progress
+        summary = _summary(bag, complete=bag_complete is not None)   # the topics and the end time
         messages = rig_messages(bag, decoder, summary=summary)
         t_end = (summary.end_time_ns or 0) / 1e9
         for topic, t_ns, msg in messages:

@@ -19,7 +19,7 @@ import pytest
 import yaml
 
 from hdd_spindle_sim.errors import BagError
-from hdd_spindle_sim.io.bag import QOS_LATCHED, BagWarning, BagWriter, read_bag
+from hdd_spindle_sim.io.bag import QOS_LATCHED, BagWarning, BagWriter, bag_summary, indexed_bag_summary, read_bag
 
 pytest.importorskip("mcap")
 pytest.importorskip("mcap_ros2")
@@ -120,6 +120,20 @@ def test_size_split(tmp_path):
            for topic, t, m in read_bag(bag)]
     assert got == [(topic, t, m["displacement_m"] if topic == "/ldv" else m["target_speed_rad_s"])
                    for topic, t, m in written]
+
+
+def test_indexed_summary_of_a_closed_split_bag_equals_the_linear_read(tmp_path):
+    """The summary from the files' Statistics records (the .rrd export of a closed bag) is the one
+    the linear read of every record finds: topics, types, counts, time range; a file cut short has
+    no readable summary and gives None (then the linear read, which salvages its prefix)."""
+    bag = tmp_path / "sized"
+    written = _write(bag, 400, 10**7, chunk_size=16 * 1024, max_bag_size_bytes=64 * 1024)
+    fast, full = indexed_bag_summary(bag), bag_summary(bag)
+    assert len(list(bag.glob("*.mcap"))) >= 5
+    assert fast == full and fast.message_count == len(written) == 408
+    last = sorted(bag.glob("*.mcap"), key=lambda p: int(p.stem.rpartition("_")[2]))[-1]
+    last.write_bytes(last.read_bytes()[:-100])
+    assert indexed_bag_summary(bag) is None
 
 
 def _summary_start(path: Path) -> int:

@@ -44,6 +44,7 @@ def test_frf_peaks_lie_at_model_modes(run):
         assert max(p["error_bins"] for p in step["peaks"]) <= 2.0, step
     for name in ("report.json", "report.md", "waterfall.png", "campbell.png", "rig.rrd"):
         assert (run.out_dir / name).stat().st_size > 0
+    assert not (run.out_dir / "logs" / "campbell.png").exists()   # drawn during the run, moved into place
 
 
 def test_bag_reads_back_with_rosbags_and_read_bag(run):
