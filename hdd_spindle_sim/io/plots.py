@@ -71,16 +71,20 @@ def _line_labels(ax, ends: Sequence[tuple[str, float]], *, along_x: bool, fontsi
     gap = (hi - lo) * (1.25 * fontsize / 72.0) / max(size_in, 1e-6)
     inside = [(name, v) for name, v in ends if lo <= v <= hi]
     pos = spread_positions([v for _, v in inside], gap, lo + gap / 2, hi - gap / 2)
-    # text plus a plain leader line: an annotate() arrow clips its path against the text box (bezier
-    # splitting), a third of the waterfall's drawing time
+    from matplotlib.lines import Line2D
+
+    # text plus a plain leader line (an artist: the data limits stay as they are): an annotate() arrow
+    # clips its path against the text box (bezier splitting), a third of the waterfall's drawing time
+    along = ax.get_xaxis_transform() if along_x else ax.get_yaxis_transform()
     for (name, v), p in zip(inside, pos):
         if along_x:
-            ax.text(p, 1.06, name, transform=ax.get_xaxis_transform(), rotation=90, ha="center", va="bottom",
-                    fontsize=fontsize)
-            ax.plot([v, p], [1.0, 1.06], transform=ax.get_xaxis_transform(), color="0.3", lw=0.5, clip_on=False)
+            ax.text(p, 1.06, name, transform=along, rotation=90, ha="center", va="bottom", fontsize=fontsize)
+            leader = Line2D([v, p], [1.0, 1.06])
         else:
-            ax.text(1.03, p, name, transform=ax.get_yaxis_transform(), ha="left", va="center", fontsize=fontsize)
-            ax.plot([1.0, 1.03], [v, p], transform=ax.get_yaxis_transform(), color="0.3", lw=0.5, clip_on=False)
+            ax.text(1.03, p, name, transform=along, ha="left", va="center", fontsize=fontsize)
+            leader = Line2D([1.0, 1.03], [v, p])
+        leader.set(transform=along, color="0.3", lw=0.5, clip_on=False)
+        ax.add_artist(leader)
 
 
 def _bearing_overlay(ax, speeds_rad_s: npt.NDArray[np.float64], bearing_lines_fn: BearingLinesFn | None,

@@ -46,3 +46,17 @@ def test_line_labels_do_not_overlap(along_x):
         for j in range(i + 1, len(boxes)):
             assert not boxes[i].overlaps(boxes[j]), (ax.texts[i].get_text(), ax.texts[j].get_text())
     plt.close(fig)
+
+
+def test_line_labels_leave_the_axis_limits_alone():
+    """The labels and their leaders are drawn outside the data: autoscaled limits stay what the curves
+    gave (a leader added as data would widen them, and the labels would no longer sit at the line ends)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 5))
+    ax.plot([0.0, 1.0], [100.0, 400.0])
+    ax.plot([0.0, 1.0], [105.0, 410.0])
+    before = ax.get_ylim()
+    _line_labels(ax, [("a", 400.0), ("b", 410.0)], along_x=False)
+    fig.canvas.draw()
+    assert ax.get_ylim() == before and ax.dataLim.y1 == 410.0
+    plt.close(fig)
