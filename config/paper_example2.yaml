@@ -55,7 +55,7 @@ vibrometer:
   sample_rate_hz: 16384.0        # not in the paper: LDV sample rate (Nyquist 8192 Hz, above every mode of the model)
   angle_deg: 0.0                 # the spot sits at the hammer point (driving-point FRF)
   noise_floor_m: 1.0e-11         # not in the paper: rms LDV displacement noise per sample
-  block_size: 4096               # not in the paper: samples per LDV message (0.25 s); commands act at their stamps
+  block_size: 8192               # not in the paper: samples per LDV message (0.5 s); commands act at their stamps
 sweep:
   start_speed_rpm: 6400.0        # Fig. 9/10: 6400 to 7800 rpm
   stop_speed_rpm: 7800.0

@@ -11,10 +11,21 @@ launcher runs it) gets, with ``impact_series`` (the default), the step's impacts
 series one hit period apart (``record_length_s + pre_trigger_s`` + 5 ms), sent as soon as the spindle
 is seen settled with the first impact stamped ``settle_time_s`` later, and with it the next step's
 speed command, stamped to act one hit period after the last impact: no block of sim time is lost
-waiting for states between hits. Otherwise the simulator gets one impact at a time, a full
-``record_length_s`` after the previous one was seen starting (``n_impacts_started`` rising on
-/spindle/state). A step ends when every impact has been seen started and its record has passed
-(from its planned start, or from when it was seen).
+waiting for states between hits.
+
+With ``plan_ahead`` (the default) the next step's series goes out during this step as well, once
+the step's first impact has started (a command topic keeps one message, and the simulator has taken
+the step's own series by then). Its first impact comes ``settle_time_s`` plus one state period after
+the spindle is due to reach the next speed: the ramp at its configured rate from the speed command's
+stamp. The step's first status, sent on the first state after this step's last record, still comes
+before that impact, so the analysis tags it with its step. A step then costs its records, the ramp,
+the settling and one block, not the wait for a settled state and the command lead (Example 2 with
+4096-sample blocks: 1.75 s instead of 2.25 s of sim time per step). An impact that starts before
+the spindle shows settled is logged as a warning.
+
+Otherwise the simulator gets one impact at a time, a full ``record_length_s`` after the previous one
+was seen starting (``n_impacts_started`` rising on /spindle/state). A step ends when every impact has
+been seen started and its record has passed (from its planned start, or from when it was seen).
 
 No state for ``stall_timeout_s`` wall seconds: "failed". With ``wait_for_last_frf_s`` > 0 the sweep
 ends in "analyzing" until the analyzer's /frf of the last step arrives (or that many wall seconds
@@ -30,7 +41,8 @@ waits for the last step's /frf like ``wait_for_last_frf_s`` (``stall_timeout_s``
 and an analyzer publishes /frf). Cancelling a goal ends the sweep at once with a "canceled"
 status, which the analysis treats as the end of the sweep (the FRF of a step cut short is
 estimated from its recorded impacts, live and in the offline replay alike). Impacts already sent still
-fire; a next-step speed command already sent is overridden by one for the current speed at the same
+fire (with ``plan_ahead`` also the next step's series, at the held speed, after the "canceled" status:
+the analysis drops them); a next-step speed command already sent is overridden by one for the current speed at the same
 instant, so the spindle holds its speed. Every step is logged (rpm and Hz).
 """
 
@@ -110,6 +122,9 @@ class SweepNode(RigNode):
         self.impact_series = declare(self, "impact_series", True, "send a step's impacts as one series, with the "
                                      "next step's speed command, to a simulator that times commands by their "
                                      "stamps (command_lead_s > 0); false: one impact at a time", read_only=True)
+        self.plan_ahead = declare(self, "plan_ahead", True, "with impact_series: send the next step's impacts "
+                                  "during this step, timed from the ramp (the first one a state period after the "
+                                  "spindle is due to settle); false: when a state shows it settled", read_only=True)
         self.status_file = declare(self, "status_file", "", "JSON file mirroring /sweep/status (for a "
                                    "launcher without ROS; '' = none)", read_only=True)
         on_set_checks(self, {}, lambda name, v: setattr(self, name, v) if name == "stall_timeout_s" else None)
@@ -136,6 +151,9 @@ class SweepNode(RigNode):
         self.n_seen = 0                      # impacts of the step seen started on /spindle/state
         self.n_sent = 0                      # impacts commanded in this step
         self.next_speed_stamp: float | None = None   # stamp of the next step's speed command, sent ahead
+        self.planned: tuple[int, float, int] | None = None   # (step, stamp, count) of a series sent ahead
+        self.state_period_s = 0.0            # largest gap between two spindle states seen (one block)
+        self.ramp_warned = False             # a planned hit came before the spindle had settled (this step)
         self.lead_s = 0.0                    # the simulator's command lead (/spindle/state)
         self.published = False
         self.status_file_error = False
@@ -289,12 +307,20 @@ class SweepNode(RigNode):
             rpm = rad_s_to_rpm(self.speeds)
             self.get_logger().info(f"sweep started: {len(self.speeds)} steps, {min(rpm):.0f}-{max(rpm):.0f} rpm, "
                                    f"{self.impacts_per_step} impacts per step (sim time {self.t_now:.3f} s)")
-        self.get_logger().info(f"{self.step_text()}: ramping")
+        planned = self.planned if self.planned is not None and self.planned[0] == self.step else None
+        self.get_logger().info(f"{self.step_text()}: ramping" + ("" if planned is None else
+                               f", {planned[2]} impacts from sim time {planned[1] + self.lead_s:.3f} s (sent ahead)"))
         self.phase, self.impacts, self.hit_starts, self.n_seen, self.n_sent = "ramping", 0, [], 0, 0
+        self.planned, self.ramp_warned = None, False
         if self.next_speed_stamp is None:   # else sent with the last step's impacts
             self.send_speed(self.speeds[self.step], self.t_now)
         self.next_speed_stamp = None
         self.publish_status("ramping")
+        if planned is not None:   # this step's impacts went out during the last one: "impacting" once settled
+            _, at_s, count = planned
+            self.n_sent = count
+            self.hit_starts = [at_s + self.lead_s + i * self.config.sweep.hit_period_s for i in range(count)]
+            self.send_next_speed(at_s, count)
 
     def send_speed(self, speed_rad_s: float, at_s: float) -> None:
         cmd = SpeedCommand(target_speed_rad_s=speed_rad_s, ramp_rate_rad_s2=self.config.sweep.ramp_rate_rad_s2)
@@ -316,11 +342,35 @@ class SweepNode(RigNode):
         self.n_sent += count
         if ahead:
             self.hit_starts += [at_s + self.lead_s + i * period for i in range(count)]
-        if ahead and self.step + 1 < len(self.speeds):
-            self.next_speed_stamp = at_s + count * period
-            self.send_speed(self.speeds[self.step + 1], self.next_speed_stamp)
+            self.send_next_speed(at_s, count)
         # the commands before the status: a simulator paced by /sweep/status has them when the status arrives
         self.publish_status("impacting")
+
+    def send_next_speed(self, at_s: float, count: int) -> None:
+        """The next step's speed command, to act one hit period after the last of ``count`` impacts
+        of the series stamped ``at_s``."""
+        if self.step + 1 < len(self.speeds):
+            self.next_speed_stamp = at_s + count * self.config.sweep.hit_period_s
+            self.send_speed(self.speeds[self.step + 1], self.next_speed_stamp)
+
+    def plan_next_step(self) -> None:
+        """Send the next step's impacts now, stamped so that the first lands ``settle_time_s`` plus one
+        state period after the spindle is due to reach its speed (the ramp from the next speed
+        command's action at its configured rate). The state period keeps the step's first /sweep/status,
+        sent on the first state after this step's last record, ahead of that impact: the analysis tags
+        it with the right step. Called once an impact of this step has started: the simulator has
+        taken this step's series, and the command topic keeps one message."""
+        sw, k = self.config.sweep, self.step + 1
+        t_ramp = self.next_speed_stamp + self.lead_s
+        ramp_s = abs(self.speeds[k] - self.speeds[self.step]) / sw.ramp_rate_rad_s2
+        first = t_ramp + ramp_s + sw.settle_time_s + self.state_period_s
+        at_s, count = first - self.lead_s, self.impacts_per_step
+        hammer = self.config.hammer
+        self.pub_impact.publish(stamp(ImpactCommand(peak_force_n=hammer.peak_force_n, duration_s=hammer.duration_s,
+                                                     impact_id=self.impact_id + 1, n_impacts=count,
+                                                     period_s=sw.hit_period_s), at_s))
+        self.impact_id += count
+        self.planned = (k, at_s, count)
 
     def on_frf(self, msg) -> None:
         if self.phase in ("idle", "pending") or stamp_s(msg) < self.t_sweep_start:
@@ -339,13 +389,20 @@ class SweepNode(RigNode):
         if self.phase == "analyzing":   # hold the simulator (see the module docstring)
             return
         with self.busy("sweep"):
-            self.t_now, self.last_state_wall, self.got_state = stamp_s(msg), time.monotonic(), True
+            t_state = stamp_s(msg)
+            if self.got_state and t_state > self.t_now:
+                self.state_period_s = max(self.state_period_s, t_state - self.t_now)
+            self.t_now, self.last_state_wall, self.got_state = t_state, time.monotonic(), True
             self.speed_now, self.lead_s = msg.speed_rad_s, msg.command_lead_s
             self.published = False
             self.check_cancel()
             if msg.n_impacts_started > self.n_started:
-                if self.phase == "impacting":
+                if self.phase == "impacting" or (self.phase == "ramping" and self.n_sent):
                     self.n_seen += msg.n_impacts_started - self.n_started
+                    if not (msg.settled and msg.target_speed_rad_s == self.speeds[self.step]) and not self.ramp_warned:
+                        self.ramp_warned = True   # a series sent ahead of the ramp's end (a slower motor)
+                        self.get_logger().warning(f"{self.step_text()}: an impact started before the spindle "
+                                                  f"had settled (sim time {self.t_now:.3f} s)")
                     if not self.series:
                         self.hit_starts += [self.t_now] * (msg.n_impacts_started - self.n_started)
                 self.n_started = msg.n_impacts_started
@@ -363,11 +420,17 @@ class SweepNode(RigNode):
             self.get_logger().info(f"{self.step_text()}: settled at sim time {self.t_now:.3f} s, "
                                    f"{sw.settle_time_s:g} s settling, then {self.impacts_per_step} impacts")
             self.publish_status("settling")
-            if self.series:   # the impacts stamped to start after the settling time: sent now
+            if self.n_sent:   # sent ahead, during the last step
+                self.phase = "impacting"
+                self.publish_status("impacting")
+            elif self.series:   # the impacts stamped to start after the settling time: sent now
                 self.fire(self.t_mark + sw.settle_time_s)
         elif self.phase == "settling" and self.t_now >= self.t_mark + sw.settle_time_s:
             self.fire()
         elif self.phase == "impacting":
+            if self.plan_ahead and self.series and self.planned is None and self.next_speed_stamp is not None \
+                    and self.state_period_s > 0.0 and self.n_seen >= 1:
+                self.plan_next_step()
             recorded = sum(t + sw.record_length_s <= self.t_now for t in self.hit_starts[:self.n_seen])
             if recorded == self.impacts:
                 return

@@ -21,6 +21,9 @@ CONFIG = ROOT / "config" / "paper_example1.yaml"
 RERUN = ROOT / ".venv" / "bin" / "rerun"
 # a sweep of 0..11700 rpm in 9 steps, 50 ms records: ~5 s of sim time, 1-2 s of wall time
 SWEEP = ["sweep.stop_speed_rpm=11700", "sweep.step_speed_rpm=1462.5", "sweep.record_length_s=0.05"]
+# a floor on the blocks of a whole SWEEP run (9 steps of three 0.05 s records, about 0.28 s of sim
+# time each with the sweep planning ahead: 43-44 blocks of 1024 samples), so a run that ended early fails
+MIN_BLOCKS = 35
 
 
 class RigThread(threading.Thread):

@@ -18,7 +18,7 @@ import pytest
 
 pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
 
-from _faultrig import SWEEP, RigThread  # noqa: E402
+from _faultrig import MIN_BLOCKS, SWEEP, RigThread  # noqa: E402
 
 from hdd_spindle_sim.rig.replay import analyze_bag  # noqa: E402
 from hdd_spindle_sim.io.bag import BagWarning, BagWriter, Qos, bag_summary, read_bag  # noqa: E402
@@ -44,7 +44,7 @@ def test_concurrent_runs_on_one_host_get_their_own_domain_and_hear_only_themselv
             faults = r.report["stats"][f"stream_faults_{consumer}"]
             assert faults["ldv_n_duplicate_blocks"] == faults["ldv_n_gaps"] == 0, (consumer, faults)
             assert faults["force_n_duplicate_blocks"] == faults["force_n_gaps"] == 0, (consumer, faults)
-            assert faults["ldv_n_blocks"] > 50
+            assert faults["ldv_n_blocks"] > MIN_BLOCKS
 
 
 def _recorded(bag):
@@ -68,7 +68,7 @@ def _recorded(bag):
 def test_same_config_and_seed_give_bit_identical_samples_and_frfs(two_runs):
     a, b = (_recorded(r.out_dir / "bag") for r in two_runs)
     assert a[0] == b[0]                                   # "done" at the same sim instant
-    assert sorted(a[1]) == sorted(b[1]) and len(a[1]) > 50
+    assert sorted(a[1]) == sorted(b[1]) and len(a[1]) > MIN_BLOCKS
     for k in a[1]:
         assert np.array_equal(a[1][k][1], b[1][k][1]) and np.array_equal(a[1][k][2], b[1][k][2]), k
     assert sorted(a[2]) == sorted(b[2])

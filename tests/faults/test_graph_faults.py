@@ -17,7 +17,7 @@ import pytest
 
 pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
 
-from _faultrig import RigThread, node_pid, wait_status  # noqa: E402
+from _faultrig import MIN_BLOCKS, RigThread, node_pid, wait_status  # noqa: E402
 
 from hdd_spindle_sim.errors import RigError  # noqa: E402
 
@@ -109,7 +109,7 @@ def test_a_killed_analyzer_is_restarted_and_rejoins_the_run(tmp_path):
     report = rig.result.report
     assert report["exit_status"] == "ok" and report["stats"]["restarts"] == {"analyzer": [-9]}
     faults = report["stats"]["stream_faults_recorder"]
-    assert faults["ldv_n_gaps"] == faults["ldv_n_duplicate_blocks"] == 0 and faults["ldv_n_blocks"] > 50
+    assert faults["ldv_n_gaps"] == faults["ldv_n_duplicate_blocks"] == 0 and faults["ldv_n_blocks"] > MIN_BLOCKS
     live = {f.step_index: f for f in rig.result.frfs}
     assert len(live) == len(rig.result.frfs) == len(report["steps"])   # one FRF per step, also when re-published
     n_steps = report["n_steps_planned"]

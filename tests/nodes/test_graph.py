@@ -75,6 +75,48 @@ def test_bag_reads_back_with_rosbags_and_read_bag(run):
     assert text.count("offered_qos_profiles") >= 9 and "transient_local" in text
 
 
+def test_the_sweep_plans_each_step_ahead_and_every_hit_lands_on_a_settled_spindle(run):
+    """plan_ahead (nodes/sweep.py): the impacts of every step after the first come one block after the
+    spindle is due to reach its speed, not a settled state plus the command lead later. Reference: the
+    bag alone. Every hit (a rising edge of /hammer/force) starts where /spindle/state shows the
+    spindle settled at the target of the step the analysis tags it with (the last /sweep/status
+    stamped at or before it), and each step's first status comes after the previous step's last
+    record and before its first hit."""
+    from hdd_spindle_sim.config import load_config
+
+    cfg = load_config(CONFIG, SHORT)
+    sw, fs = cfg.sweep, cfg.vibrometer.sample_rate_hz
+    block_s = cfg.vibrometer.block_size / fs
+    force, states, status = {}, [], []
+    for topic, t_ns, msg in read_bag(run.out_dir / "bag"):
+        if topic == "/hammer/force":
+            force[msg.first_sample_index] = np.asarray(msg.force_n)
+        elif topic == "/spindle/state":
+            states.append((t_ns / 1e9, msg.settled, msg.target_speed_rad_s))
+        elif topic == "/sweep/status" and msg.state not in ("idle", "done"):
+            status.append((t_ns / 1e9, msg.step_index))
+    f = np.concatenate([force[k] for k in sorted(force)])
+    above = f > 0.3 * cfg.hammer.peak_force_n
+    hits = np.flatnonzero(above[1:] & ~above[:-1]) / fs
+    assert len(hits) == sw.impacts_per_step * len(sw.speeds_rad_s())
+    status.sort()
+    steps = {}
+    for t in hits:
+        step = [k for ts, k in status if ts <= t][-1]
+        steps.setdefault(step, []).append(t)
+        t_state, settled, target = next(st for st in sorted(states) if st[0] >= t)
+        assert settled and target == sw.speeds_rad_s()[step], (t, step, t_state)
+    speeds = sw.speeds_rad_s()
+    assert sorted(steps) == list(range(len(speeds)))
+    for k in range(1, len(speeds)):
+        first_status = min(ts for ts, j in status if j == k)
+        assert steps[k - 1][-1] + sw.record_length_s - sw.pre_trigger_s <= first_status < steps[k][0]
+        # the ramp starts one hit period after the last hit; the first hit is the ramp, the settling
+        # and one block later (a contact starts within a sample of its commanded instant)
+        due = steps[k - 1][-1] + sw.hit_period_s + abs(speeds[k] - speeds[k - 1]) / sw.ramp_rate_rad_s2
+        assert steps[k][0] - (due + sw.settle_time_s + block_s) == pytest.approx(0.0, abs=2.0 / fs), k
+
+
 def test_offline_replay_equals_live_frfs(run, tmp_path):
     """analyze_bag on the recorded bag reproduces the live /frf messages (to 1e-12 relative)."""
     live = live_frfs(run.out_dir / "bag")
