@@ -399,7 +399,9 @@ class SweepNode(RigNode):
             if msg.n_impacts_started > self.n_started:
                 if self.phase == "impacting" or (self.phase == "ramping" and self.n_sent):
                     self.n_seen += msg.n_impacts_started - self.n_started
-                    if not (msg.settled and msg.target_speed_rad_s == self.speeds[self.step]) and not self.ramp_warned:
+                    # still ramping to this step's speed (at a block's end the target may be the next step's
+                    # already, when a block is longer than a hit period)
+                    if msg.target_speed_rad_s == self.speeds[self.step] and not msg.settled and not self.ramp_warned:
                         self.ramp_warned = True   # a series sent ahead of the ramp's end (a slower motor)
                         self.get_logger().warning(f"{self.step_text()}: an impact started before the spindle "
                                                   f"had settled (sim time {self.t_now:.3f} s)")
