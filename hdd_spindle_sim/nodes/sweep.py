@@ -433,7 +433,10 @@ class SweepNode(RigNode):
             if self.plan_ahead and self.series and self.planned is None and self.next_speed_stamp is not None \
                     and self.state_period_s > 0.0 and self.n_seen >= 1:
                 self.plan_next_step()
-            recorded = sum(t + sw.record_length_s <= self.t_now for t in self.hit_starts[:self.n_seen])
+            # the analysis' record ends record_length_s - pre_trigger_s after its trigger; from a planned hit start
+            # (no later than the trigger) the step ends no later than its FRF can be out (a stalled run's report)
+            end = sw.record_length_s - sw.pre_trigger_s
+            recorded = sum(t + end <= self.t_now for t in self.hit_starts[:self.n_seen])
             if recorded == self.impacts:
                 return
             self.impacts = recorded

@@ -31,7 +31,9 @@ def test_dead_or_stalled_simulation_fails_the_sweep_at_its_step(tmp_path, sig):
     # real_time: the sweep lasts its ~6 s of sim time in wall time, so the fault lands mid-sweep on any machine
     rig = RigThread(tmp_path, stall_timeout_s=STALL_S, stop_timeout_s=1.0, node_params={"spindle_sim": {"real_time": True}})
     rig.start()
-    st = wait_status(tmp_path, lambda s: s["step_index"] >= 2 and s["state"] == "settling")
+    # mid-step: "settling" lasts no longer than its state's callback (the impacts are sent, or were sent
+    # ahead, at once), so a status.json poll may see "impacting" only
+    st = wait_status(tmp_path, lambda s: s["step_index"] >= 2 and s["state"] in ("settling", "impacting"))
     pid = node_pid(tmp_path, "simulation")
     os.kill(pid, sig)
     t_fault = time.monotonic()
