@@ -331,20 +331,24 @@ class SweepNode(RigNode):
         the first one stamped ``at_s`` (now by default)."""
         at_s = self.t_now if at_s is None else at_s
         self.phase = "impacting"
-        hammer = self.config.hammer
         ahead = self.series
         count = self.impacts_per_step - self.n_sent if ahead else 1
         period = self.config.sweep.hit_period_s
-        self.pub_impact.publish(stamp(ImpactCommand(peak_force_n=hammer.peak_force_n, duration_s=hammer.duration_s,
-                                                     impact_id=self.impact_id + 1, n_impacts=count, period_s=period),
-                                      at_s))
-        self.impact_id += count
+        self.send_series(at_s, count)
         self.n_sent += count
         if ahead:
             self.hit_starts += [at_s + self.lead_s + i * period for i in range(count)]
             self.send_next_speed(at_s, count)
         # the commands before the status: a simulator paced by /sweep/status has them when the status arrives
         self.publish_status("impacting")
+
+    def send_series(self, at_s: float, count: int) -> None:
+        """One ImpactCommand: ``count`` impacts one hit period apart, the first stamped ``at_s``."""
+        hammer = self.config.hammer
+        self.pub_impact.publish(stamp(ImpactCommand(peak_force_n=hammer.peak_force_n, duration_s=hammer.duration_s,
+                                                     impact_id=self.impact_id + 1, n_impacts=count,
+                                                     period_s=self.config.sweep.hit_period_s), at_s))
+        self.impact_id += count
 
     def send_next_speed(self, at_s: float, count: int) -> None:
         """The next step's speed command, to act one hit period after the last of ``count`` impacts
@@ -365,11 +369,7 @@ class SweepNode(RigNode):
         ramp_s = abs(self.speeds[k] - self.speeds[self.step]) / sw.ramp_rate_rad_s2
         first = t_ramp + ramp_s + sw.settle_time_s + self.state_period_s
         at_s, count = first - self.lead_s, self.impacts_per_step
-        hammer = self.config.hammer
-        self.pub_impact.publish(stamp(ImpactCommand(peak_force_n=hammer.peak_force_n, duration_s=hammer.duration_s,
-                                                     impact_id=self.impact_id + 1, n_impacts=count,
-                                                     period_s=sw.hit_period_s), at_s))
-        self.impact_id += count
+        self.send_series(at_s, count)
         self.planned = (k, at_s, count)
 
     def on_frf(self, msg) -> None:
