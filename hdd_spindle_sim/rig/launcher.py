@@ -18,6 +18,16 @@ announces itself 5 times 0.1 s apart and then every few seconds, so one that is 
 stopped announcing when the last one comes up, and the sweep waited for the next round (start-up
 5.5 s). Unless the user names a Fast DDS profile (``FASTDDS_DEFAULT_PROFILES_FILE``) or another RMW,
 the nodes get ``fastdds_profile.xml``: 40 initial announcements 0.1 s apart (start-up 3.7-4.0 s).
+
+The same profile sizes Fast DDS's shared-memory segment for the run's blocks. A segment holds the
+samples its participant's readers have not yet taken, and Fast DDS's default (512 KiB) held 2.6 of
+Example 2's blocks (/ldv and /hammer/force, 196 KiB a block). When it was full, a sample did not go out,
+and the reliable reader that missed it waited for the writer's next heartbeat (3 s by default)
+before it got it and every sample behind it. The analyzer and the recorder then had /spindle/state
+up to 47 s of sim time late: the recorder wrote it out of order, and the analyzer held 33 s of
+samples, joining every new block onto them. The segment now holds twice the pacing window
+(``SEGMENT_BLOCKS`` = 32 blocks, 6.3 MB for Example 2), and writers send a heartbeat every
+0.1 s.
 """
 
 from __future__ import annotations
@@ -100,12 +110,29 @@ def _params(config_path: str, overrides: Sequence[str], out: Path, stall_timeout
 
 
 FASTDDS_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
-<!-- hdd_spindle_sim launcher: participants keep announcing for 4 s, so nodes that start seconds apart
-     discover each other at once (module docstring of hdd_spindle_sim.rig.launcher) -->
+<!-- hdd_spindle_sim launcher (module docstring of hdd_spindle_sim.rig.launcher): participants keep
+     announcing for 4 s, so nodes that start seconds apart discover each other at once; a shared-memory
+     segment that holds the blocks a paced consumer may lag by, and lost samples repaired within 0.1 s -->
 <dds xmlns="http://www.eprosima.com">
   <profiles>
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>hdd_spindle_sim_shm</transport_id>
+        <type>SHM</type>
+        <segment_size>{segment_size}</segment_size>
+      </transport_descriptor>
+      <transport_descriptor>
+        <transport_id>hdd_spindle_sim_udp</transport_id>
+        <type>UDPv4</type>
+      </transport_descriptor>
+    </transport_descriptors>
     <participant profile_name="hdd_spindle_sim_rig" is_default_profile="true">
       <rtps>
+        <userTransports>
+          <transport_id>hdd_spindle_sim_shm</transport_id>
+          <transport_id>hdd_spindle_sim_udp</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
         <builtin>
           <discovery_config>
             <initialAnnouncements>
@@ -116,9 +143,25 @@ FASTDDS_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
         </builtin>
       </rtps>
     </participant>
+    <data_writer profile_name="hdd_spindle_sim_writer" is_default_profile="true">
+      <times>
+        <heartbeat_period><sec>0</sec><nanosec>100000000</nanosec></heartbeat_period>
+      </times>
+    </data_writer>
   </profiles>
 </dds>
 """
+FASTDDS_DEFAULT_SEGMENT_BYTES = 512 * 1024   # Fast DDS's own shared-memory segment size
+SEGMENT_BLOCKS = 32   # twice the simulator's pacing window (nodes/_ack.py PACING_WINDOW_BLOCKS; no rclpy here)
+
+
+def fastdds_profile(block_size: int) -> str:
+    """:data:`FASTDDS_PROFILE` with a shared-memory segment for ``SEGMENT_BLOCKS`` blocks of /ldv and
+    /hammer/force (3 float64 per sample, 1 KiB for the rest), at least Fast DDS's default (module docstring)."""
+    size = max(FASTDDS_DEFAULT_SEGMENT_BYTES, SEGMENT_BLOCKS * (3 * 8 * int(block_size) + 1024))
+    return FASTDDS_PROFILE.replace("{segment_size}", str(size))
+
+
 FASTDDS_PROFILE_VARIABLES = ("FASTDDS_DEFAULT_PROFILES_FILE", "FASTRTPS_DEFAULT_PROFILES_FILE")
 
 
@@ -420,7 +463,7 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     except OSError as err:
         raise RigError(f"out_dir={str(out)!r}: cannot write params.yaml: {err.strerror}") from None
     try:
-        (out / "fastdds_profile.xml").write_text(FASTDDS_PROFILE, encoding="utf-8")
+        (out / "fastdds_profile.xml").write_text(fastdds_profile(config.vibrometer.block_size), encoding="utf-8")
     except OSError as err:
         raise RigError(f"out_dir={str(out)!r}: cannot write fastdds_profile.xml: {err.strerror}") from None
     lease = lease_domain(ros_domain_id)

@@ -20,6 +20,7 @@ import pytest
 
 pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
 
+from hdd_spindle_sim.config import load_config  # noqa: E402
 from hdd_spindle_sim.rig.replay import analyze_bag, live_frfs  # noqa: E402
 from hdd_spindle_sim.io.bag import read_bag  # noqa: E402
 from hdd_spindle_sim.rig.launcher import run_rig  # noqa: E402
@@ -130,11 +131,13 @@ def test_offline_replay_equals_live_frfs(run, tmp_path):
 @pytest.mark.skipif(not RERUN.exists(), reason="rerun CLI not in .venv/bin")
 def test_the_nodes_get_the_discovery_profile_unless_the_user_chose_one(run, tmp_path):
     """The run leaves fastdds_profile.xml: Fast DDS's participant profile with 40 initial announcements
-    0.1 s apart (launcher docstring); the launcher points the nodes at it, but never over a user's own
+    0.1 s apart, a shared-memory segment for twice the pacing window of the run's blocks and a 0.1 s
+    heartbeat (launcher docstring); the launcher points the nodes at it, but never over a user's own
     profile or another RMW."""
     import xml.etree.ElementTree as ET
 
-    from hdd_spindle_sim.rig.launcher import _discovery_env
+    from hdd_spindle_sim.nodes._ack import PACING_WINDOW_BLOCKS
+    from hdd_spindle_sim.rig.launcher import SEGMENT_BLOCKS, _discovery_env
 
     ns = {"d": "http://www.eprosima.com"}
     root = ET.parse(run.out_dir / "fastdds_profile.xml").getroot()
@@ -142,6 +145,16 @@ def test_the_nodes_get_the_discovery_profile_unless_the_user_chose_one(run, tmp_
     assert root.find("d:profiles/d:participant", ns).get("is_default_profile") == "true"
     assert int(announce.find("d:count", ns).text) == 40
     assert int(announce.find("d:period/d:nanosec", ns).text) == 100_000_000
+    shm = root.find("d:profiles/d:transport_descriptors/d:transport_descriptor[d:type='SHM']", ns)
+    users = [e.text for e in root.findall("d:profiles/d:participant/d:rtps/d:userTransports/d:transport_id", ns)]
+    assert shm.find("d:transport_id", ns).text in users
+    assert SEGMENT_BLOCKS == 2 * PACING_WINDOW_BLOCKS
+    # /ldv displacement + velocity and /hammer/force, float64, of the run's blocks
+    block_bytes = 3 * 8 * load_config(CONFIG, SHORT).vibrometer.block_size
+    assert SEGMENT_BLOCKS * block_bytes <= int(shm.find("d:segment_size", ns).text) <= 1.1 * SEGMENT_BLOCKS * block_bytes
+    beat = root.find("d:profiles/d:data_writer/d:times/d:heartbeat_period", ns)
+    assert root.find("d:profiles/d:data_writer", ns).get("is_default_profile") == "true"
+    assert (int(beat.find("d:sec", ns).text), int(beat.find("d:nanosec", ns).text)) == (0, 100_000_000)
     env: dict[str, str] = {}
     _discovery_env(env, tmp_path)
     assert env == {"FASTDDS_DEFAULT_PROFILES_FILE": str((tmp_path / "fastdds_profile.xml").resolve())}
