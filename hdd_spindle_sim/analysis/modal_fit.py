@@ -156,7 +156,7 @@ def fit_poles(frequency_hz: npt.ArrayLike, H: npt.ArrayLike, *, band_hz: tuple[f
         sol = _solve_ls(a, h * x**m, wt / np.abs(d_prev))
         new = sol[m + 2:]
         d_prev = x**m + vd @ new
-        if np.allclose(new, d_coef, rtol=1e-10, atol=1e-12):
+        if np.all(np.abs(new - d_coef) <= 1e-12 + 1e-10 * np.abs(d_coef)):   # np.allclose, without its overhead
             d_coef = new
             break
         d_coef = new

@@ -35,8 +35,7 @@ from hdd_spindle_sim.analysis.waterfall import Waterfall, magnitude_db
 from hdd_spindle_sim.errors import ConfigError
 from hdd_spindle_sim.model.spindle import SpindleModel
 from hdd_spindle_sim.solve.frf import hammer_point, vibrometer_point
-from hdd_spindle_sim.solve.modal import Modes, modes
-from hdd_spindle_sim.units import TWO_PI
+from hdd_spindle_sim.solve.modal import Modes, kept_modes, modes_of_eigensystem
 
 __all__ = ["ModalProjection", "modal_projection", "eigenvalue_clusters", "VisibleModes", "visible_modes",
            "Peaks", "pick_peaks", "ModeTrack", "track_modes"]
@@ -86,17 +85,9 @@ def modal_projection(model: SpindleModel, speed_rad_s: float, *,
     """
     a, m_inv = model.state_space(speed_rad_s)
     lam, vec = scipy.linalg.eig(a)
-    left_all = np.linalg.inv(vec)
-    keep = np.imag(lam) > 1e-9 * np.max(np.abs(lam))
-    if max_frequency_hz is not None:
-        keep &= np.imag(lam) / TWO_PI <= max_frequency_hz
-    idx = np.flatnonzero(keep)
-    idx = idx[np.argsort(np.imag(lam[idx]))]
-    md = modes(model, speed_rad_s, max_frequency_hz=max_frequency_hz)
-    if len(md) != len(idx) or not np.allclose(md.eigenvalues, lam[idx], rtol=1e-9, atol=0.0):
-        # same matrix, same solver: this does not happen; match by eigenvalue if it ever does
-        idx = np.array([idx[np.argmin(np.abs(lam[idx] - ev))] for ev in md.eigenvalues], dtype=np.int64)
-    return ModalProjection(modes=md, right=vec[:, idx], left=left_all[idx], m_inv=m_inv)
+    idx = kept_modes(lam, max_frequency_hz)
+    md = modes_of_eigensystem(model, speed_rad_s, lam, vec, max_frequency_hz=max_frequency_hz)
+    return ModalProjection(modes=md, right=vec[:, idx], left=np.linalg.inv(vec)[idx], m_inv=m_inv)
 
 
 def eigenvalue_clusters(eigenvalues: npt.ArrayLike, rtol: float = CLUSTER_RTOL) -> list[np.ndarray]:

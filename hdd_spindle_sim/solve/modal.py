@@ -149,14 +149,27 @@ def _undirect_degenerate(info: list[tuple], omegas: np.ndarray, rtol: float = 1e
 
 def modes(model: SpindleModel, speed_rad_s: float, *, max_frequency_hz: float | None = None) -> Modes:
     """Complex modes of ``model`` at spin speed ``speed_rad_s`` [rad/s], labelled (module docstring)."""
-    a, _ = model.state_space(speed_rad_s)
-    lam, vec = scipy.linalg.eig(a)
+    lam, vec = scipy.linalg.eig(model.state_space(speed_rad_s)[0])
+    return modes_of_eigensystem(model, speed_rad_s, lam, vec, max_frequency_hz=max_frequency_hz)
+
+
+def kept_modes(eigenvalues: npt.ArrayLike, max_frequency_hz: float | None = None) -> np.ndarray:
+    """Indices of the eigenvalues :func:`modes` keeps (positive damped frequency, up to
+    ``max_frequency_hz``), ascending in frequency."""
+    lam = np.asarray(eigenvalues)
     keep = np.imag(lam) > 1e-9 * np.max(np.abs(lam))
     if max_frequency_hz is not None:
         keep &= np.imag(lam) / TWO_PI <= max_frequency_hz
-    lam, vec = lam[keep], vec[: model.n_dof, keep]
-    order = np.argsort(np.imag(lam))
-    lam, vec = lam[order], vec[:, order]
+    idx = np.flatnonzero(keep)
+    return idx[np.argsort(np.imag(lam[idx]), kind="stable")]
+
+
+def modes_of_eigensystem(model: SpindleModel, speed_rad_s: float, eigenvalues: npt.ArrayLike,
+                         eigenvectors: npt.ArrayLike, *, max_frequency_hz: float | None = None) -> Modes:
+    """:func:`modes` from the eigenvalues and (state-space) eigenvectors of ``model.state_space(speed_rad_s)``
+    already computed (a caller that also needs the left eigenvectors solves the eigenproblem once)."""
+    idx = kept_modes(eigenvalues, max_frequency_hz)
+    lam, vec = np.asarray(eigenvalues)[idx], np.asarray(eigenvectors)[: model.n_dof, idx]
     norms = np.sqrt(np.real(np.einsum("ik,ij,jk->k", np.conj(vec), model.M, vec)))
     vec = vec / norms
     info = _undirect_degenerate(label_modes(model, vec, np.imag(lam), speed_rad_s), np.imag(lam))
