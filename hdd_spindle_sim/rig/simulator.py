@@ -199,20 +199,27 @@ class SpindleSimulator:
         out[:, 1:] = comps * np.exp(1j * phases)[:, None]
         return out
 
-    def _waviness_inputs(self, speeds: FloatArray) -> tuple[FloatArray, FloatArray | None]:
-        """Per-sample bearing forces ``(n, 3)`` and line phases ``(n, n_lines)`` of a block (phases None
-        without waviness); the line phases are integrated sample by sample and carried to the next block."""
+    def _waviness_phases(self, speeds: FloatArray) -> tuple[FloatArray | None, FloatArray]:
+        """Line phases ``(n, n_lines)`` of a block's samples (None without waviness), integrated sample by
+        sample and carried to the next block, and the squared speed held over each sub-block (eq. 30
+        amplitudes scale with it)."""
         n = len(speeds)
+        held_sq = np.repeat(speeds[::self._update] ** 2, self._update)[:n]
         if not self.waviness_on:
-            return np.zeros((n, 3)), None
-        lines, amp_unit = self._unit_lines
+            return None, held_sq
         phase_steps = self._line_rates(speeds)
         phases = self._line_phases + np.cumsum(phase_steps, axis=0) - phase_steps
         self._line_phases = np.mod(phases[-1] + phase_steps[-1], TWO_PI)
-        # eq. 30 amplitudes scale with the speed squared, held over each sub-block
-        held_sq = np.repeat(speeds[::self._update] ** 2, self._update)[:n]
+        return phases, held_sq
+
+    def _waviness_forces(self, phases: FloatArray | None, held_sq: FloatArray) -> FloatArray:
+        """Per-sample bearing forces ``(n, 3)`` [N] at line ``phases`` (zero without waviness), only for
+        the samples stepped by the recursion (the closed form takes the phasors instead)."""
+        if phases is None:
+            return np.zeros((len(held_sq), 3))
+        lines, amp_unit = self._unit_lines
         forces = waviness_components(lines, amp_unit, phases, self.config.bearings.contact_angle_rad)
-        return forces * held_sq[:, None], phases
+        return forces * held_sq[:, None]
 
     def _step_lines(self, n: int, speed: float, phases: FloatArray | None) -> FloatArray:
         """Step ``n`` samples at a constant ``speed`` without contact, where the waviness input is a sum of
@@ -232,13 +239,14 @@ class SpindleSimulator:
         return [(int(a), int(b), float(held[a]), bool(fine[a])) for a, b in zip(bounds[:-1], bounds[1:])]
 
     def _step_run(self, k0: int, k1: int, index: npt.NDArray[np.int64], wav: FloatArray, contact: bool) -> FloatArray:
-        """Step samples ``k0..k1``: sample-rate FOH, or sub-sample steps with the exact pulse during contact."""
+        """Step samples ``k0..k1`` (bearing forces ``wav`` over them): sample-rate FOH, or sub-sample
+        steps with the exact pulse during contact."""
         if not contact:
-            return self._stepper.step(np.column_stack([np.zeros(k1 - k0), wav[k0:k1]]))
+            return self._stepper.step(np.column_stack([np.zeros(k1 - k0), wav]))
         m = HAMMER_SUBSTEPS
         frac = np.arange(1, (k1 - k0) * m + 1) / m
         t_fine = (index[k0] - 1 + frac) * self.dt
-        w_grid = np.vstack([self._stepper.u_last[1:], wav[k0:k1]])
+        w_grid = np.vstack([self._stepper.u_last[1:], wav])
         w_fine = np.column_stack([np.interp(frac, np.arange(k1 - k0 + 1), w_grid[:, c]) for c in range(3)])
         return self._stepper.step(np.column_stack([self._contact_force(t_fine), w_fine]), substeps=m)
 
@@ -257,12 +265,13 @@ class SpindleSimulator:
             self._stepper.set_speed(self._runs(speeds[:1], fine[:1])[0][2])
             out[:] = self._step_lines(n, float(speeds[0]), phases)
         else:
-            wav, phases = self._waviness_inputs(speeds)
+            phases, held_sq = self._waviness_phases(speeds)
             for k0, k1, speed, contact in self._runs(speeds, fine):
                 self._stepper.set_speed(speed)
                 if not contact and k1 - k0 >= self._stepper.MODAL_MIN_SAMPLES and np.all(speeds[k0:k1] == speeds[k0]):
                     out[k0:k1] = self._step_lines(k1 - k0, float(speeds[k0]), None if phases is None else phases[k0])
                 else:
+                    wav = self._waviness_forces(None if phases is None else phases[k0:k1], held_sq[k0:k1])
                     out[k0:k1] = self._step_run(k0, k1, index, wav, contact)
         disp = out[:, 0]
         vel = out[:, 1] + speeds * out[:, 2]
