@@ -67,6 +67,7 @@ sweep:
   record_length_s: 0.5           # 2 Hz lines, |H| within 0.2 % of the model at every resonance (docs/frf_settings.md);
                                  # the paper's measurement (Sec. 6.1) used 0.1 s and one hit: variant as_measured
   pre_trigger_s: 0.002
+  start_at_speed: true           # the drive spins at 6400 rpm when the test starts (no spin-up from rest simulated)
 frf:
   estimator: H1                  # unbiased by the LDV noise (noise on the response only)
   hv_noise_ratio: 1.0            # Hv only: response- over force-noise spectrum [(m/N)^2]

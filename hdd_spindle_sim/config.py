@@ -303,6 +303,9 @@ class SweepConfig(_Checked):
     impacts_per_step: int = _param(1, ge=1, le=100)
     record_length_s: float = _param(0.1, gt=0.0, le=60.0)   # paper Sec. 6.1: 0 to 0.1 s per FRF
     pre_trigger_s: float = _param(0.002, ge=0.0, le=1.0)
+    # the spindle already runs at start_speed_rpm when the run begins (spun up before the test, as a
+    # drive is before its measurement); false: at rest, and the first step simulates the spin-up
+    start_at_speed: bool = _param(False)
 
     def _check_relations(self) -> None:
         if self.stop_speed_rad_s < self.start_speed_rad_s:

@@ -96,8 +96,9 @@ class SpindleSimulator:
         self._update = speed_update_samples
         self._quantum = speed_quantum_rad_s
         self.sample_index = 0
-        self.speed_rad_s = 0.0
-        self.target_speed_rad_s = 0.0
+        # at rest, or already at the sweep's start speed (config.sweep.start_at_speed)
+        self.speed_rad_s = config.sweep.start_speed_rad_s if config.sweep.start_at_speed else 0.0
+        self.target_speed_rad_s = self.speed_rad_s
         self.ramp_rate_rad_s2 = config.sweep.ramp_rate_rad_s2
         self.spin_angle_rad = 0.0
         self.waviness_on = config.waviness.enabled

@@ -106,3 +106,23 @@ def test_bad_commands_are_refused_and_the_simulator_keeps_going(call, message):
     with pytest.raises(ConfigError, match=message):
         call(sim)
     assert sim.advance(64).n_samples == 64
+
+
+def test_a_spindle_started_at_speed_answers_a_hit_as_one_spun_up_from_rest():
+    """sweep.start_at_speed: the run starts at start_speed_rpm, settled. Without waviness nothing but
+    the hammer forces the spindle, so a spindle spun up from rest is still at the zero state when
+    settled, and both answer the same hit with the same samples (linearity, zero initial state)."""
+    base = SpindleConfig(vibrometer=QUIET, waviness=WavinessConfig(enabled=False))
+    started = SpindleSimulator(base.replace(sweep=dataclasses.replace(
+        base.sweep, start_speed_rad_s=rpm_to_rad_s(6000.0), start_at_speed=True)))
+    assert started.settled and started.speed_rad_s == pytest.approx(rpm_to_rad_s(6000.0), rel=1e-15)
+    assert np.all(started.advance(256).speed_rad_s == started.speed_rad_s)
+    from_rest = SpindleSimulator(base)
+    assert from_rest.speed_rad_s == 0.0
+    _spin_up(from_rest, 6000.0)
+    from_rest.advance(256 - from_rest.sample_index % 256)
+    for sim in (started, from_rest):
+        sim.trigger_impact()
+    a, b = started.advance(4096).displacement_m, from_rest.advance(4096).displacement_m
+    assert np.max(np.abs(a)) > 1e-9
+    assert_allclose(a, b, rtol=0, atol=1e-12 * np.max(np.abs(a)))
