@@ -308,6 +308,18 @@ def collect_results(bag: Path, config: Any, status: str = "ok", message: str = "
     return frfs, step_modes, status, message
 
 
+def _death(out: Path, name: str, returncode: int | None) -> str:
+    """What the run says of node ``name`` that exited by itself: its exit code, its log's last error
+    line (or where its log is) and a full ``out_dir``."""
+    text = f"node {name} exited with code {returncode}"
+    line = _last_error_line(out / "logs" / f"{name}.log")
+    text += f" ({line})" if line else f" (see {out / 'logs' / (name + '.log')})"
+    free = shutil.disk_usage(out).free
+    if free < MIN_FREE_BYTES // 4:
+        text += f" with out_dir full ({free} bytes free: No space left on device)"
+    return text
+
+
 def _wait_for_recorded_frf(frf_file: Path, step_index: int, timeout_s: float,
                            recorder: subprocess.Popen | None, *, modes: bool = False,
                            ldv_end_s: float = 0.0) -> bool:
@@ -525,8 +537,6 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
                 bar.set_postfix_str(f"{st['state']} t_sim={st.get('sim_time_s', 0):.2f}s", refresh=False)
                 bar.update(0)   # redrawn at most every mininterval
             dead = [n for n, p in procs.items() if p.poll() is not None]
-            if st.get("state") == "done":
-                break
             for name in [n for n in dead if n in respawn and len(restarts[n]) < MAX_RESTARTS]:
                 restarts[name].append(procs[name].returncode)
                 with open(out / "logs" / f"{name}.log", "a", encoding="utf-8") as log:
@@ -536,14 +546,14 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
                 dead.remove(name)
             if dead and not died:
                 # a dead node stalls the graph; the sweep reports the failed step within stall_timeout_s
-                name = dead[0]
-                died = f"node {name} exited with code {procs[name].returncode}"
-                line = _last_error_line(out / "logs" / f"{name}.log")
-                died += f" ({line})" if line else f" (see {out / 'logs' / (name + '.log')})"
-                free = shutil.disk_usage(out).free
-                if free < MIN_FREE_BYTES // 4:
-                    died += f" with out_dir full ({free} bytes free: No space left on device)"
-                t_dead = time.monotonic()
+                died, t_dead = _death(out, dead[0], procs[dead[0]].returncode), time.monotonic()
+            if st.get("state") == "done":
+                # a node that died mid-sweep fails the run, even when the rest of the sweep went on within
+                # the simulator's pacing window of its last acknowledgement
+                if died:
+                    status, message = "failed", f"{died}; the sweep ran on to its end (step_index=" \
+                                                f"{st.get('step_index', '?')}) without it"
+                break
             if st.get("state") == "failed":
                 status, message = "failed", f"{died + '; ' if died else ''}sweep failed: {st.get('message', '')}"
                 break
@@ -562,6 +572,10 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
             _wait_for_recorded_frf(out / "logs" / "frf.json", len(config.sweep.speeds_rad_s()) - 1,
                                    stall_timeout_s, procs.get("recorder"), modes=config.frf.modal_fit,
                                    ldv_end_s=float(st.get("sim_time_s", 0.0)))
+            gone = [n for n, p in procs.items() if p.poll() is not None]   # none stops by itself
+            if gone:
+                status, message = "failed", f"{_death(out, gone[0], procs[gone[0]].returncode)}; before the " \
+                                            f"run ended (the sweep was done)"
     except BaseException:
         _finish_rrd_export(export, out, kill=True)
         raise

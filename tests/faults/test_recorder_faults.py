@@ -91,6 +91,22 @@ def test_sigkill_of_the_recorder_costs_at_most_one_flush_interval(tmp_path, flus
     assert report["exit_status"] == "failed" and "recorder" in report["message"]
 
 
+def test_a_recorder_stopped_in_the_last_step_fails_the_run_though_the_sweep_ends(tmp_path):
+    """The simulator runs up to its pacing window past the recorder's last acknowledgement, so the
+    sweep may reach "done" after the recorder stopped (SIGTERM: it closes the bag and exits 0): the
+    run is still failed, and says why."""
+    rig = RigThread(tmp_path, SWEEP, stall_timeout_s=3.0, stop_timeout_s=3.0,
+                    node_params={"spindle_sim": {"real_time": True}})
+    rig.start()
+    n_steps = len(load_config(CONFIG, SWEEP).sweep.speeds_rad_s())
+    wait_status(tmp_path, lambda s: s["step_index"] >= n_steps - 1)
+    os.kill(node_pid(tmp_path, "recorder"), signal.SIGTERM)
+    rig.join(60)
+    assert isinstance(rig.error, RigError) and "node recorder exited with code 0" in str(rig.error)
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert report["exit_status"] == "failed" and "recorder" in report["message"]
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_sigint_sigterm_to_the_recorder_close_bag_and_rrd(tmp_path, sig):
     """The recorder alone gets SIGINT/SIGTERM: the bag gets its summary, the .rrd verifies."""
