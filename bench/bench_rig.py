@@ -1,8 +1,10 @@
 """Benchmark: the full Example 2 sweep (94 steps) through the rig graph with recording on, side by side
-with the sweep not planning a step ahead (``no_plan``: a step's impacts sent when a state shows the
-spindle settled, and 4096-sample blocks as before), with the graph as it ran before (1024-sample blocks, one impact command at a time:
-``one_by_one``) and with the settings before issue 8 as well (the config's ``as_measured`` variant,
-one 0.1 s record per step, and no per-step modal fit: ``before``).
+with the spindle spun up from rest in the first step (``from_rest``: ``sweep.start_at_speed=false``),
+with the sweep not planning a step ahead as well (``no_plan``: a step's impacts sent when a state shows
+the spindle settled, and 4096-sample blocks as before), with the graph as it ran before (1024-sample
+blocks, one impact command at a time: ``one_by_one``) and with the settings before issue 8 as well (the
+config's ``as_measured`` variant, one 0.1 s record per step, and no per-step modal fit: ``before``).
+Every variant but ``defaults`` spins the spindle up from rest, as the rig did before.
 
 Prints, per variant, the real-time factor of the whole run and of the sweep phase, the wall time, the
 CPU of each node process and each component's own work (as the nodes measure it), then the ratios.
@@ -21,11 +23,13 @@ from hdd_spindle_sim.rig.launcher import run_rig
 
 ROOT = Path(__file__).resolve().parents[1]
 # name -> (config overrides, node parameters): the same config and seed
-ONE_BY_ONE = (["vibrometer.block_size=1024"], {"sweep": {"impact_series": False}})
+FROM_REST = "sweep.start_at_speed=false"
+ONE_BY_ONE = ([FROM_REST, "vibrometer.block_size=1024"], {"sweep": {"impact_series": False}})
 VARIANTS = {
     "defaults": ([], {}),
+    "from_rest": ([FROM_REST], {}),
     # the graph before plan_ahead: 4096-sample blocks, a step's impacts sent once a state shows it settled
-    "no_plan": (["vibrometer.block_size=4096"], {"sweep": {"plan_ahead": False}}),
+    "no_plan": ([FROM_REST, "vibrometer.block_size=4096"], {"sweep": {"plan_ahead": False}}),
     "one_by_one": ONE_BY_ONE,
     "before": (["variant=as_measured", "frf.modal_fit=false", *ONE_BY_ONE[0]], ONE_BY_ONE[1]),
 }
