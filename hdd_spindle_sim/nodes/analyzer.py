@@ -24,6 +24,7 @@ from ..units import rad_s_to_rpm
 from ._main import run_node
 from ._params import BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks
 from ._ack import BlockAcknowledger
+from ._backlog import backlog
 from ._diagnostics import WARN, Diagnostics, Health, StreamWatch
 from ._qos import ACK_TOPICS, RESULTS, SAMPLES, STATE
 from ._msg import float_array, stamp, stamp_s
@@ -78,7 +79,7 @@ class AnalyzerNode(RigNode):
                                       block_size=self.config.vibrometer.block_size)
         self.create_subscription(ForceBlock, "/hammer/force", lambda m: self.on_block("force", m), SAMPLES)
         self.create_subscription(SpindleState, "/spindle/state", self.on_state, STATE)
-        self.create_subscription(SweepStatus, "/sweep/status", lambda m: self.feed("status", m), STATE)
+        self.sub_status = self.create_subscription(SweepStatus, "/sweep/status", self.on_status, STATE)
         self.watch, self.t_last_s = StreamWatch(), 0.0
         self.diagnostics = Diagnostics(self, self.health, lambda: self.t_last_s)
 
@@ -115,6 +116,12 @@ class AnalyzerNode(RigNode):
         self.t_last_s = max(self.t_last_s, stamp_s(msg))
         self.acks.joined(round(stamp_s(msg) * self.config.vibrometer.sample_rate_hz))
         self.feed("state", msg)
+
+    def on_status(self, msg) -> None:
+        """A status, and those queued behind it (nodes/_backlog.py: statuses outnumber the blocks)."""
+        self.feed("status", msg)
+        for more in backlog(self.sub_status):
+            self.feed("status", more)
 
     def feed(self, kind: str, msg) -> None:
         with self.busy("analysis"):

@@ -34,6 +34,7 @@ from ..io.bag import BagWriter, Compression
 from ._main import run_node
 from ._params import WALL, BusyClock, RigNode, declare, declare_config, declare_stats_file
 from ._ack import BlockAcknowledger
+from ._backlog import backlog
 from ._diagnostics import ERROR, WARN, Diagnostics, Health, StreamWatch
 from ._qos import ACK_TOPICS, TOPICS, bag_qos, message_class
 
@@ -95,7 +96,7 @@ class RecorderNode(RigNode):
         for topic, (type_name, qos) in TOPICS.items():
             self.bag.add_topic(topic, type_name, qos=bag_qos(qos))
             self.subs[topic] = self.create_subscription(self.types[topic], topic,
-                                                        lambda raw, t=topic: self.on_raw(t, raw), qos, raw=True)
+                                                        lambda raw, t=topic: self.on_topic(t, raw), qos, raw=True)
         block = cfg.vibrometer.block_size
         self.acks = BlockAcknowledger(self, ACK_TOPICS["recorder"], self.subs["/ldv"], block_size=block,
                                       streams=SAMPLE_TOPICS)
@@ -132,6 +133,13 @@ class RecorderNode(RigNode):
     def flush(self) -> None:
         with self.busy("recording"):
             self.bag.flush()
+
+    def on_topic(self, topic: str, raw: bytes) -> None:
+        """A message of ``topic`` and those queued behind it (nodes/_backlog.py): topics stay in step in
+        the bag's file order."""
+        self.on_raw(topic, raw)
+        for more in backlog(self.subs[topic]):
+            self.on_raw(topic, more)
 
     def on_raw(self, topic: str, raw: bytes) -> None:
         t_ns = header_time_ns(raw)
