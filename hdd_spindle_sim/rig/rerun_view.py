@@ -71,9 +71,6 @@ def speed_axis_rpm(config: SpindleConfig) -> tuple[float, float]:
     return (max(0.0, lo - pad), hi + pad)
 
 
-MAX_PLANNED_MODES = 1000   # step speeds whose model modes the worker computes ahead (about 10 ms each)
-
-
 class RigView:
     """Lay a spin-up test out in a Rerun recording (see module docstring).
 
@@ -131,7 +128,6 @@ class RigView:
         self._log_static()
         # the model's Campbell diagram and safe window take a second or more: computed while the run goes on
         self._model_plots: dict[str, Any] = {}
-        self._planned_modes: dict[float, Any] = {}   # the model's modes at the planned step speeds (the worker)
         self._frame_stepper: ExactStepper | None = None
         self._worker = threading.Thread(target=self._compute_model_plots, name="rerun-model-plots", daemon=True)
         self._worker.start()
@@ -282,7 +278,7 @@ class RigView:
             raise SpindleSimError(f"H.shape={H.shape}, coherence.shape={coherence.shape}: expected {f.shape}")
         rec, band = self.rec, f <= self.f_max_hz
         rpm = float(rad_s_to_rpm(speed_rad_s))
-        m = self._modes_at(speed_rad_s)
+        m = modes(self.model, speed_rad_s, max_frequency_hz=self.f_max_hz)
         rl.log_plot_at(rec, t_s)
         rl.log_curve(rec, "/frf/magnitude/measured", self.frf_frame, f[band], rl.magnitude_db(H[band]))
         rl.log_vertical_marks(rec, "/frf/magnitude/model_modes", self.frf_frame, m.frequency_hz,
@@ -307,16 +303,6 @@ class RigView:
         rl.log_text(rec, LOG_PATH, t_s, f"step {step_index + 1}  {rpm:.1f} rpm  FRF: {n_averages} average(s)"
                     f"{rejected}, {peaks.size} peak(s) <= {self.f_max_hz:.0f} Hz", level)
         self.frfs[int(step_index)] = (float(speed_rad_s), float(t_s), f, np.abs(H))
-
-    def _modes_at(self, speed_rad_s: float) -> Any:
-        """The model's modes at a step's speed: those the worker computed at the planned speed it equals
-        (to 1e-12: the step's speed is the mean of its records' states), else computed now."""
-        planned = self._planned_modes   # filled by the worker thread, then assigned whole
-        if planned:
-            speed = min(planned, key=lambda s: abs(s - speed_rad_s))
-            if abs(speed - speed_rad_s) <= 1e-12 * max(abs(speed_rad_s), 1.0):
-                return planned[speed]
-        return modes(self.model, speed_rad_s, max_frequency_hz=self.f_max_hz)
 
     def step_modes(self, speed_rad_s: float, frequency_hz: Any, labels: list[str]) -> None:
         """The modes identified in one step's FRF (the analyzer's per-step fit; NaN: not identified): shown as
@@ -417,8 +403,7 @@ class RigView:
                          colour=(255, 255, 255), width=0.8, label=name, static=True)
 
     def _compute_model_plots(self) -> None:
-        """Campbell branches, bearing lines and the safe window of the model, and its modes at the planned
-        step speeds (no logging: a worker thread; the gated export runs it while the rig runs)."""
+        """Campbell branches, bearing lines and the safe window of the model (no logging: a worker thread)."""
         try:
             rpm = np.linspace(*self.rpm_range, 40)
             speeds = rpm_to_rad_s(rpm)
@@ -433,10 +418,6 @@ class RigView:
                     branches.setdefault((lab, r), np.full(len(speeds), np.nan))[s_i] = result.frequency_hz[k]
             self._model_plots.update(rpm=rpm, branches=branches, bearing=self._bearing_lines(speeds),
                                      window=safe_window_section(self.config, self.model))
-            planned = self.config.sweep.speeds_rad_s()
-            if len(planned) <= MAX_PLANNED_MODES:   # a longer sweep: each step's modes when its FRF comes
-                self._planned_modes = {float(s): modes(self.model, float(s), max_frequency_hz=self.f_max_hz)
-                                       for s in planned}
         except Exception as err:  # noqa: BLE001 - reported by close() in the recording's log
             self._model_plots["error"] = f"{type(err).__name__}: {err}"
 
