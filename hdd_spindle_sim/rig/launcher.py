@@ -400,9 +400,8 @@ def _finish_rrd_export(proc: subprocess.Popen | None, out: Path, *, kill: bool =
 
 
 class _ModelWork(threading.Thread):
-    """The report's model-only parts (the model, its safe window, ``campbell.png`` into ``campbell_png``)
-    and the imports of the report's peak finding (scipy.signal, 1.9 s), computed on a thread while the
-    nodes run, at the export's lower CPU priority: off the critical path."""
+    """The report's model-only parts (the model, its safe window, ``campbell.png`` into ``campbell_png``),
+    computed on a thread while the nodes run, at the export's lower CPU priority: off the critical path."""
 
     def __init__(self, config: Any, campbell_png: Path) -> None:
         super().__init__(name="report-model", daemon=True)
@@ -413,15 +412,12 @@ class _ModelWork(threading.Thread):
 
     def run(self) -> None:
         try:
-            import importlib
-
             from .report import safe_window_section, write_campbell_plot
 
             try:   # Linux: a thread's niceness is its own
                 os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), GATED_NICENESS)
             except (AttributeError, OSError):
                 pass
-            importlib.import_module("scipy.signal")   # report.frf_peaks imports it when it runs
             model = assemble_spindle(self.config)
             self.result = (model, safe_window_section(self.config, model))
         except BaseException as err:  # noqa: BLE001 - raised where the result is used

@@ -20,6 +20,7 @@ from typing import Any, Sequence
 import numpy as np
 import numpy.typing as npt
 
+from ..analysis.peak_finding import prominent_peaks
 from ..analysis.spinup import StepFrf
 from ..config import SpindleConfig
 from ..io.atomic import atomic_path
@@ -39,12 +40,11 @@ def magnitude_db(H: npt.ArrayLike) -> np.ndarray:
 
 def frf_peaks(frequency_hz: npt.ArrayLike, H: npt.ArrayLike, *, max_frequency_hz: float,
               min_prominence_db: float = 6.0) -> np.ndarray:
-    """Frequencies [Hz] of the resonance peaks of ``|H|`` (1-D) below ``max_frequency_hz``."""
+    """Frequencies [Hz] of the resonance peaks of ``|H|`` (1-D) below ``max_frequency_hz``: those of
+    ``scipy.signal.find_peaks`` on ``20 log10 |H|`` with ``prominence=min_prominence_db``
+    (:mod:`hdd_spindle_sim.analysis.peak_finding`, without scipy.signal's 1.9 s of imports)."""
     f = np.asarray(frequency_hz, dtype=float)
-    db = magnitude_db(H)
-    import scipy.signal   # 1.9 s of imports: not before the launcher starts the nodes (launcher._ModelWork)
-
-    idx, _ = scipy.signal.find_peaks(db, prominence=min_prominence_db)
+    idx = prominent_peaks(magnitude_db(H), min_prominence_db)
     return f[idx[(f[idx] > 0.0) & (f[idx] <= max_frequency_hz)]]
 
 

@@ -146,9 +146,6 @@ def bag_to_rrd(bag_path: str | os.PathLike[str], rrd_path: str | os.PathLike[str
         rec = rl.open_recording(tmp, blueprint=rl.default_blueprint(speed_axis_rpm(config)))
         view = RigView(rec, config, **view_options)
         if bag_complete is not None:
-            import importlib
-
-            importlib.import_module("scipy.signal")   # the FRF peaks' 1.9 s of imports: before the wait
             bag_complete()
         summary = _summary(bag, complete=bag_complete is not None)   # the topics and the end time
         messages = rig_messages(bag, decoder, summary=summary)
