@@ -7,6 +7,7 @@ it ``--gated`` with the run (rig.rerun_export.start_export).
 
 from __future__ import annotations
 
+import os
 import select
 import sys
 from pathlib import Path
@@ -114,4 +115,10 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    status = main()
+    # The .rrd is complete (flushed, footer written, renamed) when main returns. The interpreter's
+    # teardown (rerun's threads, the imported modules) took another 0.5 s, which the launcher waited
+    # for at the end of every run: skip it.
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(status)
