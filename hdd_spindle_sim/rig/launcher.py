@@ -533,6 +533,8 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
                 bar.set_postfix_str(f"{st['state']} t_sim={st.get('sim_time_s', 0):.2f}s", refresh=False)
                 bar.update(0)   # redrawn at most every mininterval
             dead = [n for n, p in procs.items() if p.poll() is not None]
+            if st.get("state") == "done":   # a node dead by now fails the run below, even so
+                break
             for name in [n for n in dead if n in respawn and len(restarts[n]) < MAX_RESTARTS]:
                 restarts[name].append(procs[name].returncode)
                 with open(out / "logs" / f"{name}.log", "a", encoding="utf-8") as log:
@@ -543,13 +545,6 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
             if dead and not died:
                 # a dead node stalls the graph; the sweep reports the failed step within stall_timeout_s
                 died, t_dead = _death(out, dead[0], procs[dead[0]].returncode), time.monotonic()
-            if st.get("state") == "done":
-                # a node that died mid-sweep fails the run, even when the rest of the sweep went on within
-                # the simulator's pacing window of its last acknowledgement
-                if died:
-                    status, message = "failed", f"{died}; the sweep ran on to its end (step_index=" \
-                                                f"{st.get('step_index', '?')}) without it"
-                break
             if st.get("state") == "failed":
                 status, message = "failed", f"{died + '; ' if died else ''}sweep failed: {st.get('message', '')}"
                 break
@@ -568,10 +563,12 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
             _wait_for_recorded_frf(out / "logs" / "frf.json", len(config.sweep.speeds_rad_s()) - 1,
                                    stall_timeout_s, procs.get("recorder"), modes=config.frf.modal_fit,
                                    ldv_end_s=float(st.get("sim_time_s", 0.0)))
-            gone = [n for n, p in procs.items() if p.poll() is not None]   # none stops by itself
+            # none stops by itself: one that did (also mid-sweep, when the rest of the sweep went on within
+            # the simulator's pacing window of its last acknowledgement) fails the run
+            gone = [n for n, p in procs.items() if p.poll() is not None]
             if gone:
-                status, message = "failed", f"{_death(out, gone[0], procs[gone[0]].returncode)}; before the " \
-                                            f"run ended (the sweep was done)"
+                status, message = "failed", f"{_death(out, gone[0], procs[gone[0]].returncode)}; the sweep " \
+                                            f"had ended"
     except BaseException:
         _finish_rrd_export(export, out, kill=True)
         raise
