@@ -1,10 +1,12 @@
 """Benchmark: the full Example 2 sweep (94 steps) through the rig graph with recording on, side by side
-with the spindle spun up from rest in the first step (``from_rest``: ``sweep.start_at_speed=false``),
-with the sweep not planning a step ahead as well (``no_plan``: a step's impacts sent when a state shows
-the spindle settled, and 4096-sample blocks as before), with the graph as it ran before (1024-sample
-blocks, one impact command at a time: ``one_by_one``) and with the settings before issue 8 as well (the
-config's ``as_measured`` variant, one 0.1 s record per step, and no per-step modal fit: ``before``).
-Every variant but ``defaults`` spins the spindle up from rest, as the rig did before.
+with the rig as it was before each of the last changes, one change undone per variant:
+``exec`` starts every node as a ``python -m`` process of its own, each doing its imports (before the
+node starter forked them); ``from_rest`` spins the spindle up from rest in the first step as well
+(``sweep.start_at_speed=false``); ``no_plan`` has the sweep not plan a step ahead as well (a step's
+impacts sent when a state shows the spindle settled, and 4096-sample blocks as before); ``one_by_one``
+is the graph as it ran before that (1024-sample blocks, one impact command at a time); ``before`` has
+the settings before issue 8 as well (the config's ``as_measured`` variant, one 0.1 s record per step,
+and no per-step modal fit).
 
 Prints, per variant, the real-time factor of the whole run and of the sweep phase, the wall time, the
 CPU of each node process and each component's own work (as the nodes measure it), then the ratios.
@@ -22,16 +24,19 @@ from pathlib import Path
 from hdd_spindle_sim.rig.launcher import run_rig
 
 ROOT = Path(__file__).resolve().parents[1]
-# name -> (config overrides, node parameters): the same config and seed
+# name -> (config overrides, node parameters, run_rig keywords): the same config and seed
 FROM_REST = "sweep.start_at_speed=false"
-ONE_BY_ONE = ([FROM_REST, "vibrometer.block_size=1024"], {"sweep": {"impact_series": False}})
+EXEC = {"start_nodes": "exec"}
+ONE_BY_ONE = ([FROM_REST, "vibrometer.block_size=1024"], {"sweep": {"impact_series": False}}, EXEC)
 VARIANTS = {
-    "defaults": ([], {}),
-    "from_rest": ([FROM_REST], {}),
+    "defaults": ([], {}, {}),
+    # a python -m process per node, each doing its own imports, as before the node starter
+    "exec": ([], {}, EXEC),
+    "from_rest": ([FROM_REST], {}, EXEC),
     # the graph before plan_ahead: 4096-sample blocks, a step's impacts sent once a state shows it settled
-    "no_plan": ([FROM_REST, "vibrometer.block_size=4096"], {"sweep": {"plan_ahead": False}}),
+    "no_plan": ([FROM_REST, "vibrometer.block_size=4096"], {"sweep": {"plan_ahead": False}}, EXEC),
     "one_by_one": ONE_BY_ONE,
-    "before": (["variant=as_measured", "frf.modal_fit=false", *ONE_BY_ONE[0]], ONE_BY_ONE[1]),
+    "before": (["variant=as_measured", "frf.modal_fit=false", *ONE_BY_ONE[0]], *ONE_BY_ONE[1:]),
 }
 
 
@@ -43,14 +48,14 @@ def load_average() -> str:
 
 
 def run_variant(name: str, config: str, overrides: list[str]) -> dict:
-    extra, node_params = VARIANTS[name]
+    extra, node_params, keywords = VARIANTS[name]
     out = tempfile.mkdtemp(prefix=f"bench_rig_{name}_")
     load = load_average()
     t0 = time.monotonic()
-    result = run_rig(config, out, overrides=[*extra, *overrides], node_params=node_params, progress=False)
+    result = run_rig(config, out, overrides=[*extra, *overrides], node_params=node_params, progress=False, **keywords)
     launcher_wall = time.monotonic() - t0
     stats = result.report["stats"]
-    print(f"\n== {name}: {' '.join(extra) or 'config as is'} {node_params or ''}  (load average before: {load}, "
+    print(f"\n== {name}: {' '.join(extra) or 'config as is'} {node_params or ''} {keywords or ''}  (load average before: {load}, "
           f"after: {load_average()})")
     print(f"steps: {result.report['n_steps']} of {result.report['n_steps_planned']}  out: {out}")
     print(f"wall {stats['wall_s']:.2f} s (run_rig with report and plots {launcher_wall:.2f} s), simulated "
@@ -58,7 +63,7 @@ def run_variant(name: str, config: str, overrides: list[str]) -> dict:
     print(f"start-up (processes, imports, discovery) {stats['startup_wall_s']:.2f} s; sweep {stats['sweep_wall_s']:.2f} s "
           f"wall -> sweep real-time factor {stats['sweep_real_time_factor']:.2f}")
     total_cpu = sum(stats["process_cpu_s"].values())
-    print(f"CPU of the node processes: {total_cpu:.2f} s on {os.cpu_count()} cores "
+    print(f"CPU of the node processes (and the node starter's imports): {total_cpu:.2f} s on {os.cpu_count()} cores "
           f"({total_cpu / stats['wall_s']:.2f} cores busy on average), {total_cpu / stats['sim_time_s']:.3f} s "
           f"CPU per simulated second; {stats['n_blocks']} blocks")
     for proc, cpu in stats["process_cpu_s"].items():

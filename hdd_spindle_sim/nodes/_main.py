@@ -15,7 +15,9 @@ prints one line, ``<name>: error: ...``, and exits with status 2, no traceback.
 
 A node started by the launcher (``LAUNCHER_PID_VARIABLE`` in its environment) stops cleanly by
 itself when the launcher is gone (killed, crashed): it was started in a session of its own, so
-nothing else would ever stop it, and the recorder must still close the bag.
+nothing else would ever stop it, and the recorder must still close the bag. A node forked by the
+launcher's node starter (nodes/_forkserver.py, ``PARENT_PID_VARIABLE``) watches that process, which
+exits when the launcher is gone.
 """
 
 from __future__ import annotations
@@ -33,20 +35,24 @@ from ..errors import ConfigError
 from ._params import WALL
 
 LAUNCHER_PID_VARIABLE = "HDD_SPINDLE_SIM_LAUNCHER_PID"
+PARENT_PID_VARIABLE = "HDD_SPINDLE_SIM_PARENT_PID"   # the node starter that forked this node, if one did
 # rclpy's own refusals of a user's --ros-args, raised while the node is built: a value of one of
 # rclpy's parameters (use_sim_time:=3, start_type_description_service:=[1]) or a bad name in a remap
 ROS_ARGUMENT_ERRORS = (ParameterException, NameValidationException)
 
 
 def watch_launcher(node, period_s: float = 0.5) -> None:
-    """Shut rclpy down (the node ends as on SIGINT) once the launcher process is no longer the parent."""
+    """Shut rclpy down (the node ends as on SIGINT) once the launcher process (or the node starter it
+    started this node by) is no longer the parent."""
     text = os.environ.get(LAUNCHER_PID_VARIABLE, "")
     if not text.isdigit():
         return
     launcher = int(text)
+    starter = os.environ.get(PARENT_PID_VARIABLE, "")
+    parent = int(starter) if starter.isdigit() else launcher
 
     def check() -> None:
-        if os.getppid() != launcher:
+        if os.getppid() != parent:
             node.get_logger().error(f"the launcher (pid {launcher}) is gone: stopping")
             rclpy.try_shutdown()
 

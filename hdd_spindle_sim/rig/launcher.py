@@ -1,8 +1,9 @@
 """The main job: run the four rig nodes as processes, follow the sweep, stop cleanly, write the results.
 
-:func:`run_rig` starts ``recorder``, ``analyzer``, ``sweep`` and ``spindle_sim`` as
-``python -m hdd_spindle_sim.nodes.<x> --ros-args --params-file <out>/params.yaml`` in an isolated ROS
-domain (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, a ``ROS_DOMAIN_ID`` no other run on this host holds,
+:func:`run_rig` starts ``recorder``, ``analyzer``, ``sweep`` and ``spindle_sim``, each with
+``--ros-args --params-file <out>/params.yaml``, as forks of one process that has done their imports
+(:mod:`.node_processes`; ``start_nodes="exec"``: as ``python -m hdd_spindle_sim.nodes.<x>`` each, as
+``ros2 run`` starts them) in an isolated ROS domain (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, a ``ROS_DOMAIN_ID`` no other run on this host holds,
 :mod:`.domain`), follows the sweep
 through the status file the sweep node mirrors /sweep/status into (no rclpy here: only
 :mod:`hdd_spindle_sim.nodes` imports it), and when the sweep is done or failed, a node dies, or
@@ -55,11 +56,13 @@ from ..errors import BagError, OutputError, RigError, SpindleSimError
 from ..threads import default_to_single_thread
 from ..model.spindle import assemble_spindle
 from .domain import lease_domain
+from .node_processes import ForkedNode, NodeStarter
 from .report import build_report, run_status, write_plots, write_report
 from .rerun_export import GATED_NICENESS, release_export
 
 NODES = ("recorder", "analyzer", "sweep", "simulation")   # start order; the simulator last
 STOP_ORDER = ("sweep", "simulation", "analyzer", "recorder")
+START_NODES = ("fork", "exec")   # run_rig(start_nodes=...)
 # commands act 2 blocks after their stamp and the simulator is paced by /sweep/status: deterministic
 # runs (nodes/simulation.py); 2 blocks let the simulator compute one block while the sweep answers
 COMMAND_LEAD_BLOCKS = 2
@@ -175,7 +178,7 @@ def _discovery_env(env: dict[str, str], out: Path) -> None:
     env["FASTDDS_DEFAULT_PROFILES_FILE"] = str((out / "fastdds_profile.xml").resolve())
 
 
-def _stop(procs: dict[str, subprocess.Popen], timeout_s: float) -> dict[str, int]:
+def _stop(procs: dict[str, subprocess.Popen | ForkedNode], timeout_s: float) -> dict[str, int]:
     """SIGINT every node (in STOP_ORDER), then SIGTERM, then SIGKILL; return the exit codes."""
     for name in STOP_ORDER:
         p = procs.get(name)
@@ -308,12 +311,13 @@ def collect_results(bag: Path, config: Any, status: str = "ok", message: str = "
     return frfs, step_modes, status, message
 
 
-def _death(out: Path, name: str, returncode: int | None) -> str:
+def _death(out: Path, name: str, proc: Any) -> str:
     """What the run says of node ``name`` that exited by itself: its exit code, its log's last error
-    line (or where its log is) and a full ``out_dir``."""
-    text = f"node {name} exited with code {returncode}"
-    line = _last_error_line(out / "logs" / f"{name}.log")
-    text += f" ({line})" if line else f" (see {out / 'logs' / (name + '.log')})"
+    line (or where its log is; a node never forked: its starter's log) and a full ``out_dir``."""
+    text = f"node {name} exited with code {proc.returncode}"
+    log = getattr(proc, "log", out / "logs" / f"{name}.log")
+    line = _last_error_line(log)
+    text += f" ({line})" if line else f" (see {log})"
     free = shutil.disk_usage(out).free
     if free < MIN_FREE_BYTES // 4:
         text += f" with out_dir full ({free} bytes free: No space left on device)"
@@ -321,7 +325,7 @@ def _death(out: Path, name: str, returncode: int | None) -> str:
 
 
 def _wait_for_recorded_frf(frf_file: Path, step_index: int, timeout_s: float,
-                           recorder: subprocess.Popen | None, *, modes: bool = False,
+                           recorder: subprocess.Popen | ForkedNode | None, *, modes: bool = False,
                            ldv_end_s: float = 0.0) -> bool:
     """Wait until the recorder's ``frf_file`` lists ``step_index`` (it wrote that /frf, and with ``modes``
     that /frf/modes, to the bag) and has /ldv in the bag up to sim time ``ldv_end_s`` (the samples the
@@ -340,7 +344,9 @@ def _wait_for_recorded_frf(frf_file: Path, step_index: int, timeout_s: float,
         time.sleep(0.02)
 
 
-def _stats(out: Path, wall_s: float) -> dict[str, Any]:
+def _stats(out: Path, wall_s: float, starter_cpu_s: float | None = None) -> dict[str, Any]:
+    """The run's statistics from the nodes' stats files; ``starter_cpu_s``: the node starter's CPU (the
+    nodes' imports, done once for all of them), counted with the nodes' as ``node_starter``."""
     stats = {name: _read_json(out / "logs" / f"{name}.stats.json") for name in NODES}
     sim_time_s = float(stats["simulation"].get("sim_time_s", 0.0))
     busy = {"simulation": stats["simulation"].get("busy_s", {}).get("simulation", 0.0),
@@ -350,6 +356,8 @@ def _stats(out: Path, wall_s: float) -> dict[str, Any]:
             "recording": stats["recorder"].get("busy_s", {}).get("recording", 0.0),
             "sweep": stats["sweep"].get("busy_s", {}).get("sweep", 0.0)}
     cpu = {name: float(s.get("process_cpu_s", 0.0)) for name, s in stats.items()}
+    if starter_cpu_s is not None:
+        cpu["node_starter"] = starter_cpu_s
     total_cpu = sum(cpu.values())
     return {"wall_s": wall_s, "sim_time_s": sim_time_s, "real_time_factor": sim_time_s / wall_s if wall_s else 0.0,
             "busy_s": busy, "busy_share_of_wall": {k: v / wall_s for k, v in busy.items()} if wall_s else {},
@@ -440,7 +448,8 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
             overrides: Sequence[str] = (), progress: bool = True, timeout_s: float | None = None,
             stall_timeout_s: float = 10.0, stop_timeout_s: float = 10.0, rrd: bool = True,
             interrupt_after_s: float | None = None, ros_domain_id: int | None = None,
-            respawn: Sequence[str] = (), node_params: Mapping[str, Mapping[str, Any]] | None = None) -> RunReport:
+            respawn: Sequence[str] = (), node_params: Mapping[str, Mapping[str, Any]] | None = None,
+            start_nodes: str = "fork") -> RunReport:
     """Run the rig graph on ``config_path`` (+ ``overrides``) and leave the results in ``out_dir``.
 
     ``node_params`` adds ROS parameters per node (``{"recorder": {"flush_interval_s": 0.25}}``).
@@ -449,7 +458,9 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     times each, as ``respawn`` in ros2 launch; the exit codes are in ``stats.restarts``. The new
     process joins the run in progress (latched state, status and commands; nodes/_ack.py).
     ``ros_domain_id``: the nodes' ``ROS_DOMAIN_ID`` (to watch the run with ROS tools); default: a
-    free one, in ``report.json`` under ``stats.ros_domain_id``.
+    free one, in ``report.json`` under ``stats.ros_domain_id``. ``start_nodes``: ``"fork"`` (the nodes
+    forked by one process that has imported them, :mod:`.node_processes`) or ``"exec"`` (a ``python -m``
+    process per node, each importing rclpy, numpy and the model itself).
 
     Raises
     ------
@@ -460,6 +471,8 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
         report is written first.
     """
     config = load_config(config_path, list(overrides))
+    if start_nodes not in START_NODES:
+        raise RigError(f"start_nodes={start_nodes!r}: must be one of {', '.join(START_NODES)}")
     for name in respawn:
         if name not in RESPAWNABLE:
             raise RigError(f"respawn={name!r}: must be one of {', '.join(RESPAWNABLE)} (the recorder, sweep and "
@@ -493,7 +506,9 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     if threading.current_thread() is threading.main_thread():
         for sig in (signal.SIGINT, signal.SIGTERM):
             previous[sig] = signal.signal(sig, on_signal)
-    procs: dict[str, subprocess.Popen] = {}
+    procs: dict[str, subprocess.Popen | ForkedNode] = {}
+    starter: NodeStarter | None = None
+    starter_cpu_s: float | None = None
     restarts: dict[str, list[int]] = {name: [] for name in respawn}
     t_first_status = None
     bar = None
@@ -503,14 +518,19 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     export: subprocess.Popen | None = None
 
     def start(name: str, mode: str = "w") -> None:
+        if starter is not None:
+            procs[name] = starter.start(name, mode)
+            return
         with open(out / "logs" / f"{name}.log", mode, encoding="utf-8") as log:
-            procs[name] = subprocess.Popen([sys.executable, "-m", f"hdd_spindle_sim.nodes.{name}", "--ros-args",
-                                            "--params-file", str(params)], env=env, stdout=log,
-                                           stderr=subprocess.STDOUT, start_new_session=True,
+            procs[name] = subprocess.Popen([sys.executable, "-m", f"hdd_spindle_sim.nodes.{name}", *node_args],
+                                           env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True,
                                            pass_fds=(lease.fd,))
 
     model_work = _ModelWork(config, out / "logs" / "campbell.png")
+    node_args = ["--ros-args", "--params-file", str(params)]
     try:
+        if start_nodes == "fork":
+            starter = NodeStarter(node_args, env=env, log_dir=out / "logs", pass_fds=(lease.fd,))
         for name in NODES:
             start(name)
         model_work.start()
@@ -544,7 +564,7 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
                 dead.remove(name)
             if dead and not died:
                 # a dead node stalls the graph; the sweep reports the failed step within stall_timeout_s
-                died, t_dead = _death(out, dead[0], procs[dead[0]].returncode), time.monotonic()
+                died, t_dead = _death(out, dead[0], procs[dead[0]]), time.monotonic()
             if st.get("state") == "failed":
                 status, message = "failed", f"{died + '; ' if died else ''}sweep failed: {st.get('message', '')}"
                 break
@@ -567,13 +587,16 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
             # the simulator's pacing window of its last acknowledgement) fails the run
             gone = [n for n, p in procs.items() if p.poll() is not None]
             if gone:
-                status, message = "failed", f"{_death(out, gone[0], procs[gone[0]].returncode)}; the sweep " \
+                status, message = "failed", f"{_death(out, gone[0], procs[gone[0]])}; the sweep " \
                                             f"had ended"
     except BaseException:
         _finish_rrd_export(export, out, kill=True)
         raise
     finally:
         codes = _stop(procs, stop_timeout_s) if procs else {}
+        if starter is not None:
+            starter_cpu_s = starter.cpu_s()
+            starter.close()
         lease.release()
         if bar is not None:
             bar.close()
@@ -581,7 +604,7 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
             signal.signal(sig, handler)
     t_end = time.monotonic()
     wall_s = t_end - t0
-    stats = _stats(out, wall_s)
+    stats = _stats(out, wall_s, starter_cpu_s)
     stats["seed"] = config.seed
     stats["ros_domain_id"] = lease.domain_id
     stats["restarts"] = {name: codes_ for name, codes_ in restarts.items() if codes_}

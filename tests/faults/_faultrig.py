@@ -1,7 +1,9 @@
 """Helpers for the fault tests: a rig run in a thread, its node processes found by pid, status polling.
 
 The nodes of one run are the processes whose command line holds that run's ``params.yaml`` (each
-run has its own out dir), so a test can send a real signal to exactly one real node.
+run has its own out dir): a node forked by the launcher's node starter has the starter's command line
+and its own name as ``/proc/PID/comm``; a node started as ``python -m hdd_spindle_sim.nodes.<node>``
+has its module on its command line. So a test can send a real signal to exactly one real node.
 """
 
 from __future__ import annotations
@@ -42,7 +44,8 @@ class RigThread(threading.Thread):
 
 
 def node_pid(out: Path, node: str, timeout_s: float = 30.0) -> int:
-    """Pid of ``hdd_spindle_sim.nodes.<node>`` started for ``out`` (its params.yaml on the command line)."""
+    """Pid of node ``node`` (``hdd_spindle_sim.nodes.<node>``) started for ``out`` (its params.yaml on
+    the command line)."""
     params = str(Path(out) / "params.yaml")
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
@@ -51,9 +54,10 @@ def node_pid(out: Path, node: str, timeout_s: float = 30.0) -> int:
                 continue
             try:
                 argv = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
+                comm = Path(f"/proc/{pid}/comm").read_text().strip()
             except OSError:
                 continue
-            if f"hdd_spindle_sim.nodes.{node}".encode() in argv and params.encode() in argv:
+            if params.encode() in argv and (comm == node or f"hdd_spindle_sim.nodes.{node}".encode() in argv):
                 return int(pid)
         time.sleep(0.05)
     raise TimeoutError(f"no {node} process for {out}")

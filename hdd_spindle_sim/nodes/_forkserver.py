@@ -1,0 +1,184 @@
+"""The launcher's node starter: one process imports the four nodes once and forks each node from there.
+
+Started as four ``python -m hdd_spindle_sim.nodes.<x>`` processes, the nodes imported rclpy, numpy,
+scipy and the model four times over, on two cores at once: 0.35-0.7 s of CPU each alone, 0.9-1.6 s of
+wall time before the last one could build its node (a sixth of a whole Example 2 run). This process
+does the imports once; a node forked from it starts with them done and shares their memory.
+
+``python -m hdd_spindle_sim.nodes._forkserver --log-dir DIR -- NODE_ARGS...`` (the launcher starts it,
+:mod:`hdd_spindle_sim.rig.node_processes`) reads commands on stdin and answers on stdout, one line each:
+
+- ``start NAME MODE`` -> ``started NAME PID``: fork node ``NAME`` (a module of this package: ``sweep``,
+  ``simulation``, ...) with ``sys.argv = [NAME, *NODE_ARGS]``, in a session of its own, stdin from
+  /dev/null, stdout and stderr to ``DIR/NAME.log`` (MODE ``w``: a new log, ``a``: appended, a restart);
+  ``error NAME TEXT`` if it cannot.
+- ``exit PID CODE`` when a node has exited: CODE as ``subprocess.Popen.returncode`` (``-N``: signal N).
+- End of stdin (the launcher is done, or gone): this process exits. A node still running then finds
+  its parent gone and stops as on SIGINT (nodes/_main.py ``watch_launcher``).
+
+A node runs exactly as it does started alone: ``main()`` of its module, which calls rclpy.init and
+builds its node in the child. Fork safety: nothing here initializes rclpy, starts a thread or opens a
+DDS participant. Loading rclpy's libraries starts LTTng-UST's two listener threads (the wheels' and a
+traced ROS 2 build's tracing); LTTng's own fork hooks (``ust_before_fork`` / ``ust_after_fork_*``,
+what ``liblttng-ust-fork.so`` wraps ``fork`` with) are called around every fork, so a node's tracing
+starts over in the child as in a process of its own. The node's ``/proc/PID/comm`` is its name (what
+``ps -e`` and ``top`` show); its command line is this process's.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import gc
+import importlib
+import os
+import selectors
+import sys
+import traceback
+
+from ._main import PARENT_PID_VARIABLE
+
+NODE_MODULES = ("recorder", "analyzer", "sweep", "simulation")
+POLL_S = 0.02   # how often exited nodes are looked for (between commands)
+
+
+class _LttngFork:
+    """LTTng-UST's fork hooks of every copy of LTTng-UST rclpy's libraries loaded in this process (the
+    wheels bring one per package; none: no-ops). The hooks block signals over the fork and start the
+    child's listener threads anew."""
+
+    def __init__(self) -> None:
+        self._libs: list[tuple[ctypes.CDLL, ctypes.Array]] = []
+        try:
+            maps = open("/proc/self/maps", encoding="utf-8").read().split("\n")
+        except OSError:
+            return
+        paths = {line.split()[-1] for line in maps if "/liblttng-ust" in line}
+        for path in sorted(p for p in paths if "tracepoint" not in os.path.basename(p)):
+            try:
+                lib = ctypes.CDLL(path)
+                lib.ust_before_fork, lib.ust_after_fork_parent, lib.ust_after_fork_child   # noqa: B018 - exported
+            except (OSError, AttributeError):
+                continue
+            self._libs.append((lib, ctypes.create_string_buffer(128)))   # a sigset_t: the mask before the fork
+
+    def before(self) -> None:
+        for lib, sigset in self._libs:
+            lib.ust_before_fork(sigset)
+
+    def after(self, child: bool) -> None:
+        for lib, sigset in reversed(self._libs):
+            (lib.ust_after_fork_child if child else lib.ust_after_fork_parent)(sigset)
+
+
+def _exit_code(main) -> int:
+    """Run a node's ``main()`` and return the exit status ``python -m`` would have."""
+    try:
+        main()
+    except SystemExit as err:
+        if err.code is None or isinstance(err.code, int):
+            return err.code or 0
+        print(err.code, file=sys.stderr)
+        return 1
+    except BaseException:  # noqa: BLE001 - an unexpected error: its traceback in the node's log, status 1
+        traceback.print_exc()
+        return 1
+    return 0
+
+
+def _run_child(name: str, mode: str, log_dir: str, node_args: list[str], main, server_pid: int) -> None:
+    """In the forked child: become node ``name`` and run it; never returns."""
+    code = 1
+    try:
+        os.setsid()
+        null = os.open(os.devnull, os.O_RDONLY)
+        os.dup2(null, 0)
+        os.close(null)
+        flags = os.O_WRONLY | os.O_CREAT | (os.O_APPEND if mode == "a" else os.O_TRUNC)
+        log = os.open(os.path.join(log_dir, f"{name}.log"), flags, 0o644)
+        os.dup2(log, 1)
+        os.dup2(log, 2)
+        os.close(log)
+        try:
+            with open("/proc/self/comm", "w", encoding="utf-8") as comm:
+                comm.write(name[:15])
+        except OSError:
+            pass
+        os.environ[PARENT_PID_VARIABLE] = str(server_pid)
+        sys.argv = [name, *node_args]
+        code = _exit_code(main)
+    finally:
+        try:
+            sys.stdout.flush()
+            sys.stderr.flush()
+        finally:
+            os._exit(code)
+
+
+def _reap(answer) -> None:
+    """Report every node that has exited."""
+    while True:
+        try:
+            pid, status = os.waitpid(-1, os.WNOHANG)
+        except ChildProcessError:
+            return
+        if pid == 0:
+            return
+        answer(f"exit {pid} {os.waitstatus_to_exitcode(status)}")
+
+
+def serve(log_dir: str, node_args: list[str]) -> int:
+    mains = {name: importlib.import_module(f"{__package__}.{name}").main for name in NODE_MODULES}
+    lttng = _LttngFork()
+    gc.freeze()   # the imports' objects: never scanned by a node's collector (which would copy their pages)
+    out = os.fdopen(os.dup(1), "w", buffering=1, encoding="utf-8")
+    null = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(null, 1)   # stray prints of an import go nowhere, not into the protocol
+    os.close(null)
+
+    def answer(line: str) -> None:
+        out.write(line + "\n")
+
+    selector = selectors.DefaultSelector()
+    selector.register(0, selectors.EVENT_READ)
+    pending = b""
+    while True:
+        if selector.select(POLL_S):
+            data = os.read(0, 4096)
+            if not data:
+                return 0
+            pending += data
+            *lines, pending = pending.split(b"\n")
+            for line in lines:
+                words = line.decode("utf-8", "replace").split()
+                if len(words) != 3 or words[0] != "start" or words[2] not in ("w", "a"):
+                    answer(f"error ? not a command: {line!r}")
+                    continue
+                name, mode = words[1], words[2]
+                if name not in mains:
+                    answer(f"error {name} no such node (one of {', '.join(NODE_MODULES)})")
+                    continue
+                sys.stderr.flush()
+                out.flush()
+                server_pid = os.getpid()
+                lttng.before()
+                pid = os.fork()
+                if pid == 0:
+                    lttng.after(child=True)
+                    selector.close()
+                    out.close()
+                    _run_child(name, mode, log_dir, node_args, mains[name], server_pid)
+                lttng.after(child=False)
+                answer(f"started {name} {pid}")
+        _reap(answer)
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if len(argv) < 3 or argv[0] != "--log-dir" or argv[2] != "--":
+        print("usage: python -m hdd_spindle_sim.nodes._forkserver --log-dir DIR -- NODE_ARGS...", file=sys.stderr)
+        return 2
+    return serve(argv[1], argv[3:])
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,198 @@
+"""The rig's node processes, forked by one node starter that has done their imports.
+
+:class:`NodeStarter` runs ``python -m hdd_spindle_sim.nodes._forkserver`` (its protocol and its fork
+safety are described there) and :meth:`NodeStarter.start` asks it for a node. The launcher handles the
+:class:`ForkedNode` it gets like the ``subprocess.Popen`` of a node process: ``pid``, ``poll()``,
+``wait(timeout)``, ``send_signal(sig)`` and ``returncode`` (``-N`` for signal N). A node is asked for at
+once and forked when the starter has done its imports; a signal sent before then is delivered as it
+starts. Signals go through a pidfd where the kernel has them (Linux 5.3), so one never reaches
+another process that took over a reaped node's pid.
+
+If the starter itself dies, a node it had not started yet gets the starter's exit code and its log
+(``node_starter.log``); one it had started stops by itself (its parent is gone: nodes/_main.py) and
+gets :data:`STATUS_LOST` once it has.
+"""
+
+from __future__ import annotations
+
+import os
+import select
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Sequence
+
+STATUS_LOST = 255   # the exit status of a node whose starter died before it (no longer knowable)
+STARTER_LOG = "node_starter.log"
+
+
+class ForkedNode:
+    """One node process forked by a :class:`NodeStarter` (the ``subprocess.Popen`` interface the launcher uses)."""
+
+    def __init__(self, starter: NodeStarter, name: str, log: Path) -> None:
+        self.name, self.log = name, log   # log: where the reason of its end is (its own, or the starter's)
+        self.pid: int | None = None
+        self.returncode: int | None = None
+        self._starter = starter
+        self._pidfd: int | None = None
+        self._pending: list[int] = []   # signals sent before it was forked
+
+    def _forked(self, pid: int) -> None:
+        self.pid = pid
+        try:
+            self._pidfd = os.pidfd_open(pid)
+        except (AttributeError, OSError):   # no pidfds (old kernel), or it is gone already: its exit line follows
+            self._pidfd = None
+        for sig in self._pending:
+            self._signal(sig)
+        self._pending.clear()
+
+    def _exited(self, code: int, log: Path | None = None) -> None:
+        self.returncode = code
+        if log is not None:
+            self.log = log
+        if self._pidfd is not None:
+            os.close(self._pidfd)
+            self._pidfd = None
+
+    def _gone(self) -> bool:
+        """Whether the process no longer runs (asked only once its starter, which reaps it, is gone)."""
+        if self._pidfd is not None:
+            return bool(select.select([self._pidfd], [], [], 0)[0])
+        try:
+            with open(f"/proc/{self.pid}/stat", encoding="utf-8") as stat:
+                return stat.read().rsplit(")", 1)[1].split()[0] in ("Z", "X")
+        except OSError:
+            return True
+
+    def _poll(self) -> int | None:   # with the starter's lock held
+        if self.returncode is None and self._starter.gone and self.pid is not None and self._gone():
+            self._exited(STATUS_LOST)
+        return self.returncode
+
+    def poll(self) -> int | None:
+        with self._starter.lock:
+            return self._poll()
+
+    def wait(self, timeout: float | None = None) -> int:
+        deadline = None if timeout is None else time.monotonic() + timeout
+        with self._starter.lock:
+            while self._poll() is None:
+                left = None if deadline is None else deadline - time.monotonic()
+                if left is not None and left <= 0:
+                    raise subprocess.TimeoutExpired(f"hdd_spindle_sim.nodes.{self.name}", timeout)
+                if self._starter.gone:   # no exit line will come: look again in a moment
+                    left = 0.05 if left is None else min(left, 0.05)
+                self._starter.changed.wait(left)
+            return self.returncode
+
+    def _signal(self, sig: int) -> None:
+        try:
+            if self._pidfd is not None:
+                signal.pidfd_send_signal(self._pidfd, sig)
+            else:
+                os.kill(self.pid, sig)
+        except ProcessLookupError:
+            pass
+
+    def send_signal(self, sig: int) -> None:
+        with self._starter.lock:
+            if self.returncode is not None:
+                return
+            if self.pid is None:
+                self._pending.append(sig)
+            else:
+                self._signal(sig)
+
+    def terminate(self) -> None:
+        self.send_signal(signal.SIGTERM)
+
+    def kill(self) -> None:
+        self.send_signal(signal.SIGKILL)
+
+
+class NodeStarter:
+    """``python -m hdd_spindle_sim.nodes._forkserver`` with ``node_args`` for every node, logs in ``log_dir``."""
+
+    def __init__(self, node_args: Sequence[str], *, env: dict[str, str], log_dir: Path,
+                 pass_fds: Sequence[int] = ()) -> None:
+        self.log_dir = Path(log_dir)
+        self.lock = threading.Lock()
+        self.changed = threading.Condition(self.lock)
+        self.gone = False
+        self._waiting: list[ForkedNode] = []   # asked for, not yet forked (the starter answers in order)
+        self._running: dict[int, ForkedNode] = {}
+        with open(self.log_dir / STARTER_LOG, "w", encoding="utf-8") as log:
+            self.proc = subprocess.Popen([sys.executable, "-m", "hdd_spindle_sim.nodes._forkserver", "--log-dir",
+                                          str(self.log_dir), "--", *node_args], env=env, stdin=subprocess.PIPE,
+                                         stdout=subprocess.PIPE, stderr=log, start_new_session=True,
+                                         pass_fds=tuple(pass_fds))
+        self._reader = threading.Thread(target=self._read, name="node-starter", daemon=True)
+        self._reader.start()
+
+    def start(self, name: str, mode: str = "w") -> ForkedNode:
+        """Ask for node ``name`` (``mode`` ``a``: append to its log, a restart)."""
+        node = ForkedNode(self, name, self.log_dir / f"{name}.log")
+        with self.lock:
+            if self.gone:
+                node._exited(self.proc.returncode or STATUS_LOST, self.log_dir / STARTER_LOG)
+                return node
+            self._waiting.append(node)
+        try:
+            self.proc.stdin.write(f"start {name} {mode}\n".encode())
+            self.proc.stdin.flush()
+        except OSError:   # the starter is gone: the reader fails the node when it sees the end
+            pass
+        return node
+
+    def _read(self) -> None:
+        for raw in self.proc.stdout:
+            words = raw.decode("utf-8", "replace").split(maxsplit=2)
+            with self.lock:
+                if words[:1] == ["started"] and len(words) == 3 and self._waiting:
+                    node = self._waiting.pop(0)
+                    node._forked(int(words[2]))
+                    self._running[node.pid] = node
+                elif words[:1] == ["exit"] and len(words) == 3:
+                    node = self._running.pop(int(words[1]), None)
+                    if node is not None:
+                        node._exited(int(words[2]))
+                elif words[:1] == ["error"] and self._waiting:   # a name it has no node for: a launcher bug
+                    node = self._waiting.pop(0)
+                    with open(node.log, "a", encoding="utf-8") as log:
+                        log.write(f"[launcher] error: the node starter cannot start {node.name}: {raw.decode()}")
+                    node._exited(1)
+                self.changed.notify_all()
+        code = self.proc.wait()
+        with self.lock:
+            self.gone = True
+            for node in self._waiting:   # never forked: the starter's log says why (an import error, ...)
+                node._exited(code or STATUS_LOST, self.log_dir / STARTER_LOG)
+            self._waiting.clear()
+            self.changed.notify_all()
+
+    def cpu_s(self) -> float:
+        """The CPU time [s] the starter itself has used (its imports; its nodes count their own), 0 if unknown."""
+        try:
+            with open(f"/proc/{self.proc.pid}/stat", encoding="utf-8") as stat:
+                fields = stat.read().rsplit(")", 1)[1].split()
+            return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+        except (OSError, ValueError, IndexError):
+            return 0.0
+
+    def close(self, timeout_s: float = 5.0) -> None:
+        """End the starter (after its nodes have stopped): end of its stdin, then SIGKILL after ``timeout_s``."""
+        try:
+            self.proc.stdin.close()
+        except OSError:
+            pass
+        try:
+            self.proc.wait(timeout_s)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+        self._reader.join(timeout_s)
+        self.proc.stdout.close()

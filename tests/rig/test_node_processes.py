@@ -1,0 +1,129 @@
+"""The launcher's node starter (rig/node_processes.py, nodes/_forkserver.py) against the real thing: a
+node started as its own ``python -m hdd_spindle_sim.nodes.<x>`` process (the reference: what ``ros2 run``
+and ``start_nodes="exec"`` start). A forked node must end with the same exit status and the same error
+line as that process, take real signals, and stop by itself when its starter is gone."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
+
+from hdd_spindle_sim.rig.domain import lease_domain  # noqa: E402
+from hdd_spindle_sim.rig.node_processes import STARTER_LOG, STATUS_LOST, NodeStarter  # noqa: E402
+
+PARAMS = Path(__file__).resolve().parents[2] / "config" / "params_example2.yaml"
+
+
+@pytest.fixture
+def node_env():
+    with lease_domain() as lease:
+        env = dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+                   PYTHONUNBUFFERED="1", OPENBLAS_NUM_THREADS="1", HDD_SPINDLE_SIM_LAUNCHER_PID=str(os.getpid()))
+        yield env, lease.fd
+
+
+def _starter(tmp_path: Path, node_env, *extra: str) -> NodeStarter:
+    env, fd = node_env
+    return NodeStarter(["--ros-args", "--params-file", str(PARAMS), *extra], env=env, log_dir=tmp_path, pass_fds=(fd,))
+
+
+def _wait_for_node(name: str, env: dict[str, str], monkeypatch, timeout_s: float = 30.0) -> None:
+    """Wait until ROS node ``name`` is in the graph of the domain in ``env`` (an rclpy context of the test's)."""
+    import rclpy
+
+    monkeypatch.setenv("ROS_DOMAIN_ID", env["ROS_DOMAIN_ID"])
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        probe = rclpy.create_node("probe", context=context)
+        deadline = time.monotonic() + timeout_s
+        while name not in probe.get_node_names():
+            assert time.monotonic() < deadline, f"no node {name!r}: {probe.get_node_names()}"
+            time.sleep(0.05)
+        probe.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
+
+
+def test_a_forked_node_refuses_a_bad_parameter_as_its_own_process_does(tmp_path, node_env):
+    """Reference: ``python -m hdd_spindle_sim.nodes.simulation`` with the same arguments (exit 2, one line)."""
+    bad_file = tmp_path / "bad.params.yaml"   # a -p would lose against the params file's entry for the node
+    bad_file.write_text("spindle_sim:\n  ros__parameters:\n    max_blocks_ahead: 0\n")
+    bad = ["--params-file", str(bad_file)]
+    env, fd = node_env
+    own = subprocess.run([sys.executable, "-m", "hdd_spindle_sim.nodes.simulation", "--ros-args", "--params-file",
+                          str(PARAMS), *bad], env=env, capture_output=True, text=True, timeout=60, pass_fds=(fd,))
+    starter = _starter(tmp_path, node_env, *bad)
+    try:
+        node = starter.start("simulation")
+        assert node.wait(60) == own.returncode == 2
+    finally:
+        starter.close()
+    line = [ln for ln in own.stdout.splitlines() + own.stderr.splitlines() if ": error: " in ln]
+    assert line == ["spindle_sim: error: max_blocks_ahead=0: must be an integer in [1, 10000]"]
+    assert line[0] in (tmp_path / "simulation.log").read_text().splitlines()
+
+
+def test_signals_reach_a_forked_node_as_a_process_of_its_own(tmp_path, node_env, monkeypatch):
+    """A signal sent before the node is forked is delivered when it is (SIGKILL: -9); a running node is
+    named by its ``/proc/PID/comm``, in a session of its own, ends cleanly on SIGINT (0) and is
+    waited for with a timeout like ``subprocess.Popen``."""
+    starter = _starter(tmp_path, node_env)
+    try:
+        early = starter.start("sweep")
+        assert early.pid is None   # the starter is still importing
+        early.send_signal(signal.SIGKILL)
+        assert early.wait(60) == -signal.SIGKILL and early.pid is not None
+        node = starter.start("sweep", "a")
+        _wait_for_node("sweep", node_env[0], monkeypatch)
+        with pytest.raises(subprocess.TimeoutExpired):
+            node.wait(0.2)
+        assert node.poll() is None
+        assert Path(f"/proc/{node.pid}/comm").read_text().strip() == "sweep"
+        assert str(PARAMS).encode() in Path(f"/proc/{node.pid}/cmdline").read_bytes().split(b"\0")
+        assert os.getsid(node.pid) == node.pid and os.getsid(node.pid) != os.getsid(starter.proc.pid)
+        node.send_signal(signal.SIGINT)
+        assert node.wait(30) == 0
+        node.send_signal(signal.SIGINT)   # exited already: nothing is sent
+    finally:
+        starter.close()
+    assert starter.proc.returncode == 0
+
+
+def test_a_node_the_starter_has_no_module_for_fails_with_a_reason(tmp_path, node_env):
+    starter = _starter(tmp_path, node_env)
+    try:
+        node = starter.start("player_of_nothing")
+        assert node.wait(60) == 1
+    finally:
+        starter.close()
+    assert "the node starter cannot start player_of_nothing: error player_of_nothing no such node" in \
+        (tmp_path / "player_of_nothing.log").read_text()
+
+
+def test_nodes_of_a_killed_starter_stop_by_themselves(tmp_path, node_env, monkeypatch):
+    """SIGKILL of the starter: its running node finds its parent gone and stops as on SIGINT
+    (nodes/_main.py watch_launcher, 0.5 s period), with the exit status lost; a node asked for later
+    fails at once, with the starter's status and log."""
+    starter = _starter(tmp_path, node_env)
+    try:
+        node = starter.start("sweep")
+        _wait_for_node("sweep", node_env[0], monkeypatch)
+        starter.proc.kill()
+        t_kill = time.monotonic()
+        assert node.wait(10) == STATUS_LOST
+        assert time.monotonic() - t_kill < 5.0
+        assert f"the launcher (pid {os.getpid()}) is gone: stopping" in (tmp_path / "sweep.log").read_text()
+        late = starter.start("analyzer")
+        assert late.poll() == -signal.SIGKILL and late.log == tmp_path / STARTER_LOG
+    finally:
+        starter.close()
