@@ -2,13 +2,12 @@
 
 ``python -m hdd_spindle_sim.nodes._bag_decode BAG RRD`` is the launcher's export process (the
 layering keeps rclpy in nodes/, so the process that decodes with it starts here). The launcher starts
-it ``--gated`` with the run (rig.rerun_export.start_export).
+it ``--closed`` once the nodes have stopped (rig.rerun_export.start_export).
 """
 
 from __future__ import annotations
 
 import os
-import select
 import sys
 from pathlib import Path
 from typing import Any, Iterator
@@ -52,55 +51,24 @@ def ros_messages(bag: Path, topics: dict[str, str]) -> Iterator[tuple[str, int, 
     return messages()
 
 
-class _NotReleased(Exception):
-    """A gated export whose run ended without a complete bag (its stdin closed without the release)."""
-
-
-def _gate(bag: str) -> tuple[Any, Any]:
-    """For ``--gated``: the bag's config as soon as the recorder has written it (None if the run ends
-    first), and the function that waits for the release line on stdin."""
-    from ..rig.replay import bag_config
-    from ..rig.rerun_export import RELEASE_LINE
-
-    line: list[bytes] = []
-
-    def released() -> None:
-        if not line:
-            line.append(sys.stdin.buffer.readline())
-        if line[0] != RELEASE_LINE:
-            raise _NotReleased("the run ended without a complete bag")
-
-    while True:
-        try:
-            return bag_config(bag), released
-        except SpindleSimError:   # no metadata.yaml with the config yet
-            ready, _, _ = select.select([sys.stdin], [], [], 0.25)
-            if ready:
-                released()
-                return None, released
-
-
 def main(argv: list[str] | None = None) -> int:
-    """``BAG RRD [--error-log FILE] [--gated]``: write the Rerun view of BAG to RRD (the export process of
+    """``BAG RRD [--error-log FILE] [--closed]``: write the Rerun view of BAG to RRD (the export process of
     the launcher and of the recorder's ``rrd_path``); an error is one line, on stderr or in FILE.
-    ``--gated``: wait for the release line on stdin before reading the bag (rig.rerun_export.start_export)."""
+    ``--closed``: the recorder has closed the bag (``bag_to_rrd(bag_closed=True)``)."""
     args = list(sys.argv[1:] if argv is None else argv)
-    gated = "--gated" in args
-    if gated:
-        args.remove("--gated")
+    closed = "--closed" in args
+    if closed:
+        args.remove("--closed")
     error_log = None
     if len(args) == 4 and args[2] == "--error-log":
         error_log = args.pop(3)
         args.pop(2)
     if len(args) != 2:
-        print("usage: python -m hdd_spindle_sim.nodes._bag_decode BAG RRD [--error-log FILE] [--gated]",
+        print("usage: python -m hdd_spindle_sim.nodes._bag_decode BAG RRD [--error-log FILE] [--closed]",
               file=sys.stderr)
         return 2
     try:
-        config, released = _gate(args[0]) if gated else (None, None)
-        bag_to_rrd(args[0], args[1], config, decoder=ros_messages, bag_complete=released)
-    except _NotReleased:
-        return 0
+        bag_to_rrd(args[0], args[1], decoder=ros_messages, bag_closed=closed)
     except SpindleSimError as err:
         line = f"rerun_export: error: {err}"
         if error_log is None:

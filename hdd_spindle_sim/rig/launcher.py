@@ -9,9 +9,9 @@ through the status file the sweep node mirrors /sweep/status into (no rclpy here
 :mod:`hdd_spindle_sim.nodes` imports it), and when the sweep is done or failed, a node dies, or
 SIGINT/SIGTERM arrives, stops the nodes (SIGINT, then SIGTERM, then SIGKILL after timeouts). Then
 it builds the Rerun view from the bag (:mod:`.rerun_export`, decoded by rclpy in a process of its
-own, ``python -m hdd_spindle_sim.nodes._bag_decode``, started when the sweep starts and released
-when the nodes have stopped, while the plots are drawn; a failure there is a warning and leaves no
-``rig.rrd``). It leaves in ``out_dir``: ``bag/``, ``rig.rrd``, ``waterfall.png``, ``campbell.png``,
+own, ``python -m hdd_spindle_sim.nodes._bag_decode``, started when the nodes have stopped, while
+the report's model work and plots are done; a failure there is a warning and leaves no
+``rig.rrd``). While the nodes run, the launcher does nothing else: the rig has both cores. It leaves in ``out_dir``: ``bag/``, ``rig.rrd``, ``waterfall.png``, ``campbell.png``,
 ``report.json``, ``report.md``, ``params.yaml``, ``fastdds_profile.xml`` and ``logs/``.
 
 Discovery: the nodes start within 0.6-2.6 s of each other (their imports), and a Fast DDS participant
@@ -58,7 +58,6 @@ from ..model.spindle import assemble_spindle
 from .domain import lease_domain
 from .node_processes import ForkedNode, NodeStarter
 from .report import build_report, run_status, write_plots, write_report
-from .rerun_export import GATED_NICENESS, release_export
 
 NODES = ("recorder", "analyzer", "sweep", "simulation")   # start order; the simulator last
 STOP_ORDER = ("sweep", "simulation", "analyzer", "recorder")
@@ -371,18 +370,17 @@ def _stats(out: Path, wall_s: float, starter_cpu_s: float | None = None) -> dict
             "stream_faults_recorder": stats["recorder"].get("stream_faults", {})}
 
 
-def _start_rrd_export(out: Path, *, gated: bool = False) -> subprocess.Popen | None:
+def _start_rrd_export(out: Path, *, closed: bool = False) -> subprocess.Popen | None:
     """Start building ``out/rig.rrd`` from ``out/bag`` in a process of its own (it runs beside the
-    plots: two cores, two jobs); None if there is no bag. ``gated``: started while the sweep runs, at
-    a lower CPU priority, so that its imports and model plots use only what the rig leaves idle; it
-    reads the bag when released (rerun_export.start_export)."""
-    if not gated and not (out / "bag").is_dir():
+    report's model work and plots: two cores, two jobs); None if there is no bag. ``closed``: the
+    recorder closed the bag (rerun_export.start_export)."""
+    if not (out / "bag").is_dir():
         return None
     from .rerun_export import start_export
 
     log = open(out / "logs" / "rerun_export.log", "w", encoding="utf-8")
     try:
-        return start_export(out / "bag", out / "rig.rrd", stdout=log, gated=gated)
+        return start_export(out / "bag", out / "rig.rrd", stdout=log, closed=closed)
     finally:
         log.close()
 
@@ -409,7 +407,7 @@ def _finish_rrd_export(proc: subprocess.Popen | None, out: Path, *, kill: bool =
 
 class _ModelWork(threading.Thread):
     """The report's model-only parts (the model, its safe window, ``campbell.png`` into ``campbell_png``),
-    computed on a thread while the nodes run, at the export's lower CPU priority: off the critical path."""
+    computed on a thread while the launcher reads the bag's results."""
 
     def __init__(self, config: Any, campbell_png: Path) -> None:
         super().__init__(name="report-model", daemon=True)
@@ -422,10 +420,6 @@ class _ModelWork(threading.Thread):
         try:
             from .report import safe_window_section, write_campbell_plot
 
-            try:   # Linux: a thread's niceness is its own
-                os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), GATED_NICENESS)
-            except (AttributeError, OSError):
-                pass
             model = assemble_spindle(self.config)
             self.result = (model, safe_window_section(self.config, model))
         except BaseException as err:  # noqa: BLE001 - raised where the result is used
@@ -533,7 +527,6 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
             starter = NodeStarter(node_args, env=env, log_dir=out / "logs", pass_fds=(lease.fd,))
         for name in NODES:
             start(name)
-        model_work.start()
         if progress:
             from tqdm import tqdm
 
@@ -546,8 +539,6 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
             st = _read_json(out / "logs" / "status.json")
             if st and t_first_status is None:
                 t_first_status = time.monotonic()
-            if rrd and export is None and st.get("sim_time_s", 0.0) > 0.0:   # streaming: every node is up
-                export = _start_rrd_export(out, gated=True)
             if bar is not None and st:
                 bar.n = int(st["step_index"]) + (1 if st["state"] == "done" else 0)
                 bar.set_postfix_str(f"{st['state']} t_sim={st.get('sim_time_s', 0):.2f}s", refresh=False)
@@ -589,9 +580,6 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
             if gone:
                 status, message = "failed", f"{_death(out, gone[0], procs[gone[0]])}; the sweep " \
                                             f"had ended"
-    except BaseException:
-        _finish_rrd_export(export, out, kill=True)
-        raise
     finally:
         codes = _stop(procs, stop_timeout_s) if procs else {}
         if starter is not None:
@@ -613,10 +601,12 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     stats["startup_wall_s"] = (t_first_status - t0) if t_first_status is not None else wall_s
     stats["sweep_real_time_factor"] = stats["sim_time_s"] / stats["sweep_wall_s"] if stats["sweep_wall_s"] else 0.0
     stats["exit_codes"] = codes
-    if export is not None:   # the longest of the post-run jobs: released first
-        release_export(export)
-    elif rrd:
-        export = _start_rrd_export(out)
+    # The post-run jobs start now, not beside the nodes: on two cores, the export's imports and model
+    # plots and the report's model work, even at a lower CPU priority, slowed the rig by as much as they
+    # saved after it (BENCHMARKS.md). The export, the longest, first.
+    if rrd:
+        export = _start_rrd_export(out, closed=codes.get("recorder") == 0)
+    model_work.start()
     try:
         frfs, step_modes, status, message = collect_results(out / "bag", config, status, message,
                                                             sweep_message=st.get("message") or "")

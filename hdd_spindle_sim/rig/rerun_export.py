@@ -35,44 +35,20 @@ EXPORT_MODULE = "hdd_spindle_sim.nodes._bag_decode"   # rclpy's decoder lives in
 
 def start_export(bag_path: str | os.PathLike[str], rrd_path: str | os.PathLike[str], *,
                  error_log: str | os.PathLike[str] | None = None, stdout: Any = None,
-                 detach: bool = False, gated: bool = False) -> subprocess.Popen:
+                 detach: bool = False, closed: bool = False) -> subprocess.Popen:
     """Start ``python -m hdd_spindle_sim.nodes._bag_decode BAG RRD`` (:func:`bag_to_rrd` with rclpy's
     decoder) in a process of its own, with one BLAS thread; its error line goes to ``error_log`` if
     given (created only on an error), else to ``stdout``. ``detach``: in a session of its own, so
-    that the terminal's Ctrl-C that stopped its parent does not stop it. ``gated``: started with the
-    run (at niceness ``GATED_NICENESS``), it does its imports and the view's model plots while the bag
-    is recorded, and reads the bag when :func:`release_export` says it is complete (closing its stdin
-    without that: it writes nothing)."""
+    that the terminal's Ctrl-C that stopped its parent does not stop it. ``closed``: the bag's
+    recorder has closed it (``bag_closed``)."""
     cmd = [sys.executable, "-m", EXPORT_MODULE, str(bag_path), str(rrd_path)]
     if error_log is not None:
         cmd += ["--error-log", str(error_log)]
-    if gated:
-        cmd += ["--gated"]
+    if closed:
+        cmd += ["--closed"]
     return subprocess.Popen(cmd, stdout=stdout if stdout is not None else subprocess.DEVNULL,
-                            stderr=subprocess.STDOUT, start_new_session=detach,
-                            stdin=subprocess.PIPE if gated else subprocess.DEVNULL,
-                            preexec_fn=_background_priority if gated else None,
+                            stderr=subprocess.STDOUT, start_new_session=detach, stdin=subprocess.DEVNULL,
                             env={**os.environ, **SINGLE_THREAD_ENV})
-
-
-GATED_NICENESS = 10
-
-
-def _background_priority() -> None:
-    """In the gated export's child: yield the CPU to the rig's nodes while they run."""
-    os.nice(GATED_NICENESS)
-
-
-RELEASE_LINE = b"bag complete\n"
-
-
-def release_export(proc: subprocess.Popen) -> None:
-    """Tell a ``gated`` export that its bag is complete."""
-    try:
-        proc.stdin.write(RELEASE_LINE)
-        proc.stdin.close()
-    except (BrokenPipeError, OSError):   # it has ended already (an error it reports itself)
-        pass
 
 
 def _summary(bag_path: str | os.PathLike[str], *, complete: bool = False) -> Any:
@@ -118,15 +94,15 @@ def rig_messages(bag_path: str | os.PathLike[str], decoder: Decoder | None = Non
 
 def bag_to_rrd(bag_path: str | os.PathLike[str], rrd_path: str | os.PathLike[str], config: Any | None = None, *,
                progress: Callable[[float], None] | None = None, decoder: Decoder | None = None,
-               bag_complete: Callable[[], None] | None = None, **view_options: Any) -> Path:
+               bag_closed: bool = False, **view_options: Any) -> Path:
     """Write the Rerun view of the rig bag ``bag_path`` to ``rrd_path``; return that path.
 
     ``config`` defaults to the one stored in the bag (:func:`~hdd_spindle_sim.rig.replay.bag_config`);
     ``view_options`` go to :class:`~hdd_spindle_sim.rig.rerun_view.RigView` (``detail_s``,
     ``envelope_s``, ``frames_per_impact`` ...); ``progress(fraction)`` is called as the bag is read;
-    ``decoder``: a faster message source (:func:`rig_messages`); ``bag_complete()``, if given, is
-    called once the view is set up (its model plots under way) and returns when the bag is complete
-    (the launcher's export starts with the run and is released when the recorder has stopped).
+    ``decoder``: a faster message source (:func:`rig_messages`); ``bag_closed``: its recorder has
+    closed the bag, so its topics and end time come from the files' summary sections instead of a
+    first pass over the data (a bag cut short after a checkpoint ends in an older summary).
     Raises BagError (unreadable bag) or OutputError (the .rrd cannot be written); nothing is left
     at ``rrd_path`` or its ``.tmp`` then.
     """
@@ -145,9 +121,7 @@ def bag_to_rrd(bag_path: str | os.PathLike[str], rrd_path: str | os.PathLike[str
 
         rec = rl.open_recording(tmp, blueprint=rl.default_blueprint(speed_axis_rpm(config)))
         view = RigView(rec, config, **view_options)
-        if bag_complete is not None:
-            bag_complete()
-        summary = _summary(bag, complete=bag_complete is not None)   # the topics and the end time
+        summary = _summary(bag, complete=bag_closed)   # the topics and the end time
         messages = rig_messages(bag, decoder, summary=summary)
         t_end = (summary.end_time_ns or 0) / 1e9
         for topic, t_ns, msg in messages:

@@ -110,37 +110,14 @@ def test_view_cli_writes_the_file(bag, tmp_path):
     assert Path(tmp_path / "v.rrd").stat().st_size > 10_000
 
 
-def test_a_gated_export_waits_for_the_release_and_without_it_writes_nothing(bag, tmp_path):
-    """The launcher starts the export with the run (start_export(gated=True)): it reads the bag only
-    after release_export; a run that ends without the release (stdin closed) leaves no file, exit 0."""
-    pytest.importorskip("rclpy")
+def test_a_closed_bag_gives_the_same_view_from_its_summary_sections(bag, tmp_path):
+    """bag_to_rrd(bag_closed=True) takes the topics and the end time from the files' summary sections
+    (the launcher's export, after the recorder closed the bag). Reference: the view from a first pass
+    over the data (bag_closed=False): the same entities, the same force and LDV series."""
     path, _ = bag
-    released = rerun_export.start_export(path, tmp_path / "a.rrd", gated=True)
-    abandoned = rerun_export.start_export(path, tmp_path / "b.rrd", gated=True)
-    try:
-        with pytest.raises(subprocess.TimeoutExpired):
-            released.wait(timeout=15)   # set up, then held at the gate
-        assert not (tmp_path / "a.rrd").exists()
-        rerun_export.release_export(released)
-        abandoned.stdin.close()
-        assert released.wait(timeout=120) == 0 and abandoned.wait(timeout=120) == 0
-    finally:
-        for proc in (released, abandoned):
-            proc.kill()
-    assert _verify(tmp_path / "a.rrd").returncode == 0
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.rrd"]
-
-
-def test_bag_complete_is_called_once_before_the_bag_is_read(bag, tmp_path):
-    """bag_to_rrd calls ``bag_complete`` once, before it reads the bag; if it raises, nothing is left."""
-    path, _ = bag
-    calls = []
-    bag_to_rrd(path, tmp_path / "rig.rrd", bag_complete=lambda: calls.append(1))
-    assert calls == [1] and (tmp_path / "rig.rrd").exists()
-
-    def abandon():
-        raise KeyboardInterrupt
-
-    with pytest.raises(KeyboardInterrupt):
-        bag_to_rrd(path, tmp_path / "no.rrd", bag_complete=abandon)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["rig.rrd"]
+    closed = _read(bag_to_rrd(path, tmp_path / "closed.rrd", bag_closed=True))
+    passed = _read(bag_to_rrd(path, tmp_path / "pass.rrd", bag_closed=False))
+    assert sorted(closed) == sorted(passed) and "/waterfall/image" in closed
+    for entity in ("/force/force_n", "/ldv/displacement_um"):
+        for a, b in zip(_series(closed[entity]), _series(passed[entity])):
+            np.testing.assert_array_equal(a, b)
