@@ -21,7 +21,9 @@ builds its node in the child. Fork safety: nothing here initializes rclpy, start
 DDS participant. Loading rclpy's libraries starts LTTng-UST's two listener threads (the wheels' and a
 traced ROS 2 build's tracing); LTTng's own fork hooks (``ust_before_fork`` / ``ust_after_fork_*``,
 what ``liblttng-ust-fork.so`` wraps ``fork`` with) are called around every fork, so a node's tracing
-starts over in the child as in a process of its own. The node's ``/proc/PID/comm`` is its name (what
+starts over in the child as in a process of its own. SIGINT and SIGTERM stay blocked from before the
+fork until the node's ``main`` runs: a stop sent as a node starts ends that node (as ``python -m``
+ends on it: status -2 for SIGINT), never code of this server in the child. The node's ``/proc/PID/comm`` is its name (what
 ``ps -e`` and ``top`` show); its command line is this process's.
 """
 
@@ -32,12 +34,14 @@ import gc
 import importlib
 import os
 import selectors
+import signal
 import sys
 import traceback
 
 from ._main import PARENT_PID_VARIABLE
 
 NODE_MODULES = ("recorder", "analyzer", "sweep", "simulation")
+STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
 POLL_S = 0.02   # how often exited nodes are looked for (between commands)
 
 
@@ -71,9 +75,11 @@ class _LttngFork:
 
 
 def _exit_code(main) -> int:
-    """Run a node's ``main()`` and return the exit status ``python -m`` would have."""
+    """Run a node's ``main()`` and return the exit status ``python -m`` would have (``-2``: SIGINT)."""
     try:
         main()
+    except KeyboardInterrupt:   # a stop before the node took SIGINT over (run_node): as python -m, by SIGINT
+        return -signal.SIGINT
     except SystemExit as err:
         if err.code is None or isinstance(err.code, int):
             return err.code or 0
@@ -85,10 +91,16 @@ def _exit_code(main) -> int:
     return 0
 
 
-def _run_child(name: str, mode: str, log_dir: str, node_args: list[str], main, server_pid: int) -> None:
-    """In the forked child: become node ``name`` and run it; never returns."""
+def _run_child(name: str, mode: str, log_dir: str, node_args: list[str], main, server_pid: int,
+               mask: set[int], after_fork, inherited: tuple) -> None:
+    """In the forked child: become node ``name`` and run it; never returns. SIGINT and SIGTERM are
+    blocked from before the fork until ``main`` runs (``mask``: the signal mask to run with), so a stop
+    sent as the node starts ends it there, never in the server's code it was forked from."""
     code = 1
     try:
+        after_fork()
+        for resource in inherited:   # the server's selector and its end of the protocol pipe
+            resource.close()
         os.setsid()
         null = os.open(os.devnull, os.O_RDONLY)
         os.dup2(null, 0)
@@ -105,13 +117,16 @@ def _run_child(name: str, mode: str, log_dir: str, node_args: list[str], main, s
             pass
         os.environ[PARENT_PID_VARIABLE] = str(server_pid)
         sys.argv = [name, *node_args]
-        code = _exit_code(main)
+        code = _exit_code(lambda: (signal.pthread_sigmask(signal.SIG_SETMASK, mask), main()))
     finally:
         try:
             sys.stdout.flush()
             sys.stderr.flush()
+            if code < 0:   # end by that signal, as the process would have
+                signal.signal(-code, signal.SIG_DFL)
+                os.kill(os.getpid(), -code)
         finally:
-            os._exit(code)
+            os._exit(code & 0xFF)
 
 
 def _reap(answer) -> None:
@@ -160,14 +175,14 @@ def serve(log_dir: str, node_args: list[str]) -> int:
                 sys.stderr.flush()
                 out.flush()
                 server_pid = os.getpid()
+                mask = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
                 lttng.before()
                 pid = os.fork()
                 if pid == 0:
-                    lttng.after(child=True)
-                    selector.close()
-                    out.close()
-                    _run_child(name, mode, log_dir, node_args, mains[name], server_pid)
+                    _run_child(name, mode, log_dir, node_args, mains[name], server_pid, mask,
+                               lambda: lttng.after(child=True), (selector, out))
                 lttng.after(child=False)
+                signal.pthread_sigmask(signal.SIG_SETMASK, mask)
                 answer(f"started {name} {pid}")
         _reap(answer)
 

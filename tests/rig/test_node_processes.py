@@ -99,6 +99,27 @@ def test_signals_reach_a_forked_node_as_a_process_of_its_own(tmp_path, node_env,
     assert starter.proc.returncode == 0
 
 
+def test_a_stop_as_a_node_starts_ends_it_by_the_signal_and_never_in_the_starter(tmp_path, node_env):
+    """SIGINT sent before the node is forked reaches it between the fork and rclpy's own handler. It
+    ends as ``python -m`` ends on SIGINT then (status -2), without a traceback; before SIGINT was
+    blocked across the fork it raised KeyboardInterrupt inside the starter's loop, in the child (a
+    traceback in node_starter.log, status 1). The starter serves on."""
+    starter = _starter(tmp_path, node_env)
+    try:
+        nodes = [starter.start(name) for name in ("sweep", "recorder")]
+        for node in nodes:
+            node.send_signal(signal.SIGINT)
+        assert [node.wait(60) for node in nodes] == [-signal.SIGINT, -signal.SIGINT]
+        later = starter.start("sweep", "a")
+        later.send_signal(signal.SIGKILL)
+        assert later.wait(60) == -signal.SIGKILL
+    finally:
+        starter.close()
+    assert starter.proc.returncode == 0
+    for log in (STARTER_LOG, "sweep.log", "recorder.log"):
+        assert "Traceback" not in (tmp_path / log).read_text(), log
+
+
 def test_a_node_the_starter_has_no_module_for_fails_with_a_reason(tmp_path, node_env):
     starter = _starter(tmp_path, node_env)
     try:
