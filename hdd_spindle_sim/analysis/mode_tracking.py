@@ -2,7 +2,8 @@
 
 Three steps (Yang & Chen 2002, Sec. 6.1: peaks A1-E2 of Fig. 7 are identified by their modes):
 
-1. **Peaks** (:func:`pick_peaks`): ``scipy.signal.find_peaks`` on ``20 log10 |H|`` (so the
+1. **Peaks** (:func:`pick_peaks`): the peaks ``scipy.signal.find_peaks`` finds on ``20 log10 |H|``
+   (:mod:`~hdd_spindle_sim.analysis.peak_finding`; so the
    prominence is a ratio, in dB, the same for a 1e-6 and a 1e-3 m/N peak), refined to sub-bin
    frequency by a parabola through the three highest lines in dB.
 2. **Tracks** (:func:`track_modes`): speed by speed, each open track predicts its next frequency by
@@ -31,6 +32,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.linalg
 
+from hdd_spindle_sim.analysis.peak_finding import prominences, prominent_peaks
 from hdd_spindle_sim.analysis.waterfall import Waterfall, magnitude_db
 from hdd_spindle_sim.errors import ConfigError
 from hdd_spindle_sim.model.spindle import SpindleModel
@@ -184,7 +186,8 @@ class Peaks:
 def pick_peaks(frequency_hz: npt.ArrayLike, H: npt.ArrayLike, *, prominence_db: float = 6.0,
                min_frequency_hz: float | None = None, max_frequency_hz: float | None = None,
                min_distance_hz: float = 0.0) -> Peaks:
-    """Find the peaks of ``|H|`` with ``scipy.signal.find_peaks`` on ``20 log10 |H|``.
+    """Find the peaks of ``|H|`` on ``20 log10 |H|`` as ``scipy.signal.find_peaks`` finds them
+    (:func:`~hdd_spindle_sim.analysis.peak_finding.prominent_peaks`).
 
     Parameters
     ----------
@@ -212,13 +215,11 @@ def pick_peaks(frequency_hz: npt.ArrayLike, H: npt.ArrayLike, *, prominence_db: 
         raise ConfigError(f"prominence_db={prominence_db!r}: must be a finite number > 0")
     df = f[1] - f[0] if len(f) > 1 else 1.0
     distance = max(1, int(round(min_distance_hz / df))) if min_distance_hz > 0 else None
-    import scipy.signal   # 1.6 s of imports (scipy.stats with it): not on the analyzer node's start-up
-
-    idx, props = scipy.signal.find_peaks(db, prominence=prominence_db, distance=distance)
+    idx = prominent_peaks(db, prominence_db, distance=distance)
     lo = -np.inf if min_frequency_hz is None else min_frequency_hz
     hi = np.inf if max_frequency_hz is None else max_frequency_hz
-    sel = (f[idx] >= lo) & (f[idx] <= hi) & (idx > 0) & (idx < len(f) - 1)
-    idx, prom = idx[sel], props["prominences"][sel]
+    idx = idx[(f[idx] >= lo) & (f[idx] <= hi) & (idx > 0) & (idx < len(f) - 1)]
+    prom = prominences(db, idx)
     y0, y1, y2 = db[idx - 1], db[idx], db[idx + 1]
     denom = y0 - 2.0 * y1 + y2
     with np.errstate(divide="ignore", invalid="ignore"):

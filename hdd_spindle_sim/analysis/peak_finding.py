@@ -1,4 +1,5 @@
-"""Peaks of a sampled curve by their prominence, as ``scipy.signal.find_peaks(x, prominence=p)`` finds them.
+"""Peaks of a sampled curve by their prominence (and distance), as ``scipy.signal.find_peaks(x,
+prominence=p, distance=d)`` finds them.
 
 The same indices as scipy's (tests/analysis/test_peak_finding.py compares them on the rig's FRFs, on
 noise, on plateaus and on NaN), without importing ``scipy.signal``: that import costs 1.9 s of CPU
@@ -8,7 +9,9 @@ noise, on plateaus and on NaN), without importing ``scipy.signal``: that import 
 A peak is a sample, or the middle sample (rounded down) of a run of equal samples, whose neighbours
 on both sides are lower; the first and last samples are never peaks. Its prominence is its height
 above the higher of the two lowest points between it and the nearest higher sample (or the end, or
-a NaN) on either side.
+a NaN) on either side. With a minimum distance of ``d`` samples, the peaks are taken from the highest
+down, and each drops the peaks closer than ``d`` samples that are still in; the prominences of those
+left are measured on the whole curve (scipy's order: distance before prominence).
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["local_maxima", "prominences", "prominent_peaks"]
+__all__ = ["local_maxima", "prominences", "prominent_peaks", "spaced_peaks"]
 
 
 def local_maxima(x: npt.ArrayLike) -> np.ndarray:
@@ -94,8 +97,27 @@ def prominences(x: npt.ArrayLike, peaks: npt.ArrayLike) -> np.ndarray:
     return h - np.maximum(table.min(peaks - left, peaks), table.min(peaks, peaks + right))
 
 
-def prominent_peaks(x: npt.ArrayLike, min_prominence: float) -> np.ndarray:
-    """Indices of the peaks of ``x`` whose prominence is at least ``min_prominence``
-    (``scipy.signal.find_peaks(x, prominence=min_prominence)[0]``)."""
+def spaced_peaks(x: npt.ArrayLike, peaks: np.ndarray, distance: int) -> np.ndarray:
+    """The ``peaks`` of ``x`` (sorted indices) left when, from the highest down, each peak still in
+    drops those closer than ``distance`` samples (``find_peaks``' ``distance``; ties in height in
+    ``np.argsort``'s order, as scipy)."""
+    if distance < 1:
+        raise ValueError(f"distance={distance!r}: must be at least 1 sample")
+    x = np.asarray(x, dtype=float)
+    keep = np.ones(peaks.size, dtype=bool)
+    for j in np.argsort(x[peaks])[::-1]:
+        if keep[j]:
+            near = (peaks > peaks[j] - distance) & (peaks < peaks[j] + distance)
+            keep[near] = False
+            keep[j] = True
+    return peaks[keep]
+
+
+def prominent_peaks(x: npt.ArrayLike, min_prominence: float, *, distance: int | None = None) -> np.ndarray:
+    """Indices of the peaks of ``x`` whose prominence is at least ``min_prominence``, of those at least
+    ``distance`` samples apart if given (``scipy.signal.find_peaks(x, prominence=min_prominence,
+    distance=distance)[0]``)."""
     peaks = local_maxima(x)
+    if distance is not None:
+        peaks = spaced_peaks(x, peaks, distance)
     return peaks[prominences(x, peaks) >= min_prominence]

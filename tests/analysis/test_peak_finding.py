@@ -1,5 +1,6 @@
 """analysis/peak_finding.py against scipy.signal (an independent implementation, in Cython): the same
-peak indices as ``find_peaks(x, prominence=p)`` and the same prominences as ``peak_prominences``, on
+peak indices as ``find_peaks(x, prominence=p)`` and ``find_peaks(x, prominence=p, distance=d)``, and
+the same prominences as ``peak_prominences``, on
 noise, on plateaus (runs of equal samples), with NaN and -inf samples, and on the model's FRF in dB
 with noise (what the report and the .rrd view pick peaks on)."""
 
@@ -44,6 +45,9 @@ def test_the_peaks_and_prominences_are_scipys():
                 assert np.array_equal(prominences(x, peaks), scipy.signal.peak_prominences(x, peaks)[0]), kind
             for p in (0.0, 0.5, 2.0):
                 assert np.array_equal(prominent_peaks(x, p), scipy.signal.find_peaks(x, prominence=p)[0]), (kind, p)
+                for d in (1, 2, 7, 40):
+                    assert np.array_equal(prominent_peaks(x, p, distance=d),
+                                          scipy.signal.find_peaks(x, prominence=p, distance=d)[0]), (kind, p, d)
         n_peaks += peaks.size
     assert n_peaks > 4_000
 
@@ -59,3 +63,6 @@ def test_the_peaks_of_a_noisy_model_frf_are_scipys(speed_rad_s):
     for p in (3.0, 6.0, 20.0):
         ours = prominent_peaks(db, p)
         assert ours.size > 0 and np.array_equal(ours, scipy.signal.find_peaks(db, prominence=p)[0])
+        spaced = prominent_peaks(db, p, distance=5)   # pick_peaks' min_distance_hz of 10 Hz on 2 Hz lines
+        assert 0 < spaced.size <= ours.size
+        assert np.array_equal(spaced, scipy.signal.find_peaks(db, prominence=p, distance=5)[0])
