@@ -78,11 +78,9 @@ def _model(cfg: SpindleConfig, fixed_hub: bool = False):
 
 
 def _bearing_lines_fn(cfg: SpindleConfig):
-    from .model.bearings import defect_frequencies
+    from .model.bearings import line_frequencies
 
-    names = cfg.waviness.lines
-    return lambda speed: [(line.name, line.frequency_hz)
-                          for line in defect_frequencies(cfg.bearings, speed).lines(names, cfg.waviness.n_harmonics)]
+    return lambda speed: line_frequencies(cfg, speed)
 
 
 def _emit(args: argparse.Namespace, payload: dict, text_lines: list[str]) -> None:

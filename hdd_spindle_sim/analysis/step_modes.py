@@ -34,7 +34,7 @@ from hdd_spindle_sim.analysis.frf_estimate import FrfEstimate
 from hdd_spindle_sim.analysis.modal_fit import fit_poles
 from hdd_spindle_sim.analysis.mode_tracking import visible_modes
 from hdd_spindle_sim.errors import ConfigError
-from hdd_spindle_sim.model.bearings import defect_frequencies
+from hdd_spindle_sim.model.bearings import line_frequencies
 from hdd_spindle_sim.model.spindle import SpindleModel
 from hdd_spindle_sim.units import TWO_PI
 
@@ -172,8 +172,7 @@ def identify_step_modes(model: SpindleModel, step_index: int, speed_rad_s: float
     lines = []
     cfg = model.config
     if cfg.waviness.enabled:
-        lines = [(ln.name, ln.frequency_hz) for ln in
-                 defect_frequencies(cfg.bearings, speed_rad_s).lines(cfg.waviness.lines, cfg.waviness.n_harmonics)]
+        lines = line_frequencies(cfg, speed_rad_s)
     crossing, min_coh = [], np.full(n, np.nan)
     near_of = [[(name, fl) for name, fl in lines if abs(fl - fm[k]) <= cfg.waviness.window_margin_fraction * fm[k]
                 or band_of[k, 0] <= fl <= band_of[k, 1]] for k in range(n)]

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from ..config import BearingConfig, WavinessConfig
+from ..config import BearingConfig, SpindleConfig, WavinessConfig
 from ..units import TWO_PI
 from .spindle import TX, TY, X, Y, Z, SpindleModel
 
@@ -97,6 +97,26 @@ def defect_frequencies(bearing: BearingConfig, speed_rad_s: float) -> DefectFreq
         inner_hz=z * f3)                                                     # eq. 27
 
 
+def configured_lines(config: SpindleConfig, speed_rad_s: float) -> list[DefectLine]:
+    """The defect lines the config's waviness excites at ``speed_rad_s`` (its ``lines`` and
+    ``n_harmonics``; eq. 22-28)."""
+    return defect_frequencies(config.bearings, speed_rad_s).lines(config.waviness.lines, config.waviness.n_harmonics)
+
+
+def line_frequencies(config: SpindleConfig, speed_rad_s: float) -> list[tuple[str, float]]:
+    """``(name, frequency_hz)`` of each of :func:`configured_lines` (the report's and the plots' bearing lines)."""
+    return [(line.name, line.frequency_hz) for line in configured_lines(config, speed_rad_s)]
+
+
+def line_frequency_table(config: SpindleConfig, speeds_rad_s: npt.ArrayLike) -> dict[str, FloatArray]:
+    """The frequency [Hz] of each of :func:`configured_lines` at each of ``speeds_rad_s`` (the
+    Campbell diagram's and the waterfall's overlays), by line name."""
+    rows = [configured_lines(config, float(s)) for s in np.atleast_1d(np.asarray(speeds_rad_s, dtype=float))]
+    if not rows:
+        return {}
+    return {line.name: np.array([row[k].frequency_hz for row in rows]) for k, line in enumerate(rows[0])}
+
+
 def waviness_force_amplitude(line: DefectLine, waviness: WavinessConfig, rotor_mass_kg: float) -> float:
     """``|F_b| = m Q (2 pi f)^2`` [N] (eq. 30), with ``m`` the configured or the rotor mass."""
     mass = rotor_mass_kg if waviness.effective_mass_kg is None else waviness.effective_mass_kg
@@ -128,7 +148,7 @@ def waviness_directions(model: SpindleModel) -> FloatArray:
 def waviness_lines(model: SpindleModel, speed_rad_s: float) -> tuple[list[DefectLine], FloatArray]:
     """The configured lines at ``speed_rad_s`` and their force amplitudes ``|F_b|`` [N] (eq. 30)."""
     cfg = model.config
-    lines = defect_frequencies(cfg.bearings, speed_rad_s).lines(cfg.waviness.lines, cfg.waviness.n_harmonics)
+    lines = configured_lines(cfg, speed_rad_s)
     return lines, np.array([waviness_force_amplitude(line, cfg.waviness, model.rotor_mass_kg) for line in lines])
 
 

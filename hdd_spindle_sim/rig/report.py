@@ -24,7 +24,7 @@ from ..analysis.peak_finding import prominent_peaks
 from ..analysis.spinup import StepFrf
 from ..config import SpindleConfig
 from ..io.atomic import atomic_path
-from ..model.bearings import defect_frequencies
+from ..model.bearings import line_frequencies
 from ..model.spindle import SpindleModel
 from ..solve.campbell import campbell
 from ..solve.modal import modes
@@ -118,7 +118,7 @@ def write_plots(out_dir: str | os.PathLike[str], config: SpindleConfig, model: S
         unsafe = unsafe_ranges_rpm(window["safe_ranges_rpm"], float(rpm.min()), float(rpm.max())) \
             if len(rpm) > 1 else []
         written.append(plot_waterfall(out / "waterfall.png", s, f, magnitude_db(mag), bearing_lines=lambda w:
-                                      _bearing_lines(config, w), title=f"{config.name}: spin-up waterfall |H|",
+                                      line_frequencies(config, w), title=f"{config.name}: spin-up waterfall |H|",
                                       max_frequency_hz=limit, coherence=coh, unsafe_ranges_rpm=unsafe,
                                       crossings=crossings))
         if step_modes:
@@ -130,12 +130,6 @@ def write_plots(out_dir: str | os.PathLike[str], config: SpindleConfig, model: S
     else:
         written.append(write_campbell_plot(out / "campbell.png", config, model, window))
     return written
-
-
-def _bearing_lines(config: SpindleConfig, speed_rad_s: float) -> list[tuple[str, float]]:
-    """``(name, frequency_hz)`` of the configured bearing defect lines at ``speed_rad_s`` (eq. 22-28)."""
-    return [(ln.name, ln.frequency_hz) for ln in
-            defect_frequencies(config.bearings, speed_rad_s).lines(config.waviness.lines, config.waviness.n_harmonics)]
 
 
 def write_campbell_plot(path: str | os.PathLike[str], config: SpindleConfig, model: SpindleModel,
@@ -150,7 +144,7 @@ def write_campbell_plot(path: str | os.PathLike[str], config: SpindleConfig, mod
     grid_rpm = rad_s_to_rpm(grid)
     unsafe = unsafe_ranges_rpm(window["safe_ranges_rpm"], float(grid_rpm.min()), float(grid_rpm.max())) \
         if grid_rpm.max() > grid_rpm.min() else []
-    return plot_campbell(path, campbell(model, grid), bearing_lines_fn=lambda w: _bearing_lines(config, w),
+    return plot_campbell(path, campbell(model, grid), bearing_lines_fn=lambda w: line_frequencies(config, w),
                          title=f"{config.name}: Campbell diagram",
                          max_frequency_hz=disk_mode_limit_hz(model, float(grid.max())) * 1.3, orders=(1, 2),
                          unsafe_ranges_rpm=unsafe,

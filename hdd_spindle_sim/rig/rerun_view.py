@@ -38,7 +38,7 @@ import numpy as np
 from ..config import SpindleConfig
 from ..errors import SpindleSimError
 from ..io import rerun_log as rl
-from ..model.bearings import defect_frequencies
+from ..model.bearings import line_frequency_table
 from ..model.spindle import SpindleModel, assemble_spindle
 from ..solve.campbell import campbell
 from ..solve.frf import frf, hammer_point, vibrometer_point
@@ -374,10 +374,7 @@ class RigView:
         self._campbell()
 
     def _bearing_lines(self, speeds_rad_s: np.ndarray) -> list[tuple[str, np.ndarray]]:
-        wv = self.config.waviness
-        table = [defect_frequencies(self.config.bearings, float(s)).lines(wv.lines, wv.n_harmonics)
-                 for s in speeds_rad_s]
-        return [(ln.name, np.array([row[k].frequency_hz for row in table])) for k, ln in enumerate(table[0])]
+        return list(line_frequency_table(self.config, speeds_rad_s).items())
 
     def _waterfall(self) -> None:
         rows = [self.frfs[k] for k in sorted(self.frfs)]

@@ -42,18 +42,11 @@ def _band(table: dict[str, np.ndarray], nominal: dict[str, float]):
 
 def _lines_fn(spec: StudySpec):
     from ..config import config_from_dict
-    from ..model.bearings import defect_frequencies
+    from ..model.bearings import line_frequency_table
     from ..units import rpm_to_rad_s
 
     cfg = config_from_dict(spec.base_data)
-
-    def lines(rpm: np.ndarray) -> dict[str, np.ndarray]:
-        rows = [defect_frequencies(cfg.bearings, float(rpm_to_rad_s(r))).lines(cfg.waviness.lines,
-                                                                                cfg.waviness.n_harmonics)
-                for r in rpm]
-        return {ln.name: np.array([row[i].frequency_hz for row in rows]) for i, ln in enumerate(rows[0])}
-
-    return lines
+    return lambda rpm: line_frequency_table(cfg, rpm_to_rad_s(np.asarray(rpm, dtype=float)))
 
 
 def write_plots(out: Path, spec: StudySpec, table: dict[str, np.ndarray], summary: dict[str, Any],
