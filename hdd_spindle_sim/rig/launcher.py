@@ -3,21 +3,22 @@
 :func:`run_rig` starts ``recorder``, ``analyzer``, ``sweep`` and ``spindle_sim``, each with
 ``--ros-args --params-file <out>/params.yaml``, as forks of one process that has done their imports
 (:mod:`.node_processes`; ``start_nodes="exec"``: as ``python -m hdd_spindle_sim.nodes.<x>`` each, as
-``ros2 run`` starts them) in an isolated ROS domain (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, a ``ROS_DOMAIN_ID`` no other run on this host holds,
-:mod:`.domain`), follows the sweep
-through the status file the sweep node mirrors /sweep/status into (no rclpy here: only
+``ros2 run`` starts them), in an isolated ROS domain (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, a
+``ROS_DOMAIN_ID`` no other run on this host holds, :mod:`.domain`), follows the sweep through the
+status file the sweep node mirrors /sweep/status into (no rclpy here: only
 :mod:`hdd_spindle_sim.nodes` imports it), and when the sweep is done or failed, a node dies, or
 SIGINT/SIGTERM arrives, stops the nodes (SIGINT, then SIGTERM, then SIGKILL after timeouts). Then
 it builds the Rerun view from the bag (:mod:`.rerun_export`, decoded by rclpy in a process of its
 own, ``python -m hdd_spindle_sim.nodes._bag_decode``, started when the nodes have stopped, while
 the report's model work and plots are done; a failure there is a warning and leaves no
-``rig.rrd``). While the nodes run, the launcher does nothing else: the rig has both cores. It leaves in ``out_dir``: ``bag/``, ``rig.rrd``, ``waterfall.png``, ``campbell.png``,
-``report.json``, ``report.md``, ``params.yaml``, ``fastdds_profile.xml`` and ``logs/``.
+``rig.rrd``). While the nodes run, the launcher does nothing else: the rig has both cores. It
+leaves in ``out_dir``: ``bag/``, ``rig.rrd``, ``waterfall.png``, ``campbell.png``, ``report.json``,
+``report.md``, ``params.yaml``, ``fastdds_profile.xml`` and ``logs/``.
 
-Discovery: the nodes start within 0.6-2.6 s of each other (their imports), and a Fast DDS participant
-announces itself 5 times 0.1 s apart and then every few seconds, so one that is ready early has
-stopped announcing when the last one comes up, and the sweep waited for the next round (start-up
-5.5 s). Unless the user names a Fast DDS profile (``FASTDDS_DEFAULT_PROFILES_FILE``) or another RMW,
+Discovery: nodes started as processes of their own came up within 0.6-2.6 s of each other (their
+imports), and a Fast DDS participant announces itself 5 times 0.1 s apart and then every few
+seconds, so one that is ready early has stopped announcing when the last one comes up, and the
+sweep waited for the next round (start-up 5.5 s). Unless the user names a Fast DDS profile (``FASTDDS_DEFAULT_PROFILES_FILE``) or another RMW,
 the nodes get ``fastdds_profile.xml``: 40 initial announcements 0.1 s apart (start-up 3.7-4.0 s).
 
 The same profile sizes Fast DDS's shared-memory segment for the run's blocks. A segment holds the
