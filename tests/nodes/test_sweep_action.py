@@ -64,7 +64,10 @@ def action_run(tmp_path_factory):
         try:
             graph.start("recorder", rrd_path="")   # no Rerun export after the test
             graph.start("analyzer")
-            graph.start("sweep", autostart=False)
+            # node by node, without the launcher's discovery profile, the sweep may match the analyzer's
+            # /frf only after goal 1 ended (Fast DDS announces again every 3 s): it waits for the last
+            # step's /frf (latched) however late the match, not only if the analyzer is matched by then
+            graph.start("sweep", autostart=False, wait_for_last_frf_s=30.0)
             graph.start("spindle_sim")
             with listener.lock:
                 client = ActionClient(listener.node, Sweep, "/sweep")
@@ -116,14 +119,20 @@ def test_second_goal_while_running_is_rejected(action_run):
 
 
 def test_cancel_ends_the_sweep_cleanly_and_leaves_a_consistent_bag(action_run):
-    """Cancelled at step 2 of 7: result 'canceled' with 1 step done; the nodes exit 0; the closed bag's
-    last /sweep/status says 'canceled'; its live /frf equal the offline analysis of the bag (1e-12),
-    and the result counted no FRF the bag does not hold."""
+    """Cancelled once step 2 of 7 is impacting (the cancel arrives a few tens of ms later, in that step
+    or a later one: the graph runs faster than real time): result 'canceled' with the steps before the
+    one its message names done; the nodes exit 0; the closed bag's last /sweep/status says 'canceled';
+    its live /frf equal the offline analysis of the bag (1e-12), and the result counted no FRF the bag
+    does not hold."""
+    import re
+
     from rclpy.action.client import GoalStatus
 
     res = action_run["result2"]
     assert res.status == GoalStatus.STATUS_CANCELED
-    assert (res.result.status, res.result.n_steps, res.result.n_steps_done) == ("canceled", 7, 1), res.result
+    k = res.result.n_steps_done
+    assert (res.result.status, res.result.n_steps) == ("canceled", 7) and k >= 1, res.result
+    assert re.search(rf"at step {k + 1}/7 \(step_index {k},", res.result.message), res.result
     assert set(action_run["codes"].values()) == {0}, action_run["codes"]
     bag = action_run["cwd"] / "rig_example2" / "bag"
     states = [m.state for _, _, m in read_bag(bag, ["/sweep/status"])]
@@ -137,9 +146,9 @@ def test_cancel_ends_the_sweep_cleanly_and_leaves_a_consistent_bag(action_run):
     for msg, frf in zip(live, offline):
         h = np.asarray(msg.response_real_m_per_n) + 1j * np.asarray(msg.response_imag_m_per_n)
         np.testing.assert_allclose(h, frf.estimate.H[0, 0], rtol=1e-12, atol=0)
-    # goal 1: steps 0, 1 with 2 averages each; goal 2: step 0, and step 1 if its impact was recorded
-    # before the cancel (the analysis ends the sweep at 'canceled' with what it has)
+    # goal 1: steps 0, 1 with 2 averages each; goal 2: the k steps done, and step k if its impact was
+    # recorded before the cancel (the analysis ends the sweep at 'canceled' with what it has)
     assert [(m.step_index, m.n_averages) for m in live[:2]] == [(0, 2), (1, 2)]
     goal2 = [m.step_index for m in live[2:]]
-    assert goal2 in ([0], [0, 1]), goal2
+    assert goal2 in (list(range(k)), list(range(k + 1))), (goal2, k)
     assert res.result.n_frfs <= len(goal2)   # counted only this goal's FRFs, and only ones the bag holds
