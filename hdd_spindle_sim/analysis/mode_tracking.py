@@ -32,7 +32,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.linalg
 
-from hdd_spindle_sim.analysis.peak_finding import prominences, prominent_peaks
+from hdd_spindle_sim.analysis.peak_finding import peaks_and_prominences
 from hdd_spindle_sim.analysis.waterfall import Waterfall, magnitude_db
 from hdd_spindle_sim.errors import ConfigError
 from hdd_spindle_sim.model.spindle import SpindleModel
@@ -187,7 +187,7 @@ def pick_peaks(frequency_hz: npt.ArrayLike, H: npt.ArrayLike, *, prominence_db: 
                min_frequency_hz: float | None = None, max_frequency_hz: float | None = None,
                min_distance_hz: float = 0.0) -> Peaks:
     """Find the peaks of ``|H|`` on ``20 log10 |H|`` as ``scipy.signal.find_peaks`` finds them
-    (:func:`~hdd_spindle_sim.analysis.peak_finding.prominent_peaks`).
+    (:func:`~hdd_spindle_sim.analysis.peak_finding.peaks_and_prominences`).
 
     Parameters
     ----------
@@ -215,11 +215,11 @@ def pick_peaks(frequency_hz: npt.ArrayLike, H: npt.ArrayLike, *, prominence_db: 
         raise ConfigError(f"prominence_db={prominence_db!r}: must be a finite number > 0")
     df = f[1] - f[0] if len(f) > 1 else 1.0
     distance = max(1, int(round(min_distance_hz / df))) if min_distance_hz > 0 else None
-    idx = prominent_peaks(db, prominence_db, distance=distance)
+    idx, prom = peaks_and_prominences(db, prominence_db, distance=distance)
     lo = -np.inf if min_frequency_hz is None else min_frequency_hz
     hi = np.inf if max_frequency_hz is None else max_frequency_hz
-    idx = idx[(f[idx] >= lo) & (f[idx] <= hi) & (idx > 0) & (idx < len(f) - 1)]
-    prom = prominences(db, idx)
+    sel = (f[idx] >= lo) & (f[idx] <= hi) & (idx > 0) & (idx < len(f) - 1)
+    idx, prom = idx[sel], prom[sel]
     y0, y1, y2 = db[idx - 1], db[idx], db[idx + 1]
     denom = y0 - 2.0 * y1 + y2
     with np.errstate(divide="ignore", invalid="ignore"):

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["local_maxima", "prominences", "prominent_peaks", "spaced_peaks"]
+__all__ = ["local_maxima", "peaks_and_prominences", "prominences", "prominent_peaks", "spaced_peaks"]
 
 
 def local_maxima(x: npt.ArrayLike) -> np.ndarray:
@@ -113,11 +113,20 @@ def spaced_peaks(x: npt.ArrayLike, peaks: np.ndarray, distance: int) -> np.ndarr
     return peaks[keep]
 
 
-def prominent_peaks(x: npt.ArrayLike, min_prominence: float, *, distance: int | None = None) -> np.ndarray:
+def peaks_and_prominences(x: npt.ArrayLike, min_prominence: float, *,
+                          distance: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Indices of the peaks of ``x`` whose prominence is at least ``min_prominence``, of those at least
-    ``distance`` samples apart if given (``scipy.signal.find_peaks(x, prominence=min_prominence,
-    distance=distance)[0]``)."""
+    ``distance`` samples apart if given, and their prominences (``idx, props =
+    scipy.signal.find_peaks(x, prominence=min_prominence, distance=distance)``; ``props["prominences"]``)."""
     peaks = local_maxima(x)
     if distance is not None:
         peaks = spaced_peaks(x, peaks, distance)
-    return peaks[prominences(x, peaks) >= min_prominence]
+    prom = prominences(x, peaks)
+    keep = prom >= min_prominence
+    return peaks[keep], prom[keep]
+
+
+def prominent_peaks(x: npt.ArrayLike, min_prominence: float, *, distance: int | None = None) -> np.ndarray:
+    """The indices of :func:`peaks_and_prominences` (``scipy.signal.find_peaks(x, prominence=min_prominence,
+    distance=distance)[0]``)."""
+    return peaks_and_prominences(x, min_prominence, distance=distance)[0]

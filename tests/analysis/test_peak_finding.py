@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from hdd_spindle_sim.analysis.peak_finding import local_maxima, prominences, prominent_peaks
+from hdd_spindle_sim.analysis.peak_finding import local_maxima, peaks_and_prominences, prominences, prominent_peaks
 from hdd_spindle_sim.config import SpindleConfig
 from hdd_spindle_sim.model.spindle import assemble_spindle
 from hdd_spindle_sim.rig.report import magnitude_db
@@ -65,4 +65,8 @@ def test_the_peaks_of_a_noisy_model_frf_are_scipys(speed_rad_s):
         assert ours.size > 0 and np.array_equal(ours, scipy.signal.find_peaks(db, prominence=p)[0])
         spaced = prominent_peaks(db, p, distance=5)   # pick_peaks' min_distance_hz of 10 Hz on 2 Hz lines
         assert 0 < spaced.size <= ours.size
-        assert np.array_equal(spaced, scipy.signal.find_peaks(db, prominence=p, distance=5)[0])
+        idx, props = scipy.signal.find_peaks(db, prominence=p, distance=5)
+        assert np.array_equal(spaced, idx)
+        with_prominences = peaks_and_prominences(db, p, distance=5)
+        assert np.array_equal(with_prominences[0], idx)
+        assert np.array_equal(with_prominences[1], props["prominences"])
