@@ -13,7 +13,9 @@ Beyond rosbag2 (``ack_topics``): playback waits, as the simulator does, for the 
 acknowledge consumed LDV samples (``/analyzer/ldv_ack``), never running more than
 ``max_blocks_ahead`` LDV blocks ahead of them, and the playback time stands still meanwhile. A
 consumer then gets every block even when it is slower than ``rate`` (the sample topics keep only
-their last 64 blocks). The node ends when the bag has been played (not with ``loop``).
+their last 64 blocks). The node ends when the bag has been played (not with ``loop``) and every
+subscriber has acknowledged what it published (at most ``DELIVERY_TIMEOUT_S``; a warning names the
+topics it waited for in vain).
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import time
 import warnings
 
 import rclpy
+from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
@@ -40,6 +43,7 @@ from ._params import RigNode, declare
 from ._qos import ACKS, EVENTS, message_class
 
 CLOCK = "/clock"
+DELIVERY_TIMEOUT_S = 5.0   # at the end, how long every subscriber gets to acknowledge what was published
 
 
 def topic_map(pairs: list[str]) -> dict[str, str]:
@@ -191,6 +195,14 @@ def spin_player(node: PlayerNode) -> None:
     executor.add_node(node)
     while rclpy.ok() and node.tick():
         executor.spin_once(timeout_sec=node.wait_s())
+    if rclpy.ok():
+        # a writer destroyed at exit drops the samples its reliable readers have not acknowledged yet: a
+        # busy consumer lost the bag's last statuses (a live analyzer then missed the last step's FRF)
+        unacked = [pub.topic_name for pub in node.publishers
+                   if not pub.wait_for_all_acked(Duration(seconds=DELIVERY_TIMEOUT_S))]
+        if unacked:
+            node.get_logger().warning(f"not acknowledged by every subscriber within {DELIVERY_TIMEOUT_S:g} s: "
+                                      f"{', '.join(sorted(unacked))}")
     node.get_logger().info(f"played {node.n_published} messages of {node.bag_path}")
 
 
