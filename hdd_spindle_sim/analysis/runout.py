@@ -42,6 +42,7 @@ FloatArray = npt.NDArray[np.float64]
 MAX_ORDER = 16            # orders reported by default
 N_PEAKS = 5               # unexplained NRRO peaks reported by default
 ON_HARMONIC = 1e-3        # a line whose NRRO part is below this fraction of its norm sits on a harmonic
+UNEXPLAINED = "unexplained"   # the name of an unexplained NRRO peak among the report's nrro_lines
 
 
 @dataclass(frozen=True)
@@ -88,14 +89,17 @@ class RunoutResult:
     nrro_peaks: tuple[NrroPeak, ...]
 
     def to_dict(self) -> dict:
-        """The report's form (``report.json`` key ``runout``): units in the names, no waveform."""
-        return {"sensor": self.sensor, "speed_rpm": self.speed_rpm, "revolutions": self.revolutions,
-                "samples_per_revolution": self.samples_per_revolution,
+        """The report's form (``report.json`` key ``runout``): ``sensor``, ``speed_rpm`` and the runout's
+        names, units in the names, no waveform. ``nrro_lines`` holds the known lines, then the largest
+        unexplained peaks as lines named :data:`UNEXPLAINED`. The record's revolutions and samples per
+        revolution are the run's settings (``report.json`` key ``runout_settings``), not a row's."""
+        return {"sensor": self.sensor, "speed_rpm": self.speed_rpm,
                 "rro_peak_to_peak_m": self.rro_peak_to_peak_m,
                 "rro_peak_to_peak_without_1x_m": self.rro_peak_to_peak_without_1x_m,
                 "nrro_3sigma_m": self.nrro_3sigma_m, "nrro_peak_to_peak_m": self.nrro_peak_to_peak_m,
-                "orders": [vars(o) for o in self.orders], "nrro_lines": [vars(ln) for ln in self.nrro_lines],
-                "nrro_peaks": [vars(p) for p in self.nrro_peaks]}
+                "orders": [vars(o) for o in self.orders],
+                "nrro_lines": [vars(ln) for ln in self.nrro_lines]
+                + [{"name": UNEXPLAINED, **vars(p)} for p in self.nrro_peaks]}
 
 
 def _angle_locked(samples: npt.ArrayLike) -> FloatArray:

@@ -32,6 +32,7 @@ from typing import Iterable, Sequence
 import numpy as np
 import numpy.typing as npt
 
+from hdd_spindle_sim.analysis.runout import UNEXPLAINED
 from hdd_spindle_sim.errors import ConfigError
 from hdd_spindle_sim.io.atomic import atomic_path
 
@@ -267,34 +268,41 @@ def read_frf_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray, 
     return data[:, 0], data[:, 1] + 1j * data[:, 2], data[:, 5], quantity
 
 
-RUNOUT_CSV_SCALARS = ("speed_rpm", "sensor", "revolutions", "samples_per_revolution", "rro_peak_to_peak_m",
-                      "rro_peak_to_peak_without_1x_m", "nrro_3sigma_m", "nrro_peak_to_peak_m")
+RUNOUT_CSV_SCALARS = ("speed_rpm", "sensor", "rro_peak_to_peak_m", "rro_peak_to_peak_without_1x_m", "nrro_3sigma_m",
+                      "nrro_peak_to_peak_m")
 
 
 def write_runout_csv(path: str | Path, rows: Sequence[dict]) -> Path:
     """Write a runout sweep's results (the report's ``runout`` rows) as CSV, one line per step and
     sensor: :data:`RUNOUT_CSV_SCALARS`, then ``order_K_amplitude_m`` and ``order_K_phase_deg`` per RRO
-    order, then ``NAME_frequency_hz`` and ``NAME_amplitude_m`` per bearing line (empty on a harmonic).
-    Numbers with 17 significant digits (``repr``), so a reader gets the same values back."""
+    order, then ``NAME_frequency_hz`` and ``NAME_amplitude_m`` per bearing line (empty on a harmonic),
+    then ``unexplained_K_frequency_hz`` and ``unexplained_K_amplitude_m`` per unexplained peak (K from 1,
+    in the row's order). Numbers with 17 significant digits (``repr``), so a reader gets the same values back."""
     n_orders = max((len(r["orders"]) for r in rows), default=0)
-    names = list(dict.fromkeys(ln["name"] for r in rows for ln in r["nrro_lines"]))
+    named = [[ln for ln in r["nrro_lines"] if ln["name"] != UNEXPLAINED] for r in rows]
+    peaks = [[ln for ln in r["nrro_lines"] if ln["name"] == UNEXPLAINED] for r in rows]
+    names = list(dict.fromkeys(ln["name"] for lines in named for ln in lines))
+    n_peaks = max(map(len, peaks), default=0)
     header = [*RUNOUT_CSV_SCALARS, *(f"order_{k}_{q}" for k in range(1, n_orders + 1)
                                      for q in ("amplitude_m", "phase_deg")),
-              *(f"{n}_{q}" for n in names for q in ("frequency_hz", "amplitude_m"))]
+              *(f"{n}_{q}" for n in names for q in ("frequency_hz", "amplitude_m")),
+              *(f"{UNEXPLAINED}_{k}_{q}" for k in range(1, n_peaks + 1) for q in ("frequency_hz", "amplitude_m"))]
     num = lambda v: "" if v is None else (str(v) if isinstance(v, (str, int)) else repr(float(v)))  # noqa: E731
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(header)
-        for r in rows:
+        for r, row_named, row_peaks in zip(rows, named, peaks):
             orders = {o["order"]: o for o in r["orders"]}
-            lines = {ln["name"]: ln for ln in r["nrro_lines"]}
-            values = [r["speed_rpm"], r["sensor"], r["revolutions"], r["samples_per_revolution"],
-                      *(r[k] for k in RUNOUT_CSV_SCALARS[4:])]
+            lines = {ln["name"]: ln for ln in row_named}
+            values = [r[k] for k in RUNOUT_CSV_SCALARS]
             for k in range(1, n_orders + 1):
                 o = orders.get(k)
                 values += [None, None] if o is None else [o["amplitude_m"], o["phase_deg"]]
             for n in names:
                 ln = lines.get(n)
                 values += [None, None] if ln is None else [ln["frequency_hz"], ln["amplitude_m"]]
+            for k in range(n_peaks):
+                values += [None, None] if k >= len(row_peaks) else [row_peaks[k]["frequency_hz"],
+                                                                      row_peaks[k]["amplitude_m"]]
             w.writerow([num(v) for v in values])
     return Path(path)

@@ -17,6 +17,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from ..analysis.runout import UNEXPLAINED
 from .plots import _pyplot, _save
 
 SENSOR_ORDER = ("ldv_axial", "probe_x", "probe_y")
@@ -37,14 +38,14 @@ def plot_nrro_lines(path: str | Path, rows: Sequence[dict[str, Any]], *, title: 
     fig, axes = plt.subplots(len(sensors), 1, figsize=(8, 2.6 * len(sensors)), squeeze=False)
     for ax, (sensor, series) in zip(axes[:, 0], sensors.items()):
         row = series[len(series) // 2]
-        known = [ln for ln in row["nrro_lines"] if ln["amplitude_m"] is not None]
+        known = [ln for ln in row["nrro_lines"] if ln["amplitude_m"] is not None and ln["name"] != UNEXPLAINED]
         if known:   # none without waviness
             ax.stem([ln["frequency_hz"] for ln in known], [NM * ln["amplitude_m"] for ln in known], linefmt="C0-",
                     markerfmt="C0o", basefmt=" ", label="bearing lines")
         for ln in known:
             ax.annotate(ln["name"], (ln["frequency_hz"], NM * ln["amplitude_m"]), textcoords="offset points",
                         xytext=(3, 3), fontsize=7)
-        peaks = row["nrro_peaks"]
+        peaks = [ln for ln in row["nrro_lines"] if ln["name"] == UNEXPLAINED]
         if peaks:
             ax.stem([p["frequency_hz"] for p in peaks], [NM * p["amplitude_m"] for p in peaks], linefmt="C3-",
                     markerfmt="C3x", basefmt=" ", label="largest unexplained peaks")

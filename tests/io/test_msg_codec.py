@@ -94,6 +94,7 @@ def test_runout_round_trip_through_rclpy_carries_no_nan(ros):
     assert (msg.sensor_index, msg.n_lines, msg.n_lines_on_harmonic, msg.n_peaks) == (2, 2, 1, 1)
     step, back = decode_runout(msg)
     assert step == 5 and back.to_dict() == result.to_dict()
+    assert (back.revolutions, back.samples_per_revolution, back.nrro_peaks) == (32, 256, result.nrro_peaks)
     np.testing.assert_array_equal(back.rro_m, result.rro_m)
 
 

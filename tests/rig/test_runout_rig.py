@@ -34,9 +34,15 @@ def run(tmp_path_factory):
     return out, json.loads((out / "report.json").read_text())
 
 
+# the names, plus speed_rpm and sensor: exactly these in each runout row
+ROW_KEYS = {"sensor", "speed_rpm", "rro_peak_to_peak_m", "rro_peak_to_peak_without_1x_m", "nrro_3sigma_m",
+            "nrro_peak_to_peak_m", "orders", "nrro_lines"}
+
+
 def test_every_step_and_sensor_against_the_prediction(run):
     _, report = run
     assert report["exit_status"] == "ok" and report["n_steps"] == 2
+    assert report["runout_settings"] == {"revolutions": 32, "samples_per_revolution": 256}
     rows = report["runout"]
     assert [(r["speed_rpm"], r["sensor"]) for r in rows] == [
         (rpm, s) for rpm in (7200.0, 7215.0) for s in ("ldv_axial", "probe_x", "probe_y")]
@@ -49,7 +55,7 @@ def test_every_step_and_sensor_against_the_prediction(run):
             for want in pred.orders[sensor]:
                 c = got[want.order]["amplitude_m"] * np.exp(1j * np.radians(got[want.order]["phase_deg"]))
                 assert abs(c - want.phasor_m) < 2e-3 * abs(one), (rpm, sensor, want.order)
-            assert row["revolutions"] == 32 and row["samples_per_revolution"] == 256
+            assert set(row) == ROW_KEYS
             for line, want in zip(row["nrro_lines"], pred.lines[sensor]):
                 assert line["name"] == want.name
                 assert line["amplitude_m"] == pytest.approx(want.amplitude_m, rel=0.01), (rpm, sensor, line["name"])

@@ -116,7 +116,7 @@ def test_the_streaming_cut_equals_the_direct_analysis(block):
 def test_the_report_of_two_steps(tmp_path, waviness):
     """report.json's runout: one dict per step and sensor, in step order, with the issue's names plus
     speed_rpm and sensor; the report's table and the four PNGs are written (also without lines)."""
-    from hdd_spindle_sim.rig.report import runout_section, write_runout_plots, _runout_markdown
+    from hdd_spindle_sim.rig.report import runout_section, runout_settings_section, write_runout_plots, _runout_markdown
 
     cfg = load_config(EXAMPLE2, ["variant=runout", "sweep.runout_revolutions=4", f"waviness.enabled={waviness}"])
     speed = cfg.sweep.start_speed_rad_s
@@ -130,9 +130,17 @@ def test_the_report_of_two_steps(tmp_path, waviness):
     rows = runout_section(steps[::-1])
     assert [(r["sensor"], r["speed_rpm"]) for r in rows][:3] == [(s, 6400.0) for s in
                                                                  ("ldv_axial", "probe_x", "probe_y")]
-    assert set(rows[0]) >= {"sensor", "speed_rpm", "rro_peak_to_peak_m", "rro_peak_to_peak_without_1x_m",
+    for row in rows:
+        assert set(row) == {"sensor", "speed_rpm", "rro_peak_to_peak_m", "rro_peak_to_peak_without_1x_m",
                             "nrro_3sigma_m", "nrro_peak_to_peak_m", "orders", "nrro_lines"}
-    assert len(_runout_markdown(rows)) == 6 + len(rows) + 1   # heading, text, table head, a row each, blank
+        names = [ln["name"] for ln in row["nrro_lines"]]
+        lines = list(cfg.waviness.lines) if waviness == "true" else []
+        assert names == lines + ["unexplained"] * 5   # the configured lines, then the largest unexplained peaks
+        assert all(set(ln) == {"name", "frequency_hz", "amplitude_m"} for ln in row["nrro_lines"])
+    assert runout_settings_section(cfg) == {"revolutions": 4, "samples_per_revolution": 256}
+    md = _runout_markdown(rows, runout_settings_section(cfg))
+    assert len(md) == 6 + len(rows) + 1   # heading, text, table head, a row each, blank
+    assert "4 whole revolutions at 256 angles per revolution" in md[2]
     _check_csv(tmp_path / "runout.csv", rows)
     paths = write_runout_plots(tmp_path, cfg, steps)
     assert [p.name for p in paths] == ["runout_nrro_lines.png", "runout_vs_speed.png", "runout_1x_bode.png",
@@ -151,12 +159,19 @@ def _check_csv(path, rows):
         got = list(csv.DictReader(fh))
     assert len(got) == len(rows)
     for line, row in zip(got, rows):
-        assert line["sensor"] == row["sensor"] and int(line["revolutions"]) == row["revolutions"]
-        for key in ("speed_rpm", "rro_peak_to_peak_m", "nrro_3sigma_m", "nrro_peak_to_peak_m"):
+        assert line["sensor"] == row["sensor"]
+        for key in ("speed_rpm", "rro_peak_to_peak_m", "rro_peak_to_peak_without_1x_m", "nrro_3sigma_m",
+                    "nrro_peak_to_peak_m"):
             assert float(line[key]) == row[key]
         for o in row["orders"]:
             assert float(line[f"order_{o['order']}_amplitude_m"]) == o["amplitude_m"]
             assert float(line[f"order_{o['order']}_phase_deg"]) == o["phase_deg"]
+        k = 0
         for ln in row["nrro_lines"]:
-            assert float(line[f"{ln['name']}_frequency_hz"]) == ln["frequency_hz"]
-            assert line[f"{ln['name']}_amplitude_m"] == ("" if ln["amplitude_m"] is None else repr(ln["amplitude_m"]))
+            name = ln["name"]
+            if name == "unexplained":   # numbered in the row's order
+                k += 1
+                name = f"unexplained_{k}"
+            assert float(line[f"{name}_frequency_hz"]) == ln["frequency_hz"]
+            assert line[f"{name}_amplitude_m"] == ("" if ln["amplitude_m"] is None else repr(ln["amplitude_m"]))
+        assert k == 5
