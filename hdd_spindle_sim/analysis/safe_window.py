@@ -31,9 +31,14 @@ off their Fig. 9/10 (Example 2). Here the window is computed, not read:
   > 0.5, the modes the bearings carry; the disks' own modes keep their modal damping whatever the
   bearings) logarithmic decrement falls below it is unsafe however far the lines are: the unsafe speed ranges are taken out of the safe ones, their
   edges found by Brent's method on the least damping ratio (continuous in speed), and each is given
-  with its reason and the least damped mode (:class:`StabilityLimit`). Ball bearings never make a
-  mode grow (``D`` symmetric positive semi-definite), so their window is unchanged; fluid-dynamic
-  bearings have no defect lines, so their window is the stability rule alone.
+  with its reason and the least damped mode (:class:`StabilityLimit`). A passive model makes no mode
+  grow (:func:`~hdd_spindle_sim.solve.stability.is_passive`: ``K(Omega)`` symmetric positive definite
+  over the grid, ``D`` symmetric positive semi-definite, ``G1`` skew), and ``min_log_decrement``
+  applies only to fluid-dynamic bearings (0 with ball bearings, ``bearings.min_log_decrement``), so
+  without a margin the rule is not solved for a passive model: it could take nothing out
+  (``stability_deficit`` is then empty). Ball bearings are passive below the disks' critical speed;
+  above it the rule finds the growing backward wave. Fluid-dynamic bearings have no defect lines, so
+  their window is the stability rule alone.
 * **Mode nodes** (``mode_nodes=N``, for many evaluations, e.g. a tolerance study): the modes are
   solved at ``N`` evenly spaced speeds only, and each excitable branch is interpolated onto the grid
   by a cubic spline in speed (the branches are smooth: spin stiffening and the ``+/- n Omega`` shift
@@ -63,7 +68,8 @@ from hdd_spindle_sim.model.bearings import defect_frequencies, waviness_directio
 from hdd_spindle_sim.model.spindle import SpindleModel
 from hdd_spindle_sim.solve.modal import UNSTABLE_DAMPING_RATIO
 from hdd_spindle_sim.solve.stability import (crossing_target, damping_crossing, damping_ratio_of_log_decrement,
-                                             least_damped_mode, least_damping_at, least_damping_on_grid)
+                                             is_passive, least_damped_mode, least_damping_at,
+                                             least_damping_on_grid)
 from hdd_spindle_sim.units import rad_s_to_rpm
 
 __all__ = ["Excitability", "bearing_excitability", "Crossing", "SafeWindow", "StabilityLimit", "safe_operating_window",
@@ -171,9 +177,10 @@ class SafeWindow:
     branch_frequency_hz : dict of str to (n_nodes,) ndarray [Hz]
         Each excitable branch at the node speeds (NaN where the mode is not excitable), keyed by its
         label, with `` #2``, `` #3`` ... for the second, third mode of one label.
-    stability_deficit : (n_speeds,) ndarray
+    stability_deficit : (n_speeds,) or (0,) ndarray
         At each grid speed the least damping ratio of every mode and, with a margin, of the hub modes
-        minus the margin's damping ratio, whichever is lower (negative: unsafe).
+        minus the margin's damping ratio, whichever is lower (negative: unsafe). Empty when the rule was
+        not solved: no margin and a passive model (module notes, "Stability"), nothing to take out.
     stability_limits : list of StabilityLimit
         The speed ranges the stability rule takes out of the window, ascending.
     min_log_decrement : float
@@ -461,7 +468,10 @@ def stability_limits(model: SpindleModel, speeds_rad_s: npt.ArrayLike,
 
 
 def _with_stability_rule(window: SafeWindow, model: SpindleModel, min_log_decrement: float) -> SafeWindow:
-    """``window`` with the stability rule's unsafe ranges taken out of its safe ranges (module notes)."""
+    """``window`` with the stability rule's unsafe ranges taken out of its safe ranges (module notes); the
+    window as it is when there is no margin and the model is passive (no mode can grow)."""
+    if min_log_decrement == 0.0 and is_passive(model, window.speed_rad_s):
+        return dataclasses.replace(window, min_log_decrement=0.0)
     deficit, limits = stability_limits(model, window.speed_rad_s, min_log_decrement)
     ranges = list(window.safe_ranges_rpm)
     for lim in limits:

@@ -35,6 +35,7 @@ from hdd_spindle_sim.analysis.safe_window import (PAPER_LINES, Crossing, Excitab
 from hdd_spindle_sim.model.bearings import waviness_directions
 from hdd_spindle_sim.model.spindle import SpindleModel
 from hdd_spindle_sim.solve.modal_batch import batch_modes, chain_clusters
+from hdd_spindle_sim.solve.stability import is_passive
 from hdd_spindle_sim.units import rad_s_to_rpm
 
 __all__ = ["batch_excitability", "batch_safe_windows"]
@@ -208,11 +209,12 @@ def batch_safe_windows(models: Sequence[SpindleModel], speeds_rad_s: npt.ArrayLi
     models share one structure (:func:`~hdd_spindle_sim.solve.modal_batch.batch_modes`).
 
     The stability rule (module notes of :mod:`.safe_window`) is left to the single-model function: a
-    model whose bearings are not ball bearings (no defect lines; its window is that rule alone) is
-    handed to :func:`.safe_window.safe_operating_window`. With ball bearings no mode grows (``D``
-    symmetric positive semi-definite, ``G1`` skew) and the margin is 0, so the rule takes nothing out
-    of their windows; their ``stability_deficit`` (the eigenvalues at every grid speed) is not computed
-    here and stays empty.
+    model whose bearings are not ball bearings (no defect lines; its window is that rule alone), or one
+    on ball bearings that is not passive on the grid (above the disks' critical speed:
+    :func:`~hdd_spindle_sim.solve.stability.is_passive`), is handed to
+    :func:`.safe_window.safe_operating_window`. A passive model on ball bearings (margin 0) makes no mode
+    grow, so the rule takes nothing out of its window; its ``stability_deficit`` is empty, as the
+    single-model function leaves it.
     """
     speeds = _checked_speeds(speeds_rad_s, n_harmonics=n_harmonics, margin_hz=margin_hz,
                              margin_fraction=margin_fraction, excitability_threshold=excitability_threshold,
@@ -220,7 +222,7 @@ def batch_safe_windows(models: Sequence[SpindleModel], speeds_rad_s: npt.ArrayLi
     options = dict(lines=lines, n_harmonics=n_harmonics, margin_hz=margin_hz, margin_fraction=margin_fraction,
                    excitability_threshold=excitability_threshold, max_frequency_hz=max_frequency_hz,
                    mode_nodes=mode_nodes)
-    ball = [i for i, md in enumerate(models) if md.config.bearings.type == "ball"]
+    ball = [i for i, md in enumerate(models) if md.config.bearings.type == "ball" and is_passive(md, speeds)]
     out: list[SafeWindow | None] = [None if i in ball else safe_operating_window(md, speeds, **options)
                                     for i, md in enumerate(models)]
     if ball:

@@ -1,8 +1,14 @@
 """Stability of the spinning spindle against speed: the least damped mode and the onset of instability.
 
 A mode grows when its eigenvalue crosses into the right half plane, ``Re(lambda) > 0``: its damping
-ratio ``zeta = -Re(lambda) / |lambda|`` and logarithmic decrement turn negative. With ball bearings
-that never happens (``D`` symmetric positive semi-definite, ``G1`` skew). Fluid-dynamic journals'
+ratio ``zeta = -Re(lambda) / |lambda|`` and logarithmic decrement turn negative. A passive model
+never has one (:func:`is_passive`): with ``M`` symmetric positive definite, ``D`` symmetric positive
+semi-definite, ``G1`` skew and ``K(Omega)`` symmetric positive definite, the energy
+``E = (p'^T M p' + p^T K p) / 2`` is positive definite and ``dE/dt = -p'^T D p' <= 0``, so
+``Re(lambda) <= 0``. Ball bearings are passive below the disks' critical speed; above it the
+centrifugal ``-n^2 Omega^2 m`` of eq. 21 makes ``K(Omega)`` indefinite, and with damping on every
+coordinate a gyroscopic system whose stiffness has a negative eigenvalue is unstable (Kelvin-Tait-Chetaev;
+Meirovitch, Methods of Analytical Dynamics, 1970): the reflected backward wave grows. Fluid-dynamic journals'
 cross-coupled stiffness ``kxy = -kyx > 0`` feeds energy into forward whirl: above an onset speed the
 forward whirl loses its damping (oil whirl; Childs, Turbomachinery Rotordynamics, 1993, Ch. 3; Friswell
 et al., Dynamics of Rotating Machines, 2010, Sec. 5.5).
@@ -133,6 +139,31 @@ def stability_onset(model: SpindleModel, speeds_rad_s: npt.ArrayLike,
                              crossing_target(float(zeta[i - 1]), UNSTABLE_DAMPING_RATIO))
     label, f = least_damped_mode(model, onset)
     return StabilityOnset(onset, f, label)
+
+
+def is_passive(model: SpindleModel, speeds_rad_s: npt.ArrayLike) -> bool:
+    """True when no mode of ``model`` can grow at any speed between the least and the largest ``|speed|``
+    of ``speeds_rad_s`` (module notes: the energy argument). Checked exactly, never assumed: ``M`` and
+    ``K0 + Omega^2 K2`` symmetric positive definite (Cholesky) at the two ends of the ``Omega^2`` range,
+    which covers every speed between them (the speeds ``s = Omega^2`` at which ``K0 + s K2`` is positive
+    definite form an interval: the positive definite matrices are a convex cone), ``D`` symmetric with no
+    negative eigenvalue, ``G1`` skew. False with fluid-dynamic bearings (their ``K_b(Omega)``,
+    ``C_b(Omega)`` are not symmetric) and whenever a check fails: then the eigenvalues must decide."""
+    if model.fluid is not None:
+        return False
+    m, d, g1, k0, k2 = model.M, model.D, model.G1, model.K0, model.K2
+    if not (np.array_equal(m, m.T) and np.array_equal(d, d.T) and np.array_equal(g1, -g1.T)
+            and np.array_equal(k0, k0.T) and np.array_equal(k2, k2.T)):
+        return False
+    if np.linalg.eigvalsh(d)[0] < 0.0:
+        return False
+    sq = np.square(np.atleast_1d(np.asarray(speeds_rad_s, dtype=float)))
+    try:
+        for a in (m, k0 + float(sq.min()) * k2, k0 + float(sq.max()) * k2):
+            np.linalg.cholesky(a)
+    except np.linalg.LinAlgError:
+        return False
+    return True
 
 
 def damping_ratio_of_log_decrement(log_decrement: float) -> float:
