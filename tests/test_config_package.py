@@ -21,7 +21,8 @@ from hdd_spindle_sim.errors import ConfigError
 
 def test_registry_is_the_whole_configs_sections_in_field_order():
     assert list(SECTION_CLASSES) == ["disk", "stack", "hub", "stator", "bearings", "waviness", "hammer",
-                                     "vibrometer", "sweep", "frf", "unbalance", "disk_runout", "hub_runout", "probe"]
+                                     "vibrometer", "sweep", "frf", "unbalance", "disk_runout", "hub_runout", "probe",
+                                     "disk_flutter"]
     assert list(config_to_dict(SpindleConfig())) == ["name", "seed", *SECTION_CLASSES]
     assert all(cls.SECTION == name for name, cls in SECTION_CLASSES.items())
 

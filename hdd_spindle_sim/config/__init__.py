@@ -13,6 +13,7 @@ Modules:
 - :mod:`.frf_settings`: :class:`FrfSettings`, every FRF setting as one value, each defined once (the
   ``sweep`` and ``frf`` sections, the analyzer's parameters and ``analyze``'s options follow from it);
 - :mod:`.runout`: the runout test's sections (``unbalance``, ``disk_runout``, ``hub_runout``, ``probe``);
+- :mod:`.disk_flutter`: the ``disk_flutter`` section (airflow pressure on the disks, a seeded random NRRO source);
 - :mod:`.loader`: YAML 1.2 parsing, variants, ``--set`` overrides, :func:`load_config`;
 - :mod:`.text`: the one parser of numbers and speed ranges typed as text (CLI options, ``--fit``).
 

@@ -26,6 +26,7 @@ from .fields import _DEG, _RPM, _Checked, _numbers, _param, _subsection, check_n
 from .fluid_bearing import BEARING_TYPES, BALL_ONLY_KEYS, FluidBearingConfig
 from .frf_settings import check_record, setting_field
 from .runout import DiskRunoutConfig, HubRunoutConfig, ProbeConfig, UnbalanceConfig, check_probe_on_hub
+from .disk_flutter import DiskFlutterConfig, check_disk_flutter
 
 @dataclass(frozen=True)
 class DiskConfig(_Checked):
@@ -316,6 +317,7 @@ class SpindleConfig:
     disk_runout: DiskRunoutConfig = field(default_factory=DiskRunoutConfig)
     hub_runout: HubRunoutConfig = field(default_factory=HubRunoutConfig)
     probe: ProbeConfig = field(default_factory=ProbeConfig)
+    disk_flutter: DiskFlutterConfig = field(default_factory=DiskFlutterConfig)
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -323,6 +325,7 @@ class SpindleConfig:
             raise ConfigError("waviness.enabled=true: waviness is a ball-bearing defect; must be false with "
                               "bearings.type=fdb")
         check_probe_on_hub(self)
+        check_disk_flutter(self)
 
     def replace(self, **sections: Any) -> "SpindleConfig":
         """Return a copy with whole sections replaced (``cfg.replace(disk=...)``)."""

@@ -19,7 +19,9 @@ The vibrometer reports the axial displacement ``w = c p`` of the disk at its gro
 material velocity ``c p' + Omega c_theta p`` (what a Doppler shift measures on a moving surface),
 plus white noise of rms ``noise_floor_m`` (displacement) and ``noise_floor_m * 2 pi * 1 kHz``
 (velocity). The hammer force is reported without noise (a force gauge is far above its noise floor).
-All randomness comes from one ``numpy.random.Generator`` seeded by ``config.seed``.
+All randomness comes from one ``numpy.random.Generator`` seeded by ``config.seed``, but for the disk
+flutter's force (``disk_flutter``, seeded by its own ``seed``, a function of the sample index), whose
+response is stepped apart and added (:mod:`.flutter_channel`).
 
 Unstable speeds (fluid-dynamic bearings only; ball bearings never make a mode grow): the exact
 discretisation of a system with an eigenvalue in the right half plane grows without bound, as
@@ -48,6 +50,7 @@ from ..model.spindle import SpindleModel, assemble_spindle
 from ..solve.frf import hammer_point, vibrometer_point
 from ..solve.time_response import ExactStepper, half_sine
 from .hammer import LEAD_SAMPLES, band_limited_kernel
+from .flutter_channel import FlutterChannel, flutter_enabled
 from .runout_channels import RunoutChannels, runout_enabled
 from ..units import TWO_PI, rad_s_to_rpm
 
@@ -117,6 +120,8 @@ class SpindleSimulator:
         if self.runout is not None:
             outputs[3:, :nd] = self.runout.probe_rows
         self._stepper = ExactStepper(m, directions, self.sample_rate_hz, output_matrix=outputs, cache_size=256)
+        # disk flutter (rig/flutter_channel.py): its own stepper, superposed, only when configured
+        self.flutter = FlutterChannel(m, outputs, self.sample_rate_hz) if flutter_enabled(config) else None
         self._rng = np.random.default_rng(config.seed)
         self._update = speed_update_samples
         self._quantum = speed_quantum_rad_s
@@ -310,11 +315,13 @@ class SpindleSimulator:
 
     def _hold_whirl(self) -> None:
         """Scale the state back to :data:`WHIRL_LIMIT_M` of hub displacement when it is beyond."""
-        x = self._stepper.x
+        steppers = [self._stepper] + ([] if self.flutter is None else [self.flutter.stepper])
+        x = sum(s.x for s in steppers)   # the flutter's response is superposed on the rest
         u = self._hub_rows @ x[: self.model.n_dof]
         amplitude = max(float(np.hypot(u[0], u[1])), float(np.hypot(u[2], u[3])), float(abs(u[4])))
         if amplitude > WHIRL_LIMIT_M:
-            self._stepper.x = x * (WHIRL_LIMIT_M / amplitude)
+            for s in steppers:
+                s.x = s.x * (WHIRL_LIMIT_M / amplitude)
             self.n_limited_pieces += 1
 
     def _advance(self, n: int) -> SimBlock:
@@ -345,6 +352,9 @@ class SpindleSimulator:
                     if rotating is not None:
                         wav = np.hstack([wav, rotating[k0:k1]])
                     out[k0:k1] = self._step_run(k0, k1, index, wav, contact)
+        if self.flutter is not None:   # the flutter's response, at the same held speeds
+            for k0, k1, speed, _ in self._runs(speeds, fine):
+                out[k0:k1] += self.flutter.step(index[k0:k1], speed)
         disp = out[:, 0]
         vel = out[:, 1] + speeds * out[:, 2]
         probe = None
