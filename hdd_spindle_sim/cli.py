@@ -223,7 +223,10 @@ def cmd_runout(args: argparse.Namespace) -> None:
              "orders": [{"order": o.order, "amplitude_m": o.amplitude_m, "phase_deg": o.phase_deg,
                          "sources": {name: polar(c) for name, c in o.sources_m.items()}} for o in pred.orders[sensor]],
              "nrro_lines": [{"name": ln.name, "frequency_hz": ln.frequency_hz, "amplitude_m": ln.amplitude_m}
-                            for ln in pred.lines[sensor]]} for sensor in pred.orders]
+                            for ln in pred.lines[sensor]],
+             **({"flutter_nrro_rms_m": pred.flutter_rms_m[sensor],
+                 "flutter_nrro_3sigma_m": 3.0 * pred.flutter_rms_m[sensor]} if pred.flutter_rms_m else {})}
+            for sensor in pred.orders]
     text = [f"{cfg.name}: predicted steady-state runout at {args.rpm:g} rpm "
             f"(spin {units.rad_s_to_hz(pred.speed_rad_s):.3f} Hz); amplitudes zero-to-peak, phases of a cosine "
             f"from the index"]
@@ -235,6 +238,9 @@ def cmd_runout(args: argparse.Namespace) -> None:
             text.append(f"  {row['sensor']}: NRRO lines")
             text += [f"    {ln['name']:<22} {ln['frequency_hz']:9.2f} Hz  {ln['amplitude_m']:.4e} m"
                      for ln in row["nrro_lines"]]
+        if "flutter_nrro_rms_m" in row:
+            text.append(f"  {row['sensor']}: disk flutter NRRO rms {row['flutter_nrro_rms_m']:.4e} m "
+                        f"(3 sigma {row['flutter_nrro_3sigma_m']:.4e} m)")
     _emit(args, {"config": cfg.name, "speed_rpm": args.rpm, "runout": rows}, text)
 
 

@@ -160,3 +160,9 @@ def flutter_directions(model) -> FloatArray:
                 out[:, j] += (wr * wt / area) * model.point_vector(d, float(ri), float(ti))[0]
     return out
 
+
+def flutter_psd_n2_per_hz(config: SpindleConfig, frequency_hz: npt.ArrayLike) -> FloatArray:
+    """The one-sided PSD [N^2/Hz] of each loaded disk's force at ``frequency_hz``: ``S`` in the band, else 0."""
+    fl = config.disk_flutter
+    f = np.asarray(frequency_hz, dtype=float)
+    return np.where((f >= fl.f_low_hz) & (f <= fl.f_high_hz), fl.psd_n2_per_hz, 0.0)

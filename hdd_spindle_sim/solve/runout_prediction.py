@@ -9,7 +9,12 @@ sinusoids, so each sensor's steady state follows from the receptances
   order-1 kinematic runout (disk runout on the LDV, hub eccentricity on the probes);
 - **RRO, order k >= 2**: kinematic only (the disk's and the hub's out-of-roundness);
 - **NRRO lines**: each configured waviness line (eq. 22-30, :mod:`~hdd_spindle_sim.model.bearings`)
-  through the receptance at the line's frequency; its amplitude (the line phases are arbitrary).
+  through the receptance at the line's frequency; its amplitude (the line phases are arbitrary);
+- **NRRO of disk flutter** (:mod:`~hdd_spindle_sim.model.disk_flutter`): a random force on each
+  loaded disk ``d`` with the one-sided PSD ``S(f)``, the disks independent, so each sensor's flutter
+  response has the variance ``sigma^2 = int sum_d |H_d(f)|^2 S(f) df`` over the band
+  (:func:`flutter_nrro_rms_m`). It is Gaussian and not synchronous, so a record's NRRO 3-sigma is
+  ``3 sigma`` when flutter dominates the NRRO.
 
 Each order is ``c_k`` with the sensor reading ``sum_k Re(c_k e^{i k phi})`` = ``A_k cos(k phi + psi_k)``:
 ``amplitude_m = |c_k|`` (zero-to-peak) and ``phase_deg = angle(c_k)``, of a cosine of the rotor angle
@@ -22,8 +27,11 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+import scipy.integrate
+import scipy.linalg
 
 from ..model.bearings import waviness_directions, waviness_lines, waviness_phasors
+from ..model.disk_flutter import flutter_directions, flutter_psd_n2_per_hz
 from ..model.runout_forcing import (SENSORS, RotatingSources, kinematic_phasors, load_directions, load_phasors,
                                     probe_rows)
 from ..model.spindle import SpindleModel
@@ -59,11 +67,13 @@ class PredictedLine:
 
 @dataclass(frozen=True)
 class RunoutPrediction:
-    """Predicted steady-state runout at ``speed_rad_s``, by sensor (:data:`SENSORS`)."""
+    """Predicted steady-state runout at ``speed_rad_s``, by sensor (:data:`SENSORS`); ``flutter_rms_m``
+    the rms [m] of the disk flutter's NRRO per sensor (empty without flutter)."""
 
     speed_rad_s: float
     orders: dict[str, list[PredictedOrder]]
     lines: dict[str, list[PredictedLine]]
+    flutter_rms_m: dict[str, float]
 
 
 def sensor_rows(model: SpindleModel) -> npt.NDArray[np.float64]:
@@ -111,7 +121,40 @@ def _lines(model: SpindleModel, speed_rad_s: float) -> dict[str, list[PredictedL
                      for i, line in enumerate(lines)] for j, sensor in enumerate(SENSORS)}
 
 
+#: Grid lines per half-power half-width of the sharpest mode near the band (Simpson's rule on the
+#: receptance's squared magnitude: below 1e-4 of a resonance's area).
+LINES_PER_HALF_WIDTH = 8
+
+
+def flutter_grid_hz(model: SpindleModel, speed_rad_s: float) -> npt.NDArray[np.float64]:
+    """An odd number of uniform frequencies over the flutter band, fine enough for every mode near it:
+    ``LINES_PER_HALF_WIDTH`` lines per half-power half-width ``|Re lambda| / 2 pi`` (at least 401
+    lines, at most 2**20)."""
+    fl = model.config.disk_flutter
+    band = fl.f_high_hz - fl.f_low_hz
+    lam = scipy.linalg.eigvals(model.state_space(speed_rad_s)[0])
+    f_mode, half = np.abs(lam.imag) / TWO_PI, np.abs(lam.real) / TWO_PI
+    near = (f_mode > fl.f_low_hz - 20 * half) & (f_mode < fl.f_high_hz + 20 * half) & (half > 0)
+    step = min([band / 400.0, *(half[near] / LINES_PER_HALF_WIDTH)])
+    n = int(min(2**20, np.ceil(band / step))) // 2 * 2 + 1
+    return np.linspace(fl.f_low_hz, fl.f_high_hz, n)
+
+
+def flutter_nrro_rms_m(model: SpindleModel, speed_rad_s: float) -> dict[str, float]:
+    """The rms [m] of each sensor's response to the disk flutter at ``speed_rad_s``:
+    ``sqrt(int sum_d |H_d(f)|^2 S df)`` over the band, ``H_d`` the receptance from disk ``d``'s
+    sector-pressure force to the sensor (module docstring); empty without flutter."""
+    fl = model.config.disk_flutter
+    if not fl.enabled:
+        return {}
+    f = flutter_grid_hz(model, speed_rad_s)
+    h = receptance(model, speed_rad_s, f, flutter_directions(model), sensor_rows(model))   # (3, n_disks, n_f)
+    variance = scipy.integrate.simpson(np.sum(np.abs(h) ** 2, axis=1) * flutter_psd_n2_per_hz(model.config, f), x=f,
+                                       axis=-1)
+    return {sensor: float(np.sqrt(v)) for sensor, v in zip(SENSORS, variance)}
+
+
 def predict_runout(model: SpindleModel, speed_rad_s: float) -> RunoutPrediction:
     """Steady-state RRO orders and NRRO lines of every sensor at ``speed_rad_s`` (module docstring)."""
     return RunoutPrediction(speed_rad_s=float(speed_rad_s), orders=_orders(model, speed_rad_s),
-                            lines=_lines(model, speed_rad_s))
+                            lines=_lines(model, speed_rad_s), flutter_rms_m=flutter_nrro_rms_m(model, speed_rad_s))

@@ -145,3 +145,18 @@ def test_doubling_the_psd_doubles_the_nrro_variance_and_leaves_the_rest():
     for s in (1.0, 2.0):
         assert one_x[s].amplitude_m == pytest.approx(one_x[0.0].amplitude_m, rel=1e-6)
         assert one_x[s].phase_deg == pytest.approx(one_x[0.0].phase_deg, abs=1e-4)
+
+
+def test_the_runout_prediction_gives_the_rigs_nrro(one_period):
+    """`hdd-spindle-rig runout`'s flutter rms (the physical force, no hold) against the rig's NRRO 3 sigma
+    over the period's 1920 revolutions: 3 sigma = 3 x rms, less the rig's first-order hold (sinc^2 of the
+    resonance near 700 Hz: 0.6 % low in amplitude): within 1.5 %."""
+    from hdd_spindle_sim.solve.runout_prediction import flutter_nrro_rms_m
+
+    sim, signals, phi = one_period
+    predicted = flutter_nrro_rms_m(sim.model, SPEED_RPM * np.pi / 30.0)
+    t = np.arange(len(phi)) / sim.sample_rate_hz
+    for j, sensor in enumerate(SENSORS):
+        locked, times = resample_on_angle(phi, signals[:, j], 256, t)
+        result = analyze_runout(locked, SPEED_RPM / 60.0, sensor=sensor, times_s=times)
+        assert result.nrro_3sigma_m == pytest.approx(3.0 * predicted[sensor], rel=0.015), sensor
