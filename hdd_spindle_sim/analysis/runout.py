@@ -23,11 +23,15 @@ such a record from a uniformly sampled signal and the rotor angle or the index t
   on a harmonic cannot be told from RRO: its amplitude is None.
 - the **largest unexplained peaks** of what the lines leave of the NRRO (amplitude spectrum of the whole
   record, rectangular window).
+- the **NRRO spectrum**: the amplitude spectrum ``2 |X_m| / L`` (zero-to-peak) of the NRRO over the
+  record's ``L = R N`` samples (whole revolutions, rectangular window), at ``f_m = m f_spin / R``
+  (``m = 0 .. L/2``): a line on this grid reads its amplitude, and the harmonics' bins ``m = k R`` are
+  zero (the average took them). Half the sum of its squares is the NRRO's mean square (Parseval).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
@@ -87,6 +91,13 @@ class RunoutResult:
     orders: tuple[RunoutOrder, ...]
     nrro_lines: tuple[NrroLine, ...]
     nrro_peaks: tuple[NrroPeak, ...]
+    nrro_spectrum_m: FloatArray = field(default_factory=lambda: np.zeros(0))   # at nrro_spectrum_frequency_hz
+    nrro_spectrum_resolution_hz: float = 0.0   # f_spin / R; 0 with no spectrum (read from an older bag)
+
+    @property
+    def nrro_spectrum_frequency_hz(self) -> FloatArray:
+        """The NRRO spectrum's frequencies ``m * nrro_spectrum_resolution_hz`` [Hz]."""
+        return np.arange(len(self.nrro_spectrum_m)) * self.nrro_spectrum_resolution_hz
 
     def to_dict(self) -> dict:
         """The report's form (``report.json`` key ``runout``): ``sensor``, ``speed_rpm`` and the runout's
@@ -238,9 +249,16 @@ def fit_lines(nrro: FloatArray, times_s: FloatArray, frequencies_hz: Sequence[fl
     return out, y - a @ coef
 
 
+def amplitude_spectrum(x: npt.ArrayLike) -> FloatArray:
+    """The one-sided amplitude spectrum ``2 |X_m| / L``, ``m = 0 .. L/2``, of the ``L`` samples ``x``
+    (rectangular window): a sinusoid on the grid reads its zero-to-peak amplitude."""
+    y = np.asarray(x, dtype=float)
+    return 2.0 * np.abs(np.fft.rfft(y)) / len(y)
+
+
 def unexplained_peaks(residual: FloatArray, sample_rate_hz: float, n_peaks: int) -> list[NrroPeak]:
     """The ``n_peaks`` largest local maxima of the amplitude spectrum ``2 |X| / L`` of ``residual``."""
-    spectrum = 2.0 * np.abs(np.fft.rfft(residual)) / len(residual)
+    spectrum = amplitude_spectrum(residual)
     peaks = local_maxima(spectrum)
     peaks = peaks[np.argsort(spectrum[peaks])[::-1][:n_peaks]]
     return [NrroPeak(float(p * sample_rate_hz / len(residual)), float(spectrum[p])) for p in sorted(peaks)]
@@ -274,4 +292,5 @@ def analyze_runout(samples: npt.ArrayLike, spin_hz: float, *, sensor: str = "", 
         orders=tuple(RunoutOrder(k + 1, float(abs(ck)), float(np.degrees(np.angle(ck)))) for k, ck in enumerate(c)),
         nrro_lines=tuple(NrroLine(name, float(f), None if a is None else float(abs(a)))
                          for (name, f), a in zip(lines, amps)),
-        nrro_peaks=tuple(unexplained_peaks(residual, n * spin_hz, n_peaks)))
+        nrro_peaks=tuple(unexplained_peaks(residual, n * spin_hz, n_peaks)),
+        nrro_spectrum_m=amplitude_spectrum(nrro.ravel()), nrro_spectrum_resolution_hz=float(spin_hz / n_rev))

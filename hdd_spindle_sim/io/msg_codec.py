@@ -132,12 +132,17 @@ def encode_runout(step_index: int, speed_rad_s: float, t_s: float, result: "Runo
     msg.rro_peak_to_peak_m, msg.rro_peak_to_peak_without_1x_m = result.rro_peak_to_peak_m, \
         result.rro_peak_to_peak_without_1x_m
     msg.nrro_3sigma_m, msg.nrro_peak_to_peak_m = result.nrro_3sigma_m, result.nrro_peak_to_peak_m
+    msg.nrro_spectrum_resolution_hz = result.nrro_spectrum_resolution_hz
+    msg.n_nrro_spectrum, msg.nrro_spectrum_m = len(result.nrro_spectrum_m), float_array(result.nrro_spectrum_m)
     return msg
 
 
 def decode_runout(msg: Any) -> tuple[int, "RunoutResult"]:
     """The step index and :class:`~hdd_spindle_sim.analysis.runout.RunoutResult` of a ``Runout`` message
-    (``speed_rpm`` from its ``speed_rad_s``, as the analysis gives it)."""
+    (``speed_rpm`` from its ``speed_rad_s``, as the analysis gives it).
+
+    Older bags: without ``nrro_spectrum_m`` the result has no NRRO spectrum (empty, resolution 0).
+    """
     from hdd_spindle_sim.analysis.runout import NrroLine, NrroPeak, RunoutOrder, RunoutResult
     from hdd_spindle_sim.units import rad_s_to_rpm
 
@@ -152,7 +157,9 @@ def decode_runout(msg: Any) -> tuple[int, "RunoutResult"]:
         rro_m=np.asarray(msg.rro_m, dtype=float), rro_peak_to_peak_m=float(msg.rro_peak_to_peak_m),
         rro_peak_to_peak_without_1x_m=float(msg.rro_peak_to_peak_without_1x_m),
         nrro_3sigma_m=float(msg.nrro_3sigma_m), nrro_peak_to_peak_m=float(msg.nrro_peak_to_peak_m),
-        orders=orders, nrro_lines=lines, nrro_peaks=peaks)
+        orders=orders, nrro_lines=lines, nrro_peaks=peaks,
+        nrro_spectrum_m=np.asarray(getattr(msg, "nrro_spectrum_m", ()), dtype=float),
+        nrro_spectrum_resolution_hz=float(getattr(msg, "nrro_spectrum_resolution_hz", 0.0)))
 
 
 def encode_step_modes(sm: "StepModes", msg: Any, t_s: float) -> Any:

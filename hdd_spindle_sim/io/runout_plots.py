@@ -1,7 +1,7 @@
 """PNG figures of a runout sweep, from the report's ``runout`` rows (``report.json``; docs/runout.md).
 
-- ``runout_nrro_lines.png``: each sensor's NRRO line spectrum at one step, the bearing lines
-  (labelled) and the largest unexplained peaks as stems [nm];
+- ``runout_nrro_spectrum.png``: each sensor's NRRO amplitude spectrum at one step, the configured
+  bearing lines labelled at their least-squares amplitudes and the largest unexplained peaks marked [nm];
 - ``runout_vs_speed.png``: 3-sigma NRRO and RRO peak-to-peak (with and without 1x) against rpm;
 - ``runout_1x_bode.png``: the 1x RRO amplitude and phase against rpm;
 - ``runout_polar.png``: each sensor's averaged revolution (the RRO) as a polar plot at one step,
@@ -22,6 +22,7 @@ from .plots import _pyplot, _save
 
 SENSOR_ORDER = ("ldv_axial", "probe_x", "probe_y")
 NM = 1e9
+HARMONIC_BIN = 1e-10   # a spectrum bin below this fraction of its largest is an order's (0 to rounding)
 
 
 def _by_sensor(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str, Any]]]:
@@ -31,25 +32,35 @@ def _by_sensor(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str, Any]]
     return {s: sorted(out[s], key=lambda r: r["speed_rpm"]) for s in SENSOR_ORDER if s in out}
 
 
-def plot_nrro_lines(path: str | Path, rows: Sequence[dict[str, Any]], *, title: str) -> Path:
-    """The NRRO lines and unexplained peaks of each sensor at the middle step (module docstring)."""
+def _known_and_unexplained(row: dict[str, Any]) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """A row's configured lines with an amplitude (not on a harmonic) and its unexplained peaks."""
+    lines = row["nrro_lines"]
+    return ([ln for ln in lines if ln["name"] != UNEXPLAINED and ln["amplitude_m"] is not None],
+            [ln for ln in lines if ln["name"] == UNEXPLAINED])
+
+
+def plot_nrro_spectrum(path: str | Path, rows: Sequence[dict[str, Any]],
+                       spectra: dict[str, tuple[np.ndarray, np.ndarray]], *, title: str) -> Path:
+    """Each sensor's NRRO amplitude spectrum ``spectra[sensor] = (frequency_hz, amplitude_m)`` at one step
+    (``rows``: that step's rows), the configured bearing lines marked and labelled at their least-squares
+    amplitudes, the largest unexplained peaks marked (module docstring)."""
     plt = _pyplot()
-    sensors = _by_sensor(rows)
-    fig, axes = plt.subplots(len(sensors), 1, figsize=(8, 2.6 * len(sensors)), squeeze=False)
-    for ax, (sensor, series) in zip(axes[:, 0], sensors.items()):
-        row = series[len(series) // 2]
-        known = [ln for ln in row["nrro_lines"] if ln["amplitude_m"] is not None and ln["name"] != UNEXPLAINED]
+    sensors = {r["sensor"]: r for r in rows if r["sensor"] in spectra}
+    fig, axes = plt.subplots(len(sensors), 1, figsize=(8, 2.8 * len(sensors)), squeeze=False)
+    for ax, (sensor, row) in zip(axes[:, 0], sensors.items()):
+        f, a = (np.asarray(v, dtype=float) for v in spectra[sensor])
+        shown = a > HARMONIC_BIN * (a.max() if a.size else 0.0)   # not the orders' bins (the RRO took them)
+        ax.semilogy(f[shown], NM * a[shown], "0.4", lw=0.6, label="NRRO spectrum")
+        known, peaks = _known_and_unexplained(row)
         if known:   # none without waviness
-            ax.stem([ln["frequency_hz"] for ln in known], [NM * ln["amplitude_m"] for ln in known], linefmt="C0-",
-                    markerfmt="C0o", basefmt=" ", label="bearing lines")
+            ax.plot([ln["frequency_hz"] for ln in known], [NM * ln["amplitude_m"] for ln in known], "C0o",
+                    mfc="none", label="bearing lines (least squares)")
         for ln in known:
             ax.annotate(ln["name"], (ln["frequency_hz"], NM * ln["amplitude_m"]), textcoords="offset points",
-                        xytext=(3, 3), fontsize=7)
-        peaks = [ln for ln in row["nrro_lines"] if ln["name"] == UNEXPLAINED]
+                        xytext=(3, 3), fontsize=7, color="C0")
         if peaks:
-            ax.stem([p["frequency_hz"] for p in peaks], [NM * p["amplitude_m"] for p in peaks], linefmt="C3-",
-                    markerfmt="C3x", basefmt=" ", label="largest unexplained peaks")
-        ax.set_yscale("log")
+            ax.plot([p["frequency_hz"] for p in peaks], [NM * p["amplitude_m"] for p in peaks], "C3x",
+                    label="largest unexplained peaks (of what the lines leave)")
         ax.set_ylabel(f"{sensor} [nm]")
         ax.set_title(f"{sensor} at {row['speed_rpm']:.0f} rpm: NRRO 3 sigma {NM * row['nrro_3sigma_m']:.3g} nm",
                      fontsize=9)
@@ -60,42 +71,38 @@ def plot_nrro_lines(path: str | Path, rows: Sequence[dict[str, Any]], *, title: 
     return _save(fig, path)
 
 
-def plot_runout_vs_speed(path: str | Path, rows: Sequence[dict[str, Any]], *, title: str) -> Path:
-    """3-sigma NRRO and RRO p-p (with and without 1x) of each sensor against rpm."""
+def _two_panels_against_rpm(path: str | Path, rows: Sequence[dict[str, Any]], curves, labels: tuple[str, str], *,
+                            title: str) -> Path:
+    """Two panels against rpm sharing the frame: ``curves`` are ``(panel, value(row), style, label suffix)``,
+    drawn for each sensor in its colour; ``labels`` the panels' y labels."""
     plt = _pyplot()
-    fig, (ax_r, ax_n) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     for k, (sensor, series) in enumerate(_by_sensor(rows).items()):
         rpm = [r["speed_rpm"] for r in series]
-        ax_r.plot(rpm, [NM * r["rro_peak_to_peak_m"] for r in series], f"C{k}-", label=f"{sensor}")
-        ax_r.plot(rpm, [NM * r["rro_peak_to_peak_without_1x_m"] for r in series], f"C{k}--",
-                  label=f"{sensor} without 1x")
-        ax_n.plot(rpm, [NM * r["nrro_3sigma_m"] for r in series], f"C{k}-", label=sensor)
-    ax_r.set_ylabel("RRO p-p [nm]")
-    ax_n.set_ylabel("NRRO 3 sigma [nm]")
-    ax_n.set_xlabel("speed [rpm]")
-    for ax in (ax_r, ax_n):
+        for panel, value, style, suffix in curves:
+            axes[panel].plot(rpm, [value(r) for r in series], f"C{k}{style}", label=sensor + suffix)
+    for ax, label in zip(axes, labels):
+        ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7)
+    axes[1].set_xlabel("speed [rpm]")
     fig.suptitle(title)
     return _save(fig, path)
+
+
+def plot_runout_vs_speed(path: str | Path, rows: Sequence[dict[str, Any]], *, title: str) -> Path:
+    """3-sigma NRRO and RRO p-p (with and without 1x) of each sensor against rpm."""
+    return _two_panels_against_rpm(path, rows, [
+        (0, lambda r: NM * r["rro_peak_to_peak_m"], "-", ""),
+        (0, lambda r: NM * r["rro_peak_to_peak_without_1x_m"], "--", " without 1x"),
+        (1, lambda r: NM * r["nrro_3sigma_m"], "-", "")], ("RRO p-p [nm]", "NRRO 3 sigma [nm]"), title=title)
 
 
 def plot_1x_bode(path: str | Path, rows: Sequence[dict[str, Any]], *, title: str) -> Path:
     """The 1x RRO amplitude [nm] and phase [deg] of each sensor against rpm."""
-    plt = _pyplot()
-    fig, (ax_a, ax_p) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    for k, (sensor, series) in enumerate(_by_sensor(rows).items()):
-        rpm = [r["speed_rpm"] for r in series]
-        ax_a.plot(rpm, [NM * r["orders"][0]["amplitude_m"] for r in series], f"C{k}.-", label=sensor)
-        ax_p.plot(rpm, [r["orders"][0]["phase_deg"] for r in series], f"C{k}.-", label=sensor)
-    ax_a.set_ylabel("1x amplitude [nm]")
-    ax_p.set_ylabel("1x phase [deg]")
-    ax_p.set_xlabel("speed [rpm]")
-    for ax in (ax_a, ax_p):
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=7)
-    fig.suptitle(title)
-    return _save(fig, path)
+    return _two_panels_against_rpm(path, rows, [
+        (0, lambda r: NM * r["orders"][0]["amplitude_m"], ".-", ""),
+        (1, lambda r: r["orders"][0]["phase_deg"], ".-", "")], ("1x amplitude [nm]", "1x phase [deg]"), title=title)
 
 
 def plot_rro_polar(path: str | Path, rows: Sequence[dict[str, Any]], rro_m: dict[str, np.ndarray], *,

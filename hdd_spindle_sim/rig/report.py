@@ -236,20 +236,23 @@ def runout_settings_section(config: SpindleConfig) -> dict[str, Any]:
 
 
 def write_runout_plots(out_dir: str | os.PathLike[str], config: SpindleConfig, steps: Sequence[Any]) -> list[Path]:
-    """A runout sweep's PNGs (:mod:`hdd_spindle_sim.io.runout_plots`): NRRO lines, RRO and NRRO against
-    rpm, the 1x Bode plot, the RRO polar plot (at the middle step)."""
-    from ..io.runout_plots import plot_1x_bode, plot_nrro_lines, plot_rro_polar, plot_runout_vs_speed
+    """A runout sweep's PNGs (:mod:`hdd_spindle_sim.io.runout_plots`): the NRRO spectrum with its lines,
+    RRO and NRRO against rpm, the 1x Bode plot, the RRO polar plot (spectrum and polar at the middle step)."""
+    from ..io.runout_plots import plot_1x_bode, plot_nrro_spectrum, plot_rro_polar, plot_runout_vs_speed
 
     rows = runout_section(steps)
     if not rows:
         return []
     out, name = Path(out_dir), config.name
     middle = sorted(steps, key=lambda s: s.step_index)[len(steps) // 2]
-    return [plot_nrro_lines(out / "runout_nrro_lines.png", rows, title=f"{name}: NRRO lines"),
+    at = f"{rad_s_to_rpm(middle.speed_rad_s):.0f} rpm"
+    spectra = {r.sensor: (r.nrro_spectrum_frequency_hz, r.nrro_spectrum_m) for r in middle.results}
+    return [plot_nrro_spectrum(out / "runout_nrro_spectrum.png", [r.to_dict() for r in middle.results], spectra,
+                               title=f"{name}: NRRO spectrum at {at}"),
             plot_runout_vs_speed(out / "runout_vs_speed.png", rows, title=f"{name}: RRO and NRRO against speed"),
             plot_1x_bode(out / "runout_1x_bode.png", rows, title=f"{name}: 1x RRO"),
             plot_rro_polar(out / "runout_polar.png", rows, {r.sensor: r.rro_m for r in middle.results},
-                           title=f"{name}: RRO at {rad_s_to_rpm(middle.speed_rad_s):.0f} rpm")]
+                           title=f"{name}: RRO at {at}")]
 
 
 def _finite(x: float) -> float | None:

@@ -47,6 +47,14 @@ float64 rro_peak_to_peak_without_1x_m
 float64 nrro_3sigma_m
 # The spread over revolutions at each angle, its maximum over angle [m].
 float64 nrro_peak_to_peak_m
+# The NRRO's amplitude spectrum (zero-to-peak, rectangular window over the record's whole
+# revolutions) at the frequencies k * nrro_spectrum_resolution_hz, k = 0, 1, ... (empty in older bags).
+# Its resolution: the spin frequency over the revolutions [Hz].
+float64 nrro_spectrum_resolution_hz
+# Number of NRRO spectrum lines (= len(nrro_spectrum_m)).
+uint32 n_nrro_spectrum
+# The NRRO amplitude spectrum [m].
+float64[] nrro_spectrum_m
 # The sensor's name: ldv_axial, probe_x or probe_y.
 string sensor
 # Names of the known lines (eq. 22-28: outer_backward, ...).

@@ -131,6 +131,29 @@ def test_unexplained_peaks_find_a_line_nobody_configured():
     assert all(abs(p.frequency_hz - lines[0][0]) > 1.0 or p.amplitude_m < 1e-10 for p in res.nrro_peaks)
 
 
+def test_nrro_spectrum_reads_lines_on_its_grid_and_keeps_the_nrro_power():
+    """The NRRO spectrum over R revolutions: resolution f_spin / R, a line on that grid reads its amplitude
+    at its frequency, the harmonics' bins are empty, and half the sum of its squares is the mean square
+    of the NRRO computed here (record less its per-angle mean; Parseval)."""
+    n_rev = 16
+    lines = [(SPIN_HZ * (4 + 5 / 16), 8e-9, 0.7), (SPIN_HZ * (9 + 1 / 16), 3e-9, -2.0)]
+    x = _record(n_rev, lines, sigma=1e-10, seed=3)
+    res = analyze_runout(x, SPIN_HZ)
+    f, a = res.nrro_spectrum_frequency_hz, res.nrro_spectrum_m
+    assert res.nrro_spectrum_resolution_hz == pytest.approx(SPIN_HZ / n_rev, rel=1e-15)
+    assert len(a) == n_rev * N // 2 + 1 and f[-1] == pytest.approx(N * SPIN_HZ / 2, rel=1e-12)
+    for freq, amp, _ in lines:
+        m = int(round(freq / res.nrro_spectrum_resolution_hz))
+        assert f[m] == pytest.approx(freq, rel=1e-12)
+        assert a[m] == pytest.approx(amp, abs=4 * 1e-10 * math.sqrt(2 / (n_rev * N)))   # the noise's bin spread
+    assert np.max(a[::n_rev]) < 1e-22   # the orders' bins: the RRO took them
+    nrro = x - x.mean(axis=0)
+    assert np.sum(a**2) / 2 == pytest.approx(np.mean(nrro**2), rel=1e-12)
+    clean = analyze_runout(_record(n_rev, lines), SPIN_HZ)   # without noise: exact on the grid
+    for freq, amp, _ in lines:
+        assert clean.nrro_spectrum_m[int(round(freq * n_rev / SPIN_HZ))] == pytest.approx(amp, rel=1e-12)
+
+
 def test_phase_is_that_of_a_cosine_from_the_index():
     """A bump that peaks d degrees after the index, once per revolution, has the 1x phase -d."""
     theta = 2 * np.pi * np.arange(N) / N

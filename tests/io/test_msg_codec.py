@@ -88,7 +88,8 @@ def test_runout_round_trip_through_rclpy_carries_no_nan(ros):
         nrro_3sigma_m=1.7e-9, nrro_peak_to_peak_m=4.4e-9,
         orders=(RunoutOrder(1, 1.1e-7, -33.3), RunoutOrder(2, 3e-8, 151.0)),
         nrro_lines=(NrroLine("outer_backward", 567.8, 1.2e-9), NrroLine("ball_forward", 600.0, None)),
-        nrro_peaks=(NrroPeak(1234.5, 3e-11),))
+        nrro_peaks=(NrroPeak(1234.5, 3e-11),), nrro_spectrum_m=np.abs(np.cos(np.arange(4097) / 9.0)) * 1e-9,
+        nrro_spectrum_resolution_hz=3.75)
     msg = wire(encode_runout(5, speed, 12.5, result, hmsg.Runout(), 2))
     assert np.all(np.isfinite(msg.line_amplitude_m)) and list(msg.line_on_harmonic) == [0, 1]
     assert (msg.sensor_index, msg.n_lines, msg.n_lines_on_harmonic, msg.n_peaks) == (2, 2, 1, 1)
@@ -96,6 +97,15 @@ def test_runout_round_trip_through_rclpy_carries_no_nan(ros):
     assert step == 5 and back.to_dict() == result.to_dict()
     assert (back.revolutions, back.samples_per_revolution, back.nrro_peaks) == (32, 256, result.nrro_peaks)
     np.testing.assert_array_equal(back.rro_m, result.rro_m)
+    np.testing.assert_array_equal(back.nrro_spectrum_m, result.nrro_spectrum_m)
+    np.testing.assert_array_equal(back.nrro_spectrum_frequency_hz, 3.75 * np.arange(4097))
+    assert msg.n_nrro_spectrum == 4097
+    # a Runout of an older bag, before the NRRO spectrum: no spectrum, the rest as before
+    old = types.SimpleNamespace(**{name: getattr(msg, name) for name in msg.get_fields_and_field_types()
+                             if name not in ("nrro_spectrum_resolution_hz", "n_nrro_spectrum", "nrro_spectrum_m")})
+    step, back = decode_runout(old)
+    assert back.to_dict() == result.to_dict() and back.nrro_spectrum_m.size == 0
+    assert back.nrro_spectrum_frequency_hz.size == 0
 
 
 def test_step_modes_round_trip_carries_no_nan(ros):

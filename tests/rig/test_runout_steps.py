@@ -143,7 +143,7 @@ def test_the_report_of_two_steps(tmp_path, waviness):
     assert "4 whole revolutions at 256 angles per revolution" in md[2]
     _check_csv(tmp_path / "runout.csv", rows)
     paths = write_runout_plots(tmp_path, cfg, steps)
-    assert [p.name for p in paths] == ["runout_nrro_lines.png", "runout_vs_speed.png", "runout_1x_bode.png",
+    assert [p.name for p in paths] == ["runout_nrro_spectrum.png", "runout_vs_speed.png", "runout_1x_bode.png",
                                        "runout_polar.png"]
     assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in paths)
 
