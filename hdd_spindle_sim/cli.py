@@ -332,7 +332,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     from .analysis.waterfall import build_waterfall
     from .io.export import write_frf_csv, write_waterfall_uff
 
-    frfs = analyze_bag(args.bag, args.out, topics=_topics(args.topic), settings=_frf_settings(args))
+    frfs = analyze_bag(args.bag, args.out, topics=_topics(args.topic), settings=_frf_settings(args), runout_uff=args.uff)
     out = Path(args.out)
     report = json.loads((out / "report.json").read_text(encoding="utf-8"))
     if "runout" in report:   # a runout sweep: no FRFs
@@ -342,6 +342,10 @@ def cmd_analyze(args: argparse.Namespace) -> int:
             from .io.export import write_runout_csv
 
             print(f"  CSV (one line per step and sensor): {write_runout_csv(out / 'runout.csv', report['runout'])}")
+        if args.uff:
+            from .rig.replay import RUNOUT_UFF
+
+            print(f"  UFF 58 (NRRO spectrum and RRO orders per step and sensor): {out / RUNOUT_UFF}")
     else:
         print(f"{args.bag}: {len(frfs)} step FRFs; waterfall, Campbell and report in {out}")
     if report["exit_status"] != "ok":
@@ -465,7 +469,8 @@ def build_parser() -> argparse.ArgumentParser:
     _setting_options(p)
     p.add_argument("--topic", action="append", metavar="KIND=/NAME",
                    help="topic names of a bag from another rig, KIND in force, ldv, state, status")
-    p.add_argument("--uff", action="store_true", help="also export the FRFs as Universal File Format 58")
+    p.add_argument("--uff", action="store_true",
+                   help="also export the FRFs (a runout sweep: the NRRO spectra and RRO orders) as Universal File Format 58")
     p.add_argument("--csv", action="store_true", help="also export each step's FRF as CSV")
     p.set_defaults(func=cmd_analyze)
 

@@ -13,6 +13,16 @@ UFF 58 ("function at nodal DOF") is what modal-analysis packages read. Each FRF 
 * R7 F6 / record 11: the z-axis value is the spindle speed [rpm] (units label ``rpm``), so a
   spin-up waterfall is one file with one dataset per speed.
 
+A runout sweep's spectra (:func:`write_runout_uff`, docs/runout.md), per step and sensor, are
+datasets of function type 12 (spectrum) with the same records 8 and 11, the ordinate 8
+(displacement, ``m``, zero-to-peak) over no denominator (0), the sensor's DOF as response
+(:data:`SENSOR_DOFS`: the LDV node 1 ``+Z``, the probes node 2 ``+X`` / ``+Y``, entity the sensor's
+name) and no reference (``NONE``, node 0): the NRRO amplitude spectrum (real) at ``m f_spin / R`` and
+the RRO orders (complex ``A_k e^{i psi_k}``, the phase of a cosine from the index) at ``k f_spin``.
+Record 7 holds the abscissa's start and spacing as E13.5, 6 significant digits: the frequencies read
+back within 1e-5 of theirs (a fraction of a line's spacing), the ordinates to 13 digits (ASCII).
+pyuff's writer refuses function type 12, so these are written as type 0 and the type set after.
+
 CSV has one row per frequency line and the header
 ``frequency_hz,real,imag,magnitude,phase_deg,coherence`` (``real``/``imag``/``magnitude`` in the
 FRF's unit, m/N for a receptance).
@@ -36,13 +46,17 @@ from hdd_spindle_sim.analysis.runout import UNEXPLAINED
 from hdd_spindle_sim.errors import ConfigError
 from hdd_spindle_sim.io.atomic import atomic_path
 
-__all__ = ["UffFunction", "write_frf_uff", "write_waterfall_uff", "read_uff_functions", "write_frf_csv",
-           "write_runout_csv",
+__all__ = ["UffFunction", "write_frf_uff", "write_waterfall_uff", "write_runout_uff", "read_uff_functions",
+           "write_frf_csv", "write_runout_csv", "SENSOR_DOFS", "FUNCTION_TYPE_SPECTRUM",
            "read_frf_csv", "CSV_COLUMNS", "csv_columns", "FUNCTION_TYPE_FRF", "FUNCTION_TYPE_COHERENCE", "DIRECTION_Z"]
 
 FUNCTION_TYPE_FRF = 4
 FUNCTION_TYPE_COHERENCE = 6
-DIRECTION_Z = 3
+FUNCTION_TYPE_SPECTRUM = 12
+DIRECTION_X, DIRECTION_Y, DIRECTION_Z = 1, 2, 3
+#: A runout sensor's UFF DOF (node, direction): the LDV spot (node 1, as an FRF's response) axially,
+#: the radial probe pair on the hub (node 2) along x and y.
+SENSOR_DOFS = {"ldv_axial": (1, DIRECTION_Z), "probe_x": (2, DIRECTION_X), "probe_y": (2, DIRECTION_Y)}
 _CSV_UNITS = {"displacement": "m_per_n", "velocity": "m_per_s_per_n", "acceleration": "m_per_s2_per_n"}
 
 
@@ -53,8 +67,8 @@ def csv_columns(frf_quantity: str = "displacement") -> tuple[str, ...]:
 
 
 CSV_COLUMNS = csv_columns("displacement")
-_SPEC_FREQUENCY, _SPEC_FORCE, _SPEC_UNKNOWN = 18, 13, 0
-_NUMERATOR = {"displacement": (8, "m"), "velocity": (11, "m/s"), "acceleration": (12, "m/s^2")}
+_SPEC_FREQUENCY, _SPEC_FORCE, _SPEC_UNKNOWN, _SPEC_DISPLACEMENT = 18, 13, 0, 8
+_NUMERATOR = {"displacement": (_SPEC_DISPLACEMENT, "m"), "velocity": (11, "m/s"), "acceleration": (12, "m/s^2")}
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,21 +111,30 @@ def _check_frf(frequency_hz: npt.ArrayLike, H: npt.ArrayLike, coherence: npt.Arr
     return f, h, c
 
 
+def _common_fields(f, *, speed_rpm, description, default_description, binary, response, reference) -> dict:
+    """The fields every dataset of this module shares: IDs, the DOFs ``response``/``reference``
+    (``(entity, node, direction)``), the evenly spaced frequency abscissa [Hz] and the speed [rpm] as z."""
+    (rsp_ent, rsp_node, rsp_dir), (ref_ent, ref_node, ref_dir) = response, reference
+    return dict(binary=int(bool(binary)), id1=description[:80] or default_description,
+                id2=f"speed_rpm={speed_rpm:g}" if speed_rpm is not None else "speed_rpm=nan",
+                id3="hdd_spindle_sim", id4="NONE", id5="NONE",
+                rsp_ent_name=rsp_ent, rsp_node=int(rsp_node), rsp_dir=int(rsp_dir),
+                ref_ent_name=ref_ent, ref_node=int(ref_node), ref_dir=int(ref_dir),
+                abscissa_spacing=1, abscissa_spec_data_type=_SPEC_FREQUENCY, abscissa_len_unit_exp=0,
+                abscissa_force_unit_exp=0, abscissa_temp_unit_exp=0, abscissa_axis_units_lab="Hz",
+                z_axis_value=float(speed_rpm) if speed_rpm is not None else 0.0,
+                z_axis_spec_data_type=_SPEC_UNKNOWN, z_axis_axis_units_lab="rpm", x=f)
+
+
 def _datasets(f, h, c, *, speed_rpm, response_node, response_direction, reference_node, reference_direction,
               frf_quantity, description, binary):
     pyuff = _pyuff()
     if frf_quantity not in _NUMERATOR:
         raise ConfigError(f"frf_quantity={frf_quantity!r}: must be one of {', '.join(map(repr, _NUMERATOR))}")
     num_type, num_unit = _NUMERATOR[frf_quantity]
-    common = dict(binary=int(bool(binary)), id1=description[:80] or "hdd_spindle_sim FRF",
-                  id2=f"speed_rpm={speed_rpm:g}" if speed_rpm is not None else "speed_rpm=nan",
-                  id3="hdd_spindle_sim", id4="NONE", id5="NONE",
-                  rsp_ent_name="LDV", rsp_node=int(response_node), rsp_dir=int(response_direction),
-                  ref_ent_name="HAMMER", ref_node=int(reference_node), ref_dir=int(reference_direction),
-                  abscissa_spacing=1, abscissa_spec_data_type=_SPEC_FREQUENCY, abscissa_len_unit_exp=0,
-                  abscissa_force_unit_exp=0, abscissa_temp_unit_exp=0, abscissa_axis_units_lab="Hz",
-                  z_axis_value=float(speed_rpm) if speed_rpm is not None else 0.0,
-                  z_axis_spec_data_type=_SPEC_UNKNOWN, z_axis_axis_units_lab="rpm", x=f)
+    common = _common_fields(f, speed_rpm=speed_rpm, description=description, default_description="hdd_spindle_sim FRF",
+                            binary=binary, response=("LDV", response_node, response_direction),
+                            reference=("HAMMER", reference_node, reference_direction))
     out = [pyuff.prepare_58(func_type=FUNCTION_TYPE_FRF, data=h,
                             ordinate_spec_data_type=num_type, ordinate_len_unit_exp=1, ordinate_force_unit_exp=0,
                             ordinate_temp_unit_exp=0, ordinate_axis_units_lab=num_unit,
@@ -193,6 +216,67 @@ def write_waterfall_uff(path: str | Path, waterfall, *, with_coherence: bool = T
                           frf_quantity=kwargs.get("frf_quantity", "displacement"),
                           description=kwargs.get("description", ""), binary=kwargs.get("binary", False))
     return _write_sets(path, sets)
+
+
+def _spectrum_dataset(f, values, *, sensor: str, speed_rpm: float, description: str) -> dict:
+    """One runout spectrum (module notes), ordinate displacement [m] over no denominator, written as
+    function type 0 (pyuff's writer refuses 12; :func:`_set_spectrum_type` makes it 12 after)."""
+    if sensor not in SENSOR_DOFS:
+        raise ConfigError(f"sensor={sensor!r}: must be one of {', '.join(SENSOR_DOFS)}")
+    node, direction = SENSOR_DOFS[sensor]
+    common = _common_fields(np.asarray(f, dtype=float), speed_rpm=speed_rpm, description=description,
+                            default_description="hdd_spindle_sim runout", binary=False,
+                            response=(sensor, node, direction), reference=("NONE", 0, 0))
+    return _pyuff().prepare_58(func_type=0, data=values, ordinate_spec_data_type=_SPEC_DISPLACEMENT,
+                               ordinate_len_unit_exp=1, ordinate_force_unit_exp=0, ordinate_temp_unit_exp=0,
+                               ordinate_axis_units_lab="m", orddenom_spec_data_type=_SPEC_UNKNOWN, **common)
+
+
+def _set_spectrum_type(path: Path) -> None:
+    """Set record 6 field 1 (I5, the function type) of every dataset 58 of the ASCII file ``path`` to 12.
+
+    A dataset opens with the lines ``-1`` and ``58`` (I6, the latter padded with the blank binary-header
+    fields; ASCII data lines are E-format numbers, never ``58``), then records 1-5 (the five ID lines),
+    so record 6 is the 6th line after the ``58``.
+    """
+    lines = path.read_text().split("\n")
+    for i in range(1, len(lines) - 6):
+        if lines[i].rstrip() == "    58" and lines[i - 1] == "    -1":
+            record6 = lines[i + 6]
+            lines[i + 6] = f"{FUNCTION_TYPE_SPECTRUM:5d}" + record6[5:]
+    with atomic_path(path) as tmp:
+        tmp.write_text("\n".join(lines))
+
+
+def write_runout_uff(path: str | Path, steps: Sequence) -> Path:
+    """Write a runout sweep's spectra as ASCII UFF 58 datasets of function type 12 (module notes), per
+    step (in step order) and sensor: the NRRO amplitude spectrum (real, at ``m f_spin / R``; none for a
+    result without one, read from an older bag) and the RRO orders (complex ``A_k e^{i psi_k}`` at
+    ``k f_spin``).
+
+    ``steps`` are :class:`~hdd_spindle_sim.analysis.runout_steps.StepRunout`; ID line 1 says which
+    dataset it is (``NRRO spectrum`` or ``RRO orders``, the sensor and the step index).
+    """
+    from hdd_spindle_sim.units import TWO_PI, rpm_to_rad_s
+
+    sets: list[dict] = []
+    for step in sorted(steps, key=lambda s: s.step_index):
+        for r in step.results:
+            where = f"{r.sensor} step {step.step_index}"
+            if len(r.nrro_spectrum_m) >= 2:
+                sets.append(_spectrum_dataset(r.nrro_spectrum_frequency_hz, np.asarray(r.nrro_spectrum_m, dtype=float),
+                                              sensor=r.sensor, speed_rpm=r.speed_rpm, description=f"NRRO spectrum {where}"))
+            if len(r.orders) >= 2:
+                spin_hz = float(rpm_to_rad_s(r.speed_rpm)) / TWO_PI
+                c = np.array([o.amplitude_m * np.exp(1j * np.radians(o.phase_deg)) for o in r.orders])
+                sets.append(_spectrum_dataset(spin_hz * np.array([o.order for o in r.orders], dtype=float), c,
+                                              sensor=r.sensor, speed_rpm=r.speed_rpm, description=f"RRO orders {where}"))
+    if not sets:
+        raise ConfigError("steps: hold no runout spectrum to write (no step, or no orders and no NRRO spectrum)")
+    with atomic_path(path, create=False) as tmp:   # never a half-typed file in place
+        _write_sets(tmp, sets)
+        _set_spectrum_type(Path(tmp))
+    return Path(path)
 
 
 def read_uff_functions(path: str | Path) -> list[UffFunction]:

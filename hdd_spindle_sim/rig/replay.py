@@ -23,7 +23,9 @@ from hdd_spindle_sim.config import FrfSettings
 from hdd_spindle_sim.errors import BagError, ConfigError
 from hdd_spindle_sim.io.msg_codec import SETTINGS_TOPIC, decode_frf_settings, decode_step_modes, frf_settings_of_frf
 
-__all__ = ["analyze_bag", "analyze_runout_bag", "bag_config", "live_frfs", "live_results", "live_runout",
+RUNOUT_UFF = "runout_spectra.uff"   # analyze_bag's UFF 58 of a runout sweep's spectra (runout_uff)
+
+__all__ = ["RUNOUT_UFF", "analyze_bag", "analyze_runout_bag", "bag_config", "live_frfs", "live_results", "live_runout",
            "live_step_modes", "recorded_frf_settings"]
 
 
@@ -152,7 +154,7 @@ def step_modes_of(config: Any, model: Any, frfs: list[StepFrf]) -> list[Any]:
 
 def analyze_bag(bag_path: str | os.PathLike[str], out_dir: str | os.PathLike[str] | None = None, *,
                 topics: dict[str, str] | None = None, trigger_level_n: float | None = None, plots: bool = True,
-                settings: Mapping[str, Any] | None = None) -> list[StepFrf]:
+                settings: Mapping[str, Any] | None = None, runout_uff: bool = False) -> list[StepFrf]:
     """Estimate one FRF per sweep step from a bag alone and (with ``out_dir``) write the outputs.
 
     The FRF settings are, in order of precedence: ``settings``, those the live analyzer used (the
@@ -172,6 +174,9 @@ def analyze_bag(bag_path: str | os.PathLike[str], out_dir: str | os.PathLike[str
         Force trigger level [N]; default that of the config.
     settings : mapping, optional
         FRF settings by name, in wire form (:meth:`~hdd_spindle_sim.config.FrfSettings.from_wire`).
+    runout_uff : bool, optional
+        A runout sweep's NRRO spectra and RRO orders per step and sensor as UFF 58 into ``out_dir``
+        (:data:`RUNOUT_UFF`, :func:`~hdd_spindle_sim.io.export.write_runout_uff`).
 
     Returns
     -------
@@ -228,6 +233,10 @@ def analyze_bag(bag_path: str | os.PathLike[str], out_dir: str | os.PathLike[str
             write_plots(out, config, model, frfs, step_modes=step_modes)
         if plots and runout:
             write_runout_plots(out, config, runout)
+        if runout_uff and runout:
+            from hdd_spindle_sim.io.export import write_runout_uff
+
+            write_runout_uff(out / RUNOUT_UFF, runout)
         status, reason = run_status(config, frfs, model) if runout is None else \
             run_status(config, runout, model, what="runout")
         message = f"offline analysis of {bag_path}" + (f"; {reason}" if reason else "")

@@ -81,3 +81,65 @@ def test_errors(tmp_path):
         write_frf_uff(tmp_path / "x.uff", F, H, frf_quantity="force")
     with pytest.raises(ConfigError, match="no such file"):
         read_uff_functions(tmp_path / "missing.uff")
+
+
+def _runout_steps():
+    """Two steps of three sensors' runout from angle-locked records built here: orders 1 and 2 and a
+    line on the spectrum's grid (R = 8 revolutions, 64 angles)."""
+    from hdd_spindle_sim.analysis.runout import analyze_runout
+    from hdd_spindle_sim.analysis.runout_steps import StepRunout
+
+    steps = []
+    for step, spin_hz in enumerate((110.0, 120.0)):
+        j = np.arange(8 * 64)
+        phi, t = 2 * np.pi * j / 64, j / (64 * spin_hz)
+        results = []
+        for k, sensor in enumerate(("ldv_axial", "probe_x", "probe_y")):
+            x = (1 + k) * 1e-7 * np.cos(phi + 0.3 * k) + 2e-8 * np.cos(2 * phi - 1.0) \
+                + 5e-9 * np.cos(2 * np.pi * spin_hz * (3 + 5 / 8) * t + 0.4)
+            results.append(analyze_runout(x.reshape(8, 64), spin_hz, sensor=sensor, max_order=4))
+        steps.append(StepRunout(step, 2 * np.pi * spin_hz, 1.0 + step, tuple(results)))
+    return steps
+
+
+def test_runout_spectra_round_trip_through_pyuff(tmp_path):
+    """Per step and sensor, the NRRO spectrum (real) and the RRO orders (complex A e^{i psi} at k f_spin)
+    read back by pyuff as written: function type 12, Hz over m, the sensor's DOF, the speed as z."""
+    from hdd_spindle_sim.io.export import SENSOR_DOFS, write_runout_uff
+
+    steps = _runout_steps()
+    sets = read_uff_functions(write_runout_uff(tmp_path / "runout.uff", steps[::-1]))
+    assert len(sets) == 2 * 2 * 3 and {s.function_type for s in sets} == {12}
+    for step in steps:
+        for r in step.results:
+            nrro, rro = sets[:2]
+            sets = sets[2:]
+            assert nrro.description == f"NRRO spectrum {r.sensor} step {step.step_index}"
+            assert rro.description == f"RRO orders {r.sensor} step {step.step_index}"
+            for s in (nrro, rro):
+                assert (s.response_node, s.response_direction) == SENSOR_DOFS[r.sensor]
+                assert (s.reference_node, s.reference_direction) == (0, 0)
+                assert (s.abscissa_unit, s.ordinate_unit) == ("Hz", "m")
+                assert s.speed_rpm == pytest.approx(r.speed_rpm, rel=1e-5)   # E13.5
+            spin_hz = r.speed_rpm / 60.0
+            # record 7's start and spacing have 6 digits (E13.5): 1e-5 of the frequency at most
+            assert_allclose(nrro.frequency_hz, np.arange(8 * 64 // 2 + 1) * spin_hz / 8, rtol=1e-5, atol=1e-9)
+            assert_allclose(nrro.values, r.nrro_spectrum_m, rtol=1e-10, atol=1e-25)   # E20.12
+            assert nrro.values[int(round(3.625 * 8))] == pytest.approx(5e-9, rel=1e-9)   # the line, on the grid
+            assert_allclose(rro.frequency_hz, spin_hz * np.arange(1, 5), rtol=1e-5)
+            k = ("ldv_axial", "probe_x", "probe_y").index(r.sensor)
+            want = np.array([(1 + k) * 1e-7 * np.exp(0.3j * k), 2e-8 * np.exp(-1j), 0, 0])
+            assert_allclose(rro.values, want, rtol=0, atol=1e-18)
+
+
+def test_runout_spectra_units_records(tmp_path):
+    from hdd_spindle_sim.io.export import write_runout_uff
+
+    lines = write_runout_uff(tmp_path / "r.uff", _runout_steps()[:1]).read_text().splitlines()
+    rec6 = lines[7].split()
+    assert rec6[0] == "12" and "ldv_axial" in rec6 and "NONE" in rec6                 # spectrum, LDV, no reference
+    assert lines[9].split()[:4] == ["18", "0", "0", "0"] and "Hz" in lines[9]       # abscissa: frequency, Hz
+    assert lines[10].split()[:4] == ["8", "1", "0", "0"] and "m" in lines[10]       # ordinate: displacement, m
+    assert lines[11].split()[0] == "0"                                             # no denominator
+    with pytest.raises(ConfigError, match="steps: hold no runout spectrum"):
+        write_runout_uff(tmp_path / "none.uff", [])

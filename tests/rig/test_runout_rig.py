@@ -68,6 +68,19 @@ def test_the_offline_analysis_repeats_the_live_runout(run, tmp_path):
     out, report = run
     topics = bag_summary(out / "bag").topics
     assert topics["/probe/radial"].message_count > 0 and topics["/runout"].message_count == 6
-    analyze_bag(out / "bag", tmp_path / "replay", plots=False)
+    analyze_bag(out / "bag", tmp_path / "replay", plots=False, runout_uff=True)
     replay = json.loads((tmp_path / "replay" / "report.json").read_text())
     assert replay["runout"] == report["runout"]
+    # the UFF 58 export (pyuff reads it back) holds the live /runout's NRRO spectra and RRO orders
+    from hdd_spindle_sim.io.export import read_uff_functions
+    from hdd_spindle_sim.rig.replay import RUNOUT_UFF, live_runout
+
+    sets = read_uff_functions(tmp_path / "replay" / RUNOUT_UFF)
+    live = [r for step in live_runout(out / "bag") for r in step.results]
+    assert len(sets) == 2 * len(live) == 12
+    for r, nrro, rro in zip(live, sets[::2], sets[1::2]):
+        assert len(r.nrro_spectrum_m) == 32 * 256 // 2 + 1
+        np.testing.assert_allclose(nrro.values, r.nrro_spectrum_m, rtol=1e-10, atol=1e-25)
+        np.testing.assert_allclose(nrro.frequency_hz, r.nrro_spectrum_frequency_hz, rtol=1e-5, atol=1e-9)
+        np.testing.assert_allclose(rro.values, [o.amplitude_m * np.exp(1j * np.radians(o.phase_deg)) for o in r.orders],
+                                   rtol=1e-10)
