@@ -64,7 +64,7 @@ def band_lines(sample_rate_hz: float, f_low_hz: float, f_high_hz: float) -> npt.
     return np.arange(lo, hi + 1, dtype=np.int64)
 
 
-def disk_seed_sequence(seed: int, disk_index: int) -> np.random.Generator:
+def disk_generator(seed: int, disk_index: int) -> np.random.Generator:
     """The generator of disk ``disk_index``'s phases: independent per disk, repeatable per seed."""
     return np.random.default_rng([int(seed), int(disk_index)])
 
@@ -100,7 +100,7 @@ class FlutterForce:
                              for own in self.disk_lines]
         spectrum = np.zeros((n_disks, self.n_period // 2 + 1), dtype=complex)
         for j, d in enumerate(self.disk_indices):
-            theta = disk_seed_sequence(seed, d).uniform(0.0, 2.0 * math.pi, len(self.disk_lines[j]))
+            theta = disk_generator(seed, d).uniform(0.0, 2.0 * math.pi, len(self.disk_lines[j]))
             spectrum[j, self.disk_lines[j]] = (self.n_period / 2.0) * self.amplitudes_n[j] * np.exp(1j * theta)
         self._table = np.ascontiguousarray(np.fft.irfft(spectrum, n=self.n_period, axis=1).T)   # (N, n_loaded)
 

@@ -160,3 +160,24 @@ def test_the_runout_prediction_gives_the_rigs_nrro(one_period):
         locked, times = resample_on_angle(phi, signals[:, j], 256, t)
         result = analyze_runout(locked, SPEED_RPM / 60.0, sensor=sensor, times_s=times)
         assert result.nrro_3sigma_m == pytest.approx(3.0 * predicted[sensor], rel=0.015), sensor
+
+
+def test_an_impact_sweeps_hammer_and_the_flutter_superpose():
+    """In an impact sweep too (no runout channel): a hammer hit with flutter on (the contact's sub-sample
+    stepping, the ramp's held speeds) is the hit without flutter plus the flutter without a hit, to the
+    recursion's round-off."""
+    base = ["waviness.enabled=false", "vibrometer.noise_floor_m=0", "sweep.start_speed_rpm=7000"]
+
+    def record(flutter_psd, hit):
+        sim = SpindleSimulator(load_config(EXAMPLE2, [*base, f"disk_flutter.psd_n2_per_hz={flutter_psd}", *FLUTTER[1:]]))
+        sim.command_speed(SPEED_RPM * np.pi / 30.0)      # ramps from 7000 rpm over the record
+        sim.advance(500)
+        if hit:
+            sim.trigger_impact()
+        block = sim.advance(4000)
+        assert block.probe_m is None
+        return block.displacement_m
+
+    both, hit_only, flutter_only = record(S, True), record(0.0, True), record(S, False)
+    assert np.abs(both - hit_only - flutter_only).max() < 1e-9 * np.abs(hit_only).max()
+    assert np.abs(flutter_only).max() > 1e-3 * np.abs(hit_only).max()
