@@ -248,7 +248,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .rig.launcher import run_rig
 
     result = run_rig(args.config, args.out, overrides=list(args.set or []), progress=not args.no_progress,
-                     ros_domain_id=args.ros_domain_id, respawn=("analyzer",) if args.respawn_analyzer else ())
+                     ros_domain_id=args.ros_domain_id, respawn=("analyzer",) if args.respawn_analyzer else (),
+                     start_nodes=args.nodes)
     _print_run_summary(result.out_dir, result.report)
     return 0
 
@@ -460,6 +461,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="restart the analyzer if it dies (up to 3 times); it rejoins the run in progress")
     p.add_argument("--ros-domain-id", type=str, default=None, metavar="ID",
                    help="ROS_DOMAIN_ID of the nodes, to watch the run with ROS tools (default: a free one)")
+    p.add_argument("--nodes", default=None, metavar="HOW",
+                   help="how the nodes run: fork (default: a process each, forked from one that did the imports), "
+                        "exec (a python -m process each, as ros2 run) or composed (all in one process, one executor)")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("analyze", help="replay a bag offline through the analysis",
@@ -539,6 +543,12 @@ def _normalise(args: argparse.Namespace) -> None:
     if getattr(args, "ros_domain_id", None) is not None:
         args.ros_domain_id = parse_number(args.ros_domain_id, "--ros-domain-id", whole=True, ge=0, le=232,
                                           allowed="a whole number in 0..232")
+    if args.command == "run":
+        from .rig.launcher import DEFAULT_STARTER, STARTERS
+
+        args.nodes = DEFAULT_STARTER if args.nodes is None else args.nodes
+        if args.nodes not in STARTERS:
+            raise ConfigError(f"--nodes={args.nodes!r}: must be one of {', '.join(STARTERS)}")
     for name in ("detail_s", "envelope_s"):
         if getattr(args, name, None) is not None:
             setattr(args, name, parse_number(getattr(args, name), f"--{name.replace('_', '-')}", gt=0))

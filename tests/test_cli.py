@@ -91,6 +91,8 @@ def test_set_overrides_a_field(capsys):
      "hdd-spindle-rig: error: --ros-domain-id='300': must be a whole number in 0..232"),
     (["run", EX1, "--out", "/tmp/never-written", "--ros-domain-id", "x1"],
      "hdd-spindle-rig: error: --ros-domain-id='x1': must be a whole number in 0..232"),
+    (["run", EX1, "--out", "/tmp/never-written", "--nodes", "threads"],
+     "hdd-spindle-rig: error: --nodes='threads': must be one of fork, exec, composed"),
 ])
 def test_user_errors_are_one_line_without_traceback(argv, message):
     proc = subprocess.run([sys.executable, "-m", "hdd_spindle_sim", *argv], capture_output=True, text=True,

@@ -25,6 +25,7 @@ from __future__ import annotations
 import os
 import signal
 import threading
+from dataclasses import dataclass
 from typing import Callable
 
 import rclpy
@@ -60,7 +61,7 @@ def watch_launcher(node, period_s: float = 0.5) -> None:
     node.create_timer(period_s, check, clock=WALL)
 
 
-def _one_line(err: BaseException) -> str:
+def one_line(err: BaseException) -> str:
     """The text of a user's error; of rclpy's InvalidParameterValueException, its reason (which our
     parameter checks word as ``name=value: what is allowed``), not rclpy's wrapping around it."""
     return parameter_refusal_reason(err) or str(err)
@@ -68,6 +69,24 @@ def _one_line(err: BaseException) -> str:
 
 def _leave_sigint_to_rclpy(signum, frame) -> None:
     """Python's SIGINT handler in a node: nothing (rclpy's handler, which calls it, shuts down)."""
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """How one node is built and run: what :func:`run_node` takes besides ``args`` (a node module's
+    ``SPEC``; its ``main`` runs it alone, nodes/_composed.py runs all four in one process)."""
+
+    name: str                               # the ROS node name (and the prefix of its error line)
+    make_node: Callable[[], object]
+    spin: Callable | None = None            # replaces rclpy.spin (the simulator's paced loop)
+    errors: tuple[type[BaseException], ...] = (ConfigError,)   # a user's mistake: one line, exit 2
+    on_error: Callable | None = None        # before the error line (the recorder closes its files)
+    finish: Callable | None = None          # at exit (statistics files)
+
+    def run(self, args=None) -> None:
+        """The node alone in this process (``python -m`` and ``ros2 run``)."""
+        run_node(self.name, self.make_node, args=args, spin=self.spin, errors=self.errors, on_error=self.on_error,
+                 finish=self.finish)
 
 
 def run_node(name: str, make_node: Callable[[], object], *, args=None, spin: Callable | None = None,
@@ -101,7 +120,7 @@ def run_node(name: str, make_node: Callable[[], object], *, args=None, spin: Cal
         if node is not None and on_error is not None:
             on_error(node)
         try:
-            print(f"{name}: error: {_one_line(err)}", flush=True)
+            print(f"{name}: error: {one_line(err)}", flush=True)
         except OSError:   # e.g. the log is on a full disk
             pass
         raise SystemExit(2)

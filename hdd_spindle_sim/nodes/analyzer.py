@@ -28,7 +28,7 @@ from ..analysis.step_modes import identify_step_modes
 from ..config import FrfSettings
 from ..io.msg_codec import SETTINGS_TOPIC, encode_frf, encode_frf_settings, encode_runout, encode_step_modes
 from ..units import rad_s_to_rpm
-from ._main import run_node
+from ._main import NodeSpec
 from ._params import BusyClock, RigNode, declare, declare_config, declare_frf_settings, declare_stats_file
 from ._ack import BlockAcknowledger
 from ._backlog import backlog
@@ -163,8 +163,11 @@ def _write_stats(node: AnalyzerNode) -> None:
                     stream_faults=node.analysis.stream_faults(), published=node.published_counts)
 
 
+SPEC = NodeSpec("analyzer", AnalyzerNode, finish=_write_stats)
+
+
 def main(args=None) -> None:
-    run_node("analyzer", AnalyzerNode, args=args, finish=_write_stats)
+    SPEC.run(args)
 
 
 if __name__ == "__main__":

@@ -34,7 +34,7 @@ from ..analysis.block_counter import BlockCounter
 from ..config import config_to_dict
 from ..errors import ConfigError, SpindleSimError
 from ..io.bag import BagWriter, Compression
-from ._main import run_node
+from ._main import NodeSpec
 from ._params import WALL, BusyClock, RigNode, declare, declare_config, declare_stats_file
 from ._ack import BlockAcknowledger
 from ._backlog import backlog
@@ -284,10 +284,12 @@ def _finish(node: RecorderNode) -> None:
                                    f"process {proc.pid}; an error goes to {node.rrd_path}.error.log)")
 
 
+# bad parameter, unwritable bag path, full disk: one line, exit 2 (the bag closed first)
+SPEC = NodeSpec("recorder", RecorderNode, errors=(SpindleSimError,), on_error=RecorderNode.close, finish=_finish)
+
+
 def main(args=None) -> None:
-    # bad parameter, unwritable bag path, full disk: one line, exit 2 (the bag closed first)
-    run_node("recorder", RecorderNode, args=args, errors=(SpindleSimError,), on_error=RecorderNode.close,
-             finish=_finish)
+    SPEC.run(args)
 
 
 if __name__ == "__main__":

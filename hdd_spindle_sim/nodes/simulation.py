@@ -16,8 +16,10 @@ decides only when a block is computed, never what it holds, so it does not touch
 Determinism (``command_lead_blocks`` > 0, as the launcher runs it): a speed or impact command
 stamped ``t`` takes effect at sample ``round(t * fs) + lead`` (``lead = command_lead_blocks *
 block_size``), inside a block if it falls there, not when it happens to arrive, and the simulator
-never computes a block that ends more than ``lead`` samples past the newest /sweep/status stamp (the
-sweep answers every spindle state with a status, published after its commands). So the instant a
+never computes a block that ends more than ``lead`` samples past the newest /sweep/status stamp of a
+running sweep (the sweep answers every spindle state with a status, published after its commands;
+the statuses it answers with once the sweep has ended, "done" and the like, release no block, so a
+run ends at the sim time its last running status allows, however long its nodes take to be stopped). So the instant a
 command acts on is fixed by its stamp, a command stamped no earlier than the newest status is never
 late, and two runs of one config and seed give identical samples. A command may be stamped ahead
 (the sweep sends a step's impacts together, one record apart). Before each block every pending
@@ -46,7 +48,7 @@ from ..model.bearings import defect_frequencies
 from ..rig.pacing import PACING_WINDOW_BLOCKS
 from ..rig.simulator import SpindleSimulator, join_blocks
 from ._diagnostics import Diagnostics, PacingWatch
-from ._main import run_node
+from ._main import NodeSpec
 from ._params import BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks
 from ._msg import NS, float_array, stamp, stamp_s
 from ._qos import ACKS, EVENTS, LATCHED, SAMPLES, STATE
@@ -202,7 +204,7 @@ class SimulationNode(RigNode):
 
     def on_status(self, msg) -> None:
         self._sweep_running = msg.state not in IDLE_SWEEP_STATES
-        if self._lead:
+        if self._lead and self._sweep_running:   # an ended sweep's answers release no block (module docstring)
             index = int(round(stamp_s(msg) * self.sim.sample_rate_hz))
             self._status_index = index if self._status_index is None else max(self._status_index, index)
 
@@ -330,8 +332,11 @@ def _write_stats(node: SimulationNode) -> None:
                     n_late_commands=node.n_late_commands, published=node.published_counts)
 
 
+SPEC = NodeSpec("spindle_sim", SimulationNode, spin=spin_paced, finish=_write_stats)
+
+
 def main(args=None) -> None:
-    run_node("spindle_sim", SimulationNode, args=args, spin=spin_paced, finish=_write_stats)
+    SPEC.run(args)
 
 
 if __name__ == "__main__":

@@ -34,7 +34,7 @@ from ..rig.sweep_planner import (IDLE_STATES, ImpactSeries, LogLine, SpeedSetpoi
                                  SweepOutcome, goal_sweep, planner_for, run_request_sweep)
 from ..units import rad_s_to_rpm
 from ._diagnostics import ERROR, WARN, Diagnostics, Health
-from ._main import run_node
+from ._main import NodeSpec
 from ._params import WALL, BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks
 from ._qos import LATCHED, RESULTS, STATE
 from ._msg import stamp, stamp_s
@@ -249,9 +249,15 @@ def write_status_file(path: str, s: StatusUpdate) -> None:
     os.replace(f"{path}.tmp", path)
 
 
+def _write_stats(node: SweepNode) -> None:
+    node.busy.write(node.stats_file, phase=node.planner.phase, published=node.published_counts)
+
+
+SPEC = NodeSpec("sweep", SweepNode, finish=_write_stats)
+
+
 def main(args=None) -> None:
-    run_node("sweep", SweepNode, args=args, finish=lambda node: node.busy.write(
-        node.stats_file, phase=node.planner.phase, published=node.published_counts))
+    SPEC.run(args)
 
 
 if __name__ == "__main__":

@@ -10,9 +10,10 @@
    each with ``--ros-args --params-file <out>/params.yaml``, in the leased domain with
    ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``; follow, respawn and stop them
    (:class:`~.supervisor.Supervisor`). A starter decides how a node becomes a process: forked from
-   one process that has done the imports (``start_nodes="fork"``, :class:`~.node_processes.NodeStarter`)
-   or one ``python -m`` process each, as ``ros2 run`` starts them (``"exec"``,
-   :class:`~.node_processes.ExecStarter`). While the nodes run, the launcher does nothing else: the
+   one process that has done the imports (``start_nodes="fork"``, :class:`~.node_processes.NodeStarter`),
+   one ``python -m`` process each, as ``ros2 run`` starts them (``"exec"``,
+   :class:`~.node_processes.ExecStarter`), or all four composed in one process with one executor, as a
+   component container runs them (``"composed"``, :class:`~.node_processes.ComposedStarter`). While the nodes run, the launcher does nothing else: the
    rig has both cores.
 3. **Post-run** (:func:`post_run`): the run's statistics, the report with its model work and plots,
    and the Rerun view of the bag (:mod:`.rerun_export`, decoded by rclpy in a process of its own,
@@ -49,7 +50,7 @@ from ..threads import default_to_single_thread
 from ..model.spindle import assemble_spindle
 from .domain import DomainLease, lease_domain
 from .fastdds import PROFILE_FILE, fastdds_profile, use_profile
-from .node_processes import ExecStarter, NodeStarter
+from .node_processes import ComposedStarter, ExecStarter, NodeStarter
 from .pacing import ACK_TOPICS
 from ..analysis.step_stability import steps_to_run
 from .report import build_report, run_status, write_plots, write_report, write_runout_plots
@@ -57,7 +58,8 @@ from .supervisor import MIN_FREE_BYTES, Supervision, Supervisor, read_json
 from .sweep_planner import planner_for
 
 NODES = ("recorder", "analyzer", "sweep", "simulation")   # start order; the simulator last
-STARTERS = {"fork": NodeStarter, "exec": ExecStarter}   # run_rig(start_nodes=...)
+DEFAULT_STARTER = "fork"   # the README says why
+STARTERS = {"fork": NodeStarter, "exec": ExecStarter, "composed": ComposedStarter}   # run_rig(start_nodes=...)
 # commands act 2 blocks after their stamp and the simulator is paced by /sweep/status: deterministic
 # runs (nodes/simulation.py); 2 blocks let the simulator compute one block while the sweep answers
 COMMAND_LEAD_BLOCKS = 2
@@ -316,9 +318,11 @@ def collect_runout(bag: Path, config: Any, status: str = "ok", message: str = ""
     return steps, status, message
 
 
-def _stats(out: Path, wall_s: float, starter_cpu_s: float | None = None) -> dict[str, Any]:
+def _stats(out: Path, wall_s: float, starter_cpu_s: float | None = None, *, one_process: bool = False) -> dict[str, Any]:
     """The run's statistics from the nodes' stats files; ``starter_cpu_s``: the node starter's CPU (the
-    nodes' imports, done once for all of them), counted with the nodes' as ``node_starter``."""
+    nodes' imports, done once for all of them), counted with the nodes' as ``node_starter``;
+    ``one_process``: the nodes were composed in one process, whose CPU each stats file holds up to its
+    node's end (the last to end is the whole process's, ``composed``)."""
     stats = {name: read_json(out / "logs" / f"{name}.stats.json") for name in NODES}
     sim_time_s = float(stats["simulation"].get("sim_time_s", 0.0))
     busy = {"simulation": stats["simulation"].get("busy_s", {}).get("simulation", 0.0),
@@ -328,6 +332,8 @@ def _stats(out: Path, wall_s: float, starter_cpu_s: float | None = None) -> dict
             "recording": stats["recorder"].get("busy_s", {}).get("recording", 0.0),
             "sweep": stats["sweep"].get("busy_s", {}).get("sweep", 0.0)}
     cpu = {name: float(s.get("process_cpu_s", 0.0)) for name, s in stats.items()}
+    if one_process:
+        cpu = {"composed": max(cpu.values())}
     if starter_cpu_s is not None:
         cpu["node_starter"] = starter_cpu_s
     total_cpu = sum(cpu.values())
@@ -415,7 +421,7 @@ def _run_stats(setup: RunSetup, run: Supervision) -> dict[str, Any]:
     """The report's ``stats``: the nodes' own, the wall time split at the sweep's first status, the
     exit codes and restarts."""
     wall_s = run.t_end - run.t_start
-    stats = _stats(setup.out, wall_s, run.starter_cpu_s)
+    stats = _stats(setup.out, wall_s, run.starter_cpu_s, one_process=setup.start_nodes == "composed")
     stats["seed"] = setup.config.seed
     stats["ros_domain_id"] = setup.lease.domain_id
     stats["restarts"] = {name: codes for name, codes in run.restarts.items() if codes}
@@ -473,7 +479,7 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
             stall_timeout_s: float = 10.0, stop_timeout_s: float = 10.0, rrd: bool = True,
             interrupt_after_s: float | None = None, ros_domain_id: int | None = None,
             respawn: Sequence[str] = (), node_params: Mapping[str, Mapping[str, Any]] | None = None,
-            start_nodes: str = "fork") -> RunReport:
+            start_nodes: str = DEFAULT_STARTER) -> RunReport:
     """Run the rig graph on ``config_path`` (+ ``overrides``) and leave the results in ``out_dir``.
 
     ``node_params`` adds ROS parameters per node (``{"recorder": {"flush_interval_s": 0.25}}``).
@@ -483,8 +489,9 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     process joins the run in progress (latched state, status and commands; nodes/_ack.py).
     ``ros_domain_id``: the nodes' ``ROS_DOMAIN_ID`` (to watch the run with ROS tools); default: a
     free one, in ``report.json`` under ``stats.ros_domain_id``. ``start_nodes``: ``"fork"`` (the nodes
-    forked by one process that has imported them, :mod:`.node_processes`) or ``"exec"`` (a ``python -m``
-    process per node, each importing rclpy, numpy and the model itself).
+    forked by one process that has imported them, :mod:`.node_processes`), ``"exec"`` (a ``python -m``
+    process per node, each importing rclpy, numpy and the model itself) or ``"composed"`` (all four in
+    one process with one executor, nodes/_composed.py).
 
     Raises
     ------

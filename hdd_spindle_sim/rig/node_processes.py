@@ -15,6 +15,10 @@ N), and ``log``: where the reason of the node's end is). Two starters:
   parent is gone: nodes/_main.py) and gets :data:`STATUS_LOST` once it has.
 * :class:`ExecStarter` starts ``python -m hdd_spindle_sim.nodes.<name>`` per node, as ``ros2 run``
   does (an :class:`ExecNode`: each imports rclpy, numpy and the model itself).
+* :class:`ComposedStarter` runs ``python -m hdd_spindle_sim.nodes._composed``, which builds every node in
+  that one process, with one executor (a :class:`ComposedNode` each; its protocol is described there).
+  SIGINT or SIGTERM to a node ends that node alone, cleanly; SIGKILL and SIGSTOP can only reach the
+  process, so they reach every node.
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ from typing import Protocol, Sequence
 
 STATUS_LOST = 255   # the exit status of a node whose starter died before it (no longer knowable)
 STARTER_LOG = "node_starter.log"
+COMPOSED_LOG = "composed.log"   # the composed process's own output (nodes/_composed.py LOG)
 
 
 class NodeProcess(Protocol):
@@ -263,3 +268,126 @@ class ExecStarter:
 
     def close(self) -> None:
         """Nothing to end: the nodes are the launcher's children."""
+
+
+class ComposedNode:
+    """One node of a :class:`ComposedStarter`'s process (a :class:`NodeProcess`): SIGINT and SIGTERM end
+    it alone, cleanly, as they end a node process; any other signal (SIGKILL, SIGSTOP) goes to the
+    process, which holds every node."""
+
+    def __init__(self, starter: ComposedStarter, name: str, log: Path) -> None:
+        self.name, self.log = name, log
+        self.returncode: int | None = None
+        self._starter = starter
+        self._started = False
+
+    @property
+    def pid(self) -> int:
+        return self._starter.proc.pid
+
+    def _exited(self, code: int, log: Path | None = None) -> None:
+        self.returncode = code
+        if log is not None:
+            self.log = log
+
+    def poll(self) -> int | None:
+        with self._starter.lock:
+            return self.returncode
+
+    def wait(self, timeout: float | None = None) -> int:
+        deadline = None if timeout is None else time.monotonic() + timeout
+        with self._starter.lock:
+            while self.returncode is None:
+                left = None if deadline is None else deadline - time.monotonic()
+                if left is not None and left <= 0:
+                    raise subprocess.TimeoutExpired(f"hdd_spindle_sim.nodes.{self.name}", timeout)
+                self._starter.changed.wait(left)
+            return self.returncode
+
+    def send_signal(self, sig: int) -> None:
+        if self.poll() is not None:
+            return
+        if sig in (signal.SIGINT, signal.SIGTERM):
+            self._starter.command(f"stop {self.name}")
+        else:
+            try:
+                self._starter.proc.send_signal(sig)
+            except ProcessLookupError:
+                pass
+
+
+class ComposedStarter:
+    """``python -m hdd_spindle_sim.nodes._composed`` with ``node_args``: every node in that one process, with
+    one executor (its protocol there), logs in ``log_dir``. If the process dies, every node it held
+    ends with its exit code (``-9``: SIGKILL), and one it had not built has ``composed.log`` as its log."""
+
+    def __init__(self, node_args: Sequence[str], *, env: dict[str, str], log_dir: Path,
+                 pass_fds: Sequence[int] = ()) -> None:
+        self.log_dir = Path(log_dir)
+        self.lock = threading.Lock()
+        self.changed = threading.Condition(self.lock)
+        self._nodes: dict[str, ComposedNode] = {}
+        with open(self.log_dir / COMPOSED_LOG, "w", encoding="utf-8") as log:
+            self.proc = subprocess.Popen([sys.executable, "-m", "hdd_spindle_sim.nodes._composed", "--log-dir",
+                                          str(self.log_dir), "--", *node_args], env=env, stdin=subprocess.PIPE,
+                                         stdout=subprocess.PIPE, stderr=log, start_new_session=True,
+                                         pass_fds=tuple(pass_fds))
+        self._reader = threading.Thread(target=self._read, name="composed-starter", daemon=True)
+        self._reader.start()
+
+    def command(self, line: str) -> None:
+        try:
+            self.proc.stdin.write(f"{line}\n".encode())
+            self.proc.stdin.flush()
+        except (OSError, ValueError):   # the process is gone (or closed): the reader ends its nodes
+            pass
+
+    def start(self, name: str, mode: str = "w") -> ComposedNode:
+        """Ask for node ``name`` (``mode`` ``a``: append to its log, a restart)."""
+        node = ComposedNode(self, name, self.log_dir / f"{name}.log")
+        with self.lock:
+            if self.proc.poll() is not None:
+                node._exited(self.proc.returncode or STATUS_LOST, self.log_dir / COMPOSED_LOG)
+                return node
+            self._nodes[name] = node
+        self.command(f"start {name} {mode}")
+        return node
+
+    def _read(self) -> None:
+        for raw in self.proc.stdout:
+            words = raw.decode("utf-8", "replace").split(maxsplit=2)
+            with self.lock:
+                node = self._nodes.get(words[1]) if len(words) == 3 else None
+                if node is not None and words[0] == "started":
+                    node._started = True
+                elif node is not None and words[0] == "exit":
+                    node._exited(int(words[2]))
+                elif node is not None and words[0] == "error":   # a name it has no node for: a launcher bug
+                    with open(node.log, "a", encoding="utf-8") as log:
+                        log.write(f"[launcher] error: the composed process cannot start {node.name}: {raw.decode()}")
+                    node._exited(1)
+                self.changed.notify_all()
+        code = self.proc.wait()
+        with self.lock:
+            for node in self._nodes.values():
+                if node.returncode is None:   # never built (an import error): the process's log says why
+                    node._exited(code or STATUS_LOST, None if node._started else self.log_dir / COMPOSED_LOG)
+            self.changed.notify_all()
+
+    def cpu_s(self) -> float | None:
+        """None: the process's CPU is in its nodes' statistics (each writes the whole process's)."""
+        return None
+
+    def close(self, timeout_s: float = 5.0) -> None:
+        """End the process (after its nodes have stopped): end of its stdin, then SIGKILL after ``timeout_s``."""
+        try:
+            self.proc.stdin.close()
+        except OSError:
+            pass
+        try:
+            self.proc.wait(timeout_s)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+        self._reader.join(timeout_s)
+        self.proc.stdout.close()

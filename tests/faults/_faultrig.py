@@ -3,7 +3,8 @@
 The nodes of one run are the processes whose command line holds that run's ``params.yaml`` (each
 run has its own out dir): a node forked by the launcher's node starter has the starter's command line
 and its own name as ``/proc/PID/comm``; a node started as ``python -m hdd_spindle_sim.nodes.<node>``
-has its module on its command line. So a test can send a real signal to exactly one real node.
+has its module on its command line; composed nodes (``start_nodes="composed"``) are all the one
+``hdd_spindle_sim.nodes._composed`` process. So a test can send a real signal to exactly one real node.
 """
 
 from __future__ import annotations
@@ -57,7 +58,9 @@ def node_pid(out: Path, node: str, timeout_s: float = 30.0) -> int:
                 comm = Path(f"/proc/{pid}/comm").read_text().strip()
             except OSError:
                 continue
-            if params.encode() in argv and (comm == node or f"hdd_spindle_sim.nodes.{node}".encode() in argv):
+            composed = b"hdd_spindle_sim.nodes._composed" in argv
+            if params.encode() in argv and (comm == node or f"hdd_spindle_sim.nodes.{node}".encode() in argv
+                                            or composed):
                 return int(pid)
         time.sleep(0.05)
     raise TimeoutError(f"no {node} process for {out}")

@@ -1,7 +1,9 @@
 """Determinism of the rig graph and gap/duplicate detection on a real bag.
 
 References: two runs of one config and seed must record bit-identical LDV/force samples and FRFs (the
-simulator applies commands at a block fixed by their stamp, nodes/simulation.py); the seed is in the
+simulator applies commands at a block fixed by their stamp, nodes/simulation.py), one with its nodes in
+processes of their own and one with them composed in one process (nodes/_composed.py: one executor
+serving the nodes in turn, so the pacing is all that orders them); the seed is in the
 bag's custom_data and the report. The two runs go at the same time on this host: each holds a ROS
 domain id of its own (rig/domain.py), so neither hears the other (a shared domain mixes their
 sample streams, seen as duplicate blocks, and their commands). A real bag rewritten with LDV blocks dropped and force blocks
@@ -26,8 +28,9 @@ from hdd_spindle_sim.io.bag import BagWarning, BagWriter, Qos, bag_summary, read
 
 @pytest.fixture(scope="module")
 def two_runs(tmp_path_factory):
-    """Two runs of one config and seed, concurrently."""
-    rigs = [RigThread(tmp_path_factory.mktemp(f"det{i}"), SWEEP, timeout_s=120) for i in range(2)]
+    """Two runs of one config and seed, concurrently: forked node processes, and the nodes composed."""
+    rigs = [RigThread(tmp_path_factory.mktemp(f"det{i}"), SWEEP, timeout_s=120, start_nodes=how)
+            for i, how in enumerate(("fork", "composed"))]
     for rig in rigs:
         rig.start()
     for rig in rigs:

@@ -55,10 +55,11 @@ def test_dead_or_stalled_simulation_fails_the_sweep_at_its_step(tmp_path, sig):
           f"(stall_timeout_s={STALL_S}); report has steps {list(range(k))}")
 
 
-def test_sigkill_of_the_launcher_stops_every_node_and_leaves_a_closed_bag(tmp_path):
+@pytest.mark.parametrize("start_nodes", ["fork", "composed"])
+def test_sigkill_of_the_launcher_stops_every_node_and_leaves_a_closed_bag(tmp_path, start_nodes):
     """The launcher (here a ``python -c run_rig(...)`` process) is SIGKILLed mid-sweep. Its nodes run in
     sessions of their own, so nothing kills them: each must notice (nodes/_main.py watch_launcher, 0.5 s
-    period) and stop as on SIGINT. Reference: no node process left after 5 s, the recorder's bag has
+    period; composed, nodes/_composed.py: the end of its stdin) and stop as on SIGINT. Reference: no node process left after 5 s, the recorder's bag has
     its MCAP summary (a clean close, not a checkpoint), the run's domain id is free again."""
     import subprocess
     import sys
@@ -67,9 +68,10 @@ def test_sigkill_of_the_launcher_stops_every_node_and_leaves_a_closed_bag(tmp_pa
     from hdd_spindle_sim.rig.domain import lease_domain
 
     code = ("import sys; from hdd_spindle_sim.rig.launcher import run_rig; "
-            "run_rig(sys.argv[1], sys.argv[2], overrides=sys.argv[3:], progress=False, ros_domain_id=101)")
+            "run_rig(sys.argv[1], sys.argv[2], overrides=sys.argv[4:], progress=False, ros_domain_id=101, "
+            "start_nodes=sys.argv[3])")
     sweep = SWEEP[:2] + ["sweep.record_length_s=1.0"]   # ~40 s of sim time: still going at the kill
-    launcher = subprocess.Popen([sys.executable, "-c", code, str(CONFIG), str(tmp_path), *sweep])
+    launcher = subprocess.Popen([sys.executable, "-c", code, str(CONFIG), str(tmp_path), start_nodes, *sweep])
     try:
         wait_status(tmp_path, lambda s: s["step_index"] >= 2 or launcher.poll() is not None)
         assert launcher.poll() is None, f"the launcher exited with {launcher.returncode} before the kill"

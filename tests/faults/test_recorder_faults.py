@@ -207,16 +207,18 @@ def test_read_only_or_small_out_dir_is_refused_at_start(tmp_path, mounts, option
     assert list(where.iterdir()) == []
 
 
-def test_disk_filling_up_mid_run_stops_the_recorder_with_one_line(tmp_path, mounts):
+@pytest.mark.parametrize("start_nodes", ["fork", "composed"])
+def test_disk_filling_up_mid_run_stops_the_recorder_with_one_line(tmp_path, mounts, start_nodes):
     """The disk fills up during the sweep (a filler file takes the free space): the recorder stops at
     its next checkpoint with one line, run_rig fails naming it, the bag stays valid to its last
-    checkpoint and no report is left half-written."""
+    checkpoint and no report is left half-written. Composed, the recorder's error ends it alone
+    (nodes/_composed.py), as its process would end."""
     disk = tmp_path / "disk"
     # room for the start-up check of the whole sweep and 2 MB more, so the filler ends the run mid-sweep
     mounts(disk, f"size={(bytes_needed(load_config(CONFIG, LONG)) >> 10) + 2048}k")
     out = disk / "out"
     rig = RigThread(out, LONG, stall_timeout_s=3.0, stop_timeout_s=3.0,
-                    node_params={"recorder": {"flush_interval_s": 0.25}})
+                    node_params={"recorder": {"flush_interval_s": 0.25}}, start_nodes=start_nodes)
     rig.start()
     wait_status(out, lambda s: s["step_index"] >= 8)
     with open(disk / "filler", "wb", buffering=0) as f:   # fill every free block (unbuffered: no flush at close)

@@ -192,11 +192,14 @@ def test_rrd_verifies(run):
     subprocess.run([str(RERUN), "rrd", "verify", str(run.out_dir / "rig.rrd")], check=True, capture_output=True)
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_interrupted_run_leaves_readable_bag_and_rrd(tmp_path, sig):
-    """A run stopped by SIGINT / SIGTERM mid-sweep still leaves a readable bag and a verifiable .rrd."""
+@pytest.mark.parametrize("sig,start_nodes", [(signal.SIGINT, "fork"), (signal.SIGTERM, "fork"),
+                                             (signal.SIGINT, "composed")])
+def test_interrupted_run_leaves_readable_bag_and_rrd(tmp_path, sig, start_nodes):
+    """A run stopped by SIGINT / SIGTERM mid-sweep still leaves a readable bag and a verifiable .rrd
+    (the nodes in processes of their own, or composed in one)."""
     code = (f"from hdd_spindle_sim.rig.launcher import run_rig\n"
-            f"run_rig({str(CONFIG)!r}, {str(tmp_path)!r}, progress=False, overrides=['sweep.record_length_s=0.05'])\n")
+            f"run_rig({str(CONFIG)!r}, {str(tmp_path)!r}, progress=False, overrides=['sweep.record_length_s=0.05'], "
+            f"start_nodes={start_nodes!r})\n")
     proc = subprocess.Popen([sys.executable, "-c", code], env=os.environ.copy())
     deadline = time.monotonic() + 60
     status = tmp_path / "logs" / "status.json"

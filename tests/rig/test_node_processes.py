@@ -5,6 +5,7 @@ line as that process, take real signals, and stop by itself when its starter is 
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -17,7 +18,8 @@ import pytest
 pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
 
 from hdd_spindle_sim.rig.domain import lease_domain  # noqa: E402
-from hdd_spindle_sim.rig.node_processes import STARTER_LOG, STATUS_LOST, ExecStarter, NodeStarter  # noqa: E402
+from hdd_spindle_sim.rig.node_processes import (COMPOSED_LOG, STARTER_LOG, STATUS_LOST, ComposedStarter,  # noqa: E402
+                                                ExecStarter, NodeStarter)
 from hdd_spindle_sim.rig.supervisor import death  # noqa: E402
 
 PARAMS = Path(__file__).resolve().parents[2] / "config" / "params_example2.yaml"
@@ -75,7 +77,7 @@ def test_a_forked_node_refuses_a_bad_parameter_as_its_own_process_does(tmp_path,
 
 
 def test_exec_and_forked_nodes_die_alike_for_the_launcher(tmp_path, node_env):
-    """One interface: a node of either starter that refuses a bad parameter exits 2, and the launcher's
+    """One interface: a node of any starter that refuses a bad parameter exits 2, and the launcher's
     account of its death (rig/supervisor.death, read through the node's ``log``) is the same, naming the
     node's one-line error. Reference: the error text of the parameter's range (nodes/_params.py)."""
     bad_file = tmp_path / "bad.params.yaml"
@@ -83,7 +85,7 @@ def test_exec_and_forked_nodes_die_alike_for_the_launcher(tmp_path, node_env):
     env, fd = node_env
     args = ["--ros-args", "--params-file", str(PARAMS), "--params-file", str(bad_file)]
     texts = []
-    for kind, starter_class in (("exec", ExecStarter), ("fork", NodeStarter)):
+    for kind, starter_class in (("exec", ExecStarter), ("fork", NodeStarter), ("composed", ComposedStarter)):
         (tmp_path / kind).mkdir()
         starter = starter_class(args, env=env, log_dir=tmp_path / kind, pass_fds=(fd,))
         try:
@@ -95,7 +97,7 @@ def test_exec_and_forked_nodes_die_alike_for_the_launcher(tmp_path, node_env):
             starter.close()
     expected = ("node simulation exited with code 2 (spindle_sim: error: max_blocks_ahead=0: must be an integer "
                 "in [1, 10000])")
-    assert texts == [expected, expected]
+    assert texts == [expected] * 3
 
 
 def test_signals_reach_a_forked_node_as_a_process_of_its_own(tmp_path, node_env, monkeypatch):
@@ -173,3 +175,61 @@ def test_nodes_of_a_killed_starter_stop_by_themselves(tmp_path, node_env, monkey
         assert late.poll() == -signal.SIGKILL and late.log == tmp_path / STARTER_LOG
     finally:
         starter.close()
+
+
+def _composed(tmp_path: Path, node_env) -> ComposedStarter:
+    env, fd = node_env
+    return ComposedStarter(["--ros-args", "--params-file", str(PARAMS)], env=env, log_dir=tmp_path, pass_fds=(fd,))
+
+
+def test_composed_nodes_share_one_process_and_stop_one_by_one(tmp_path, node_env, monkeypatch):
+    """Composed (nodes/_composed.py): every node is the one process, in the graph under its own name;
+    SIGINT to one ends that node alone, cleanly (0, its statistics file written as at a node process's
+    end), while the other goes on; the end of the process's stdin stops the rest. Reference: what a node
+    process does on SIGINT (status 0, nodes/_main.py)."""
+    stats = tmp_path / "node.stats.json"
+    env, fd = node_env
+    starter = ComposedStarter(["--ros-args", "--params-file", str(PARAMS), "-p", f"stats_file:={stats}"], env=env,
+                              log_dir=tmp_path, pass_fds=(fd,))
+    try:
+        sweep, analyzer = starter.start("sweep"), starter.start("analyzer")
+        _wait_for_node("sweep", env, monkeypatch)
+        _wait_for_node("analyzer", env, monkeypatch)
+        assert sweep.pid == analyzer.pid == starter.proc.pid
+        assert os.getsid(sweep.pid) == sweep.pid   # a session of its own, as a node process
+        with pytest.raises(subprocess.TimeoutExpired):
+            sweep.wait(0.2)
+        sweep.send_signal(signal.SIGINT)
+        assert sweep.wait(30) == 0 and analyzer.poll() is None and starter.proc.poll() is None
+        assert "phase" in json.loads(stats.read_text())   # the sweep's own statistics (nodes/sweep.py)
+        sweep.send_signal(signal.SIGINT)   # ended already: nothing is sent
+    finally:
+        starter.close()
+    assert starter.proc.returncode == 0 and analyzer.returncode == 0
+    assert "n_frfs" in json.loads(stats.read_text())   # the analyzer's, at the end of stdin (nodes/analyzer.py)
+
+
+def test_a_killed_composed_process_ends_every_node_with_its_signal(tmp_path, node_env, monkeypatch):
+    """SIGKILL reaches the process, which holds every node: each ends with -9, as a node process killed;
+    a node asked for later fails at once with the process's log."""
+    starter = _composed(tmp_path, node_env)
+    try:
+        nodes = [starter.start(name) for name in ("sweep", "analyzer")]
+        _wait_for_node("analyzer", node_env[0], monkeypatch)
+        nodes[0].send_signal(signal.SIGKILL)
+        assert [node.wait(30) for node in nodes] == [-signal.SIGKILL] * 2
+        late = starter.start("recorder")
+        assert late.poll() == -signal.SIGKILL and late.log == tmp_path / COMPOSED_LOG
+    finally:
+        starter.close()
+
+
+def test_a_node_the_composed_process_has_no_module_for_fails_with_a_reason(tmp_path, node_env):
+    starter = _composed(tmp_path, node_env)
+    try:
+        node = starter.start("player_of_nothing")
+        assert node.wait(60) == 1
+    finally:
+        starter.close()
+    assert "the composed process cannot start player_of_nothing: error player_of_nothing no such node" in \
+        (tmp_path / "player_of_nothing.log").read_text()
