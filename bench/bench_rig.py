@@ -1,5 +1,8 @@
 """Benchmark: the full Example 2 sweep (94 steps) through the rig graph with recording on, side by side
-with the rig as it was before each of the last changes, one change undone per variant:
+per starter and with the rig as it was before each of the last changes, one change undone per variant:
+``defaults`` forks the nodes from one process that has done the imports (the launcher's default);
+``composed`` runs all four in one process with one executor (nodes/_composed.py); ``runout`` and
+``runout_composed`` are the 94-step runout sweep of Example 2 (``variant=runout``), forked and composed;
 ``exec`` starts every node as a ``python -m`` process of its own, each doing its imports (before the
 node starter forked them); ``from_rest`` spins the spindle up from rest in the first step as well
 (``sweep.start_at_speed=false``); ``no_plan`` has the sweep not plan a step ahead as well (a step's
@@ -30,6 +33,11 @@ EXEC = {"start_nodes": "exec"}
 ONE_BY_ONE = ([FROM_REST, "vibrometer.block_size=1024"], {"sweep": {"impact_series": False}}, EXEC)
 VARIANTS = {
     "defaults": ([], {}, {}),
+    # every node in one process, one executor (nodes/_composed.py)
+    "composed": ([], {}, {"start_nodes": "composed"}),
+    # the runout test of Example 2 (no hammer; each step records whole revolutions), 94 steps
+    "runout": (["variant=runout"], {}, {}),
+    "runout_composed": (["variant=runout"], {}, {"start_nodes": "composed"}),
     # a python -m process per node, each doing its own imports, as before the node starter
     "exec": ([], {}, EXEC),
     "from_rest": ([FROM_REST], {}, EXEC),
@@ -82,6 +90,10 @@ def main() -> None:
                         help="config override for every variant")
     args = parser.parse_args()
     results = {name: run_variant(name, args.config, args.overrides) for name in args.variants}
+    print()
+    for name, r in results.items():
+        print(f"{name:<16} real-time factor {r['rtf']:6.2f} whole run, {r['sweep_rtf']:6.2f} sweep phase; "
+              f"run_rig {r['wall']:6.2f} s; CPU per simulated second {r['cpu_per_sim_s']:.3f} s")
     if len(results) > 1:
         base, *others = args.variants
         print()
