@@ -100,7 +100,7 @@ def cmd_campbell(args: argparse.Namespace) -> None:
     if args.png:
         plot_campbell(args.png, result, bearing_lines_fn=_bearing_lines_fn(cfg), title=f"{cfg.name}: Campbell diagram",
                       max_frequency_hz=args.max_frequency_hz)
-    rows = [{"speed_rpm": float(units.rad_s_to_rpm(s)), "frequency_hz": float(f), "damping_ratio": float(z),
+    rows = [{"speed_rpm": units.reported_rpm(s), "frequency_hz": float(f), "damping_ratio": float(z),
              "log_decrement": float(d), "label": lab}
             for s, f, z, d, lab in zip(result.speed_rad_s, result.frequency_hz, result.damping_ratio,
                                        result.log_decrement, result.labels)]

@@ -32,6 +32,27 @@ def rad_s_to_rpm(speed_rad_s: float | npt.ArrayLike) -> float | np.ndarray:
     return _scaled(speed_rad_s, RPM_PER_RAD_S)
 
 
+REPORTED_RPM_RTOL = 1e-12   # a written speed may differ from the exact conversion by this much (relative)
+
+
+def reported_rpm(speed_rad_s: float) -> float:
+    """A speed [rad/s] as the rpm a report or ``--json`` writes: :func:`rad_s_to_rpm`, then the shortest decimal
+    within :data:`REPORTED_RPM_RTOL` (relative) of it.
+
+    The sweep's speeds are formed in rad/s (``start + k * step``, each converted from the config's rpm)
+    and converting one back gives, e.g., 7779.999999999999 for the commanded 7780 rpm: a few ulps (about
+    1e-16 relative) of rounding in the round trip, far inside the tolerance, which no written speed
+    moves by more than (13 significant digits always meet it)."""
+    rpm = float(speed_rad_s) * RPM_PER_RAD_S
+    if not math.isfinite(rpm) or rpm == 0.0:
+        return rpm
+    for digits in range(1, 18):
+        short = float(f"{rpm:.{digits}g}")
+        if abs(short - rpm) <= REPORTED_RPM_RTOL * abs(rpm):
+            return short
+    return rpm
+
+
 def rad_s_to_hz(omega_rad_s: float | npt.ArrayLike) -> float | np.ndarray:
     """Convert an angular frequency [rad/s] to a frequency [Hz] (a spindle speed as its rotation frequency)."""
     return _scaled(omega_rad_s, 1.0 / TWO_PI)

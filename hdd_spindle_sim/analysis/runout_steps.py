@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from ..model.bearings import configured_lines
-from ..units import TWO_PI, rad_s_to_hz, rad_s_to_rpm
+from ..units import TWO_PI, rad_s_to_hz, reported_rpm
 from .runout import RunoutResult, analyze_runout, resample_on_angle
 from .spinup import _Stream, stamp_ns
 
@@ -121,7 +121,7 @@ class RunoutStepAnalyzer:
             x = s[name].slice(start, stop)
             locked, times = resample_on_angle(phi, x, self.samples_per_revolution, t)
             results.append(analyze_runout(locked[:self.revolutions], speed / TWO_PI, sensor=sensor,
-                                          speed_rpm=float(rad_s_to_rpm(speed)), lines=lines,
+                                          speed_rpm=reported_rpm(speed), lines=lines,
                                           times_s=times[:self.revolutions]))
         return StepRunout(step_index=step, speed_rad_s=speed, t_end_s=(stop - 1) / self.sample_rate_hz,
                           results=tuple(results))

@@ -25,7 +25,7 @@ from ..config import SpindleConfig
 from ..model.spindle import SpindleModel
 from ..solve.modal import UNSTABLE_DAMPING_RATIO
 from ..solve.stability import least_damped_mode, least_damping_at
-from ..units import rad_s_to_rpm
+from ..units import rad_s_to_rpm, reported_rpm
 
 
 @dataclass(frozen=True)
@@ -45,7 +45,7 @@ class GrowingMode:
 
     def as_dict(self) -> dict:
         """The report's form (``log_decrement`` None for a divergence)."""
-        return {"speed_rpm": float(rad_s_to_rpm(self.speed_rad_s)), "mode_label": self.mode_label,
+        return {"speed_rpm": reported_rpm(self.speed_rad_s), "mode_label": self.mode_label,
                 "frequency_hz": self.frequency_hz,
                 "log_decrement": self.log_decrement if math.isfinite(self.log_decrement) else None,
                 "growth_rate_1_s": self.growth_rate_1_s}

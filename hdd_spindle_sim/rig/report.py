@@ -36,7 +36,7 @@ from ..model.bearings import line_frequencies
 from ..model.spindle import SpindleModel
 from ..solve.campbell import campbell
 from ..solve.modal import modes
-from ..units import magnitude_db, rad_s_to_rpm
+from ..units import magnitude_db, rad_s_to_rpm, reported_rpm
 
 DISK_FAMILIES = ("(0,0)", "(0,1)", "(0,2)", "(0,3)")
 
@@ -72,7 +72,7 @@ def step_rows(model: SpindleModel, frfs: Sequence[StepFrf]) -> list[dict[str, An
             peaks.append({"frequency_hz": float(fp), "mode_frequency_hz": float(m.frequency_hz[j]),
                           "mode_label": m.labels[j], "error_bins": float(abs(fp - m.frequency_hz[j]) / df)})
         rows.append({"step_index": frf.step_index, "speed_rad_s": frf.speed_rad_s,
-                     "speed_rpm": float(rad_s_to_rpm(frf.speed_rad_s)), "n_averages": est.n_averages,
+                     "speed_rpm": reported_rpm(frf.speed_rad_s), "n_averages": est.n_averages,
                      "n_records": frf.n_records, "n_rejected": frf.n_rejected,
                      "rejection_reasons": list(frf.reasons),
                      "frequency_resolution_hz": df, "peaks": peaks})
@@ -265,7 +265,7 @@ def modal_section(step_modes: Sequence[Any]) -> dict[str, Any]:
     rows, by_label = [], {}
     for sm in sorted(step_modes, key=lambda m: m.step_index):
         for k, label in enumerate(sm.labels):
-            row = {"step_index": sm.step_index, "speed_rpm": float(rad_s_to_rpm(sm.speed_rad_s)), "mode_label": label,
+            row = {"step_index": sm.step_index, "speed_rpm": reported_rpm(sm.speed_rad_s), "mode_label": label,
                    "model_frequency_hz": float(sm.model_frequency_hz[k]),
                    "frequency_hz": _finite(sm.frequency_hz[k]),
                    "frequency_error": _finite(sm.frequency_error[k]),
