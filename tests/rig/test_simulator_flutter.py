@@ -101,7 +101,7 @@ def test_welch_psd_matches_the_receptance_around_the_resonance(one_period):
 def test_nrro_3sigma_of_an_angle_locked_record_is_3_rms(one_period):
     """The period's 1920 revolutions resampled on the rotor angle (256 per revolution) and analysed as a
     runout step: its NRRO 3 sigma is 3 x the rms of the reference (flutter is all NRRO but for the lines
-    that fall on a harmonic, 32 of ~20000); within 0.5 %."""
+    that fall on a harmonic, 32 of the ~60800); within 0.5 %."""
     sim, signals, phi = one_period
     f = np.arange(200.0, 4000.0 + 1e-9, 0.1)
     want = np.sqrt(scipy.integrate.trapezoid(_reference_psd(sim.model, f), f, axis=1))
