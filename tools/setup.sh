@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# tools/setup.sh: create/refresh the dev environment of hdd_spindle_sim. Idempotent; a few seconds
-# when everything is already there.
+# tools/setup.sh: create/refresh the dev environment of hdd_spindle_sim. Idempotent; well under a
+# second when everything is already there (the colcon build runs only when one of its inputs changed).
 #
 #   tools/setup.sh            # then: tools/env.sh COMMAND...   or   source tools/env.sh
 #
@@ -20,7 +20,8 @@
 # Python package. An editable install of the source tree would shadow that directory, and then
 # `import hdd_spindle_sim.msg` fails. Instead:
 #   - the install tree's Python files are symlinks to the source (--symlink-install), so edits show
-#     up at once; a NEW module needs a re-run of this script (which re-runs colcon build);
+#     up at once; a NEW module needs a re-run of this script (which sees the new file and re-runs
+#     colcon build);
 #   - .venv/lib/python3.11/site-packages/hdd_spindle_sim_overlay.pth (written here) puts the install
 #     tree on sys.path and install/hdd_spindle_sim/lib on LD_LIBRARY_PATH (rclpy's typesupport
 #     lookup needs that), so plain `.venv/bin/python` and `.venv/bin/pytest` work;
@@ -133,8 +134,30 @@ if [[ $MODE == wheels ]]; then
   fi
 fi
 
-# --- 4. colcon build ----------------------------------------------------------------------------
+# --- 4. colcon build (skipped while nothing it builds from has changed) --------------------------
+# What the build reads: the CMake and package files and the interfaces by content, the installed
+# trees by their list of files (installed as symlinks, so an edit to a file shows through at once; a
+# new, moved or deleted file needs the build), the interpreter (the launchers' #! line) and the mode.
+# The stamp lives in install/, so a removed install/ is built again. A symlink there whose source
+# is gone (a deleted module) is removed: colcon leaves it behind.
+build_inputs() {
+  (
+    cd "$ROOT"
+    echo "$MODE $VPY"
+    sha256sum CMakeLists.txt package.xml setup.py
+    find msg_defs resource -type f -print0 | LC_ALL=C sort -z | xargs -0 sha256sum
+    find hdd_spindle_sim config launch -name __pycache__ -prune -o -type f ! -name '*.pyc' -print 2>/dev/null |
+      LC_ALL=C sort
+  ) | sha256sum | cut -d' ' -f1
+}
+BUILD_STAMP="$ROOT/install/.hdd_spindle_sim_build"
+WANT_BUILD="$(build_inputs)"
+[[ -d $ROOT/install ]] && find "$ROOT/install" -xtype l -delete
+if [[ -f $BUILD_STAMP && "$(cat "$BUILD_STAMP")" == "$WANT_BUILD" && -d $ROOT/install/hdd_spindle_sim ]]; then
+  say "install/ up to date (no build input changed since its colcon build)"
+else
 say "colcon build -> install/ (log log/latest_build)"
+rm -f "$BUILD_STAMP"
 mkdir -p "$ROOT/log"
 (
   cd "$ROOT"
@@ -147,6 +170,8 @@ mkdir -p "$ROOT/log"
   tail -n 20 "$ROOT/log/colcon_build.out" >&2
   die "colcon build failed, see log/latest_build/hdd_spindle_sim/stdout_stderr.log"
 }
+echo "$WANT_BUILD" >"$BUILD_STAMP"
+fi
 
 # --- 5. venv overlay: install tree on sys.path, its lib/ on LD_LIBRARY_PATH ---------------------
 PREFIX="$ROOT/install/hdd_spindle_sim"
