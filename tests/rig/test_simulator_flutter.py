@@ -71,12 +71,13 @@ def test_without_flutter_the_rig_has_no_flutter_channel():
 def test_variance_over_a_period_is_the_receptance_integral(one_period):
     """Over one whole period (16 s) the record's variance is its lines' sum (Parseval, no statistical
     scatter): it equals int sum_d |H_d|^2 S sinc^4 df (trapezoid on 0.1 Hz, 30 lines per half-power
-    width of the sharpest mode) to the line grid's Riemann error and the hold's images: within 0.3 %."""
+    width of the sharpest mode) to the line grid's Riemann error and the hold's images: within 2e-4
+    (measured 2e-5)."""
     sim, signals, _ = one_period
     f = np.arange(200.0, 4000.0 + 1e-9, 0.1)
     want = scipy.integrate.trapezoid(_reference_psd(sim.model, f), f, axis=1)
     got = np.var(signals[:-EXTRA], axis=0)
-    assert got == pytest.approx(want, rel=3e-3)
+    assert got == pytest.approx(want, rel=2e-4)
     assert got[0] > 1e-14 and got[1] > 1e-18     # the sector rocks the hub: the probes see it too
 
 
@@ -101,7 +102,8 @@ def test_welch_psd_matches_the_receptance_around_the_resonance(one_period):
 def test_nrro_3sigma_of_an_angle_locked_record_is_3_rms(one_period):
     """The period's 1920 revolutions resampled on the rotor angle (256 per revolution) and analysed as a
     runout step: its NRRO 3 sigma is 3 x the rms of the reference (flutter is all NRRO but for the lines
-    that fall on a harmonic, 32 of the ~60800); within 0.5 %."""
+    that fall on a harmonic, 32 of the ~60800), and the unbiased sigma's sqrt(R / (R - 1)) = 1 + 2.6e-4:
+    within 1e-3 (measured 2e-4)."""
     sim, signals, phi = one_period
     f = np.arange(200.0, 4000.0 + 1e-9, 0.1)
     want = np.sqrt(scipy.integrate.trapezoid(_reference_psd(sim.model, f), f, axis=1))
@@ -110,7 +112,7 @@ def test_nrro_3sigma_of_an_angle_locked_record_is_3_rms(one_period):
         locked, times = resample_on_angle(phi, signals[:, j], 256, t)
         result = analyze_runout(locked, SPEED_RPM / 60.0, sensor=sensor, times_s=times)
         assert result.revolutions >= 1919
-        assert result.nrro_3sigma_m == pytest.approx(3.0 * want[j], rel=5e-3), sensor
+        assert result.nrro_3sigma_m == pytest.approx(3.0 * want[j], rel=1e-3), sensor
 
 
 def test_same_samples_whatever_the_block_size():
@@ -150,7 +152,7 @@ def test_doubling_the_psd_doubles_the_nrro_variance_and_leaves_the_rest():
 def test_the_runout_prediction_gives_the_rigs_nrro(one_period):
     """`hdd-spindle-rig runout`'s flutter rms (the physical force, no hold) against the rig's NRRO 3 sigma
     over the period's 1920 revolutions: 3 sigma = 3 x rms, less the rig's first-order hold (sinc^2 of the
-    resonance near 700 Hz: 0.6 % low in amplitude): within 1.5 %."""
+    resonance near 600 Hz: 0.4 % low in amplitude, more above it): within 1 % (measured 0.5-0.6 % low)."""
     from hdd_spindle_sim.solve.runout_prediction import flutter_nrro_rms_m
 
     sim, signals, phi = one_period
@@ -159,7 +161,7 @@ def test_the_runout_prediction_gives_the_rigs_nrro(one_period):
     for j, sensor in enumerate(SENSORS):
         locked, times = resample_on_angle(phi, signals[:, j], 256, t)
         result = analyze_runout(locked, SPEED_RPM / 60.0, sensor=sensor, times_s=times)
-        assert result.nrro_3sigma_m == pytest.approx(3.0 * predicted[sensor], rel=0.015), sensor
+        assert result.nrro_3sigma_m == pytest.approx(3.0 * predicted[sensor], rel=0.01), sensor
 
 
 def test_an_impact_sweeps_hammer_and_the_flutter_superpose():
