@@ -13,8 +13,11 @@ FRFs of a replay equal the live ones bit for bit. It therefore depends only on m
   last sample has arrived and a sweep status stamped at or after its trigger has arrived (each
   topic arrives in order, so the state and the status needed for its tags are there; the sweep
   node repeats its status with every spindle state, so this never waits long). It is tagged with
-  the speed of the first state stamped at or after the trigger and with the step index of the
-  last sweep status stamped at or before the trigger, and checked by
+  the speed of the last state stamped at or before the trigger (a state gives the speed at the end
+  of its block, so that is the speed the block holding the trigger started at: the spindle has
+  settled before a step's impacts, while the next step's speed command may act later in that block
+  when a record is shorter than a block) and with the step index of the last sweep status stamped
+  at or before the trigger, and checked by
   :func:`~hdd_spindle_sim.analysis.impacts.cut_impact_records` (double hit, clipping);
 * a step's FRF (:func:`~hdd_spindle_sim.analysis.frf_estimate.estimate_frf` over its accepted
   records) is emitted when ``impacts_per_step`` records of the step are finalized, when a record of
@@ -390,8 +393,7 @@ class SpinupAnalyzer:
             # put a record of an earlier step into a later one.
             self.n_records_untagged += 1
             return []
-        k = bisect.bisect_left(self._state_idx, t)
-        speed = self._state_speed[min(k, len(self._state_speed) - 1)]
+        speed = self._state_speed[bisect.bisect_right(self._state_idx, t) - 1]   # t >= the first state's index
         step = self._status_step[j]
         out = [frf for s in sorted(self._steps) if s < step and (frf := self._emit(s)) is not None]
         if step in self._emitted:

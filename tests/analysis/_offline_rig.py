@@ -7,7 +7,7 @@ the replay can be tested without ROS. Reference for the tests that use it: Spind
 from __future__ import annotations
 
 from hdd_spindle_sim.config import load_config
-from hdd_spindle_sim.rig.simulator import SpindleSimulator
+from hdd_spindle_sim.rig.simulator import SpindleSimulator, join_blocks
 
 
 def short_config(records_s: float = 0.05, speeds_rpm=(0.0, 11700.0), step_rpm: float = 5850.0, **more):
@@ -22,18 +22,32 @@ def _stamp(t_s: float) -> dict:
     return {"stamp": {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}, "frame_id": "rig"}
 
 
-def offline_messages(config):
-    """Yield ``(topic, t_s, message dict)`` of a whole sweep, in publication order."""
+def offline_messages(config, *, next_speed_after_s: float | None = None):
+    """Yield ``(topic, t_s, message dict)`` of a whole sweep, in publication order.
+
+    With ``next_speed_after_s`` each step's last impact is followed, that long after it, by the next
+    step's speed command, acting inside the block as the simulation node acts on a command at its stamp
+    (the rig's series mode stamps the next speed to act one hit period after the last impact); the block
+    is simulated up to the command and on, and its state (stamped at its end) shows the new ramp."""
     sim = SpindleSimulator(config)
     sw = config.sweep
     speeds = sw.speeds_rad_s()
+    ahead: tuple[int, float] | None = None      # (sample index, speed) of a speed command due inside a block
     for step, speed in enumerate(speeds):
         yield "/sweep/status", sim.time_s, {"header": _stamp(sim.time_s), "step_index": step,
                                             "n_steps": len(speeds), "state": "ramping"}
-        sim.command_speed(speed)
+        if ahead is None:
+            sim.command_speed(speed)
         phase, t_mark, impacts = "ramp", None, 0
         while True:
-            block = sim.advance()
+            end = sim.sample_index + config.vibrometer.block_size
+            if ahead is not None and ahead[0] < end:
+                first = sim.advance(ahead[0] - sim.sample_index)
+                sim.command_speed(ahead[1])
+                block = join_blocks([first, sim.advance(end - sim.sample_index)])
+                ahead = None
+            else:
+                block = sim.advance()
             t0 = block.t0_s
             yield "/ldv", t0, {"header": _stamp(t0), "first_sample_index": block.first_sample_index,
                                "sample_rate_hz": block.sample_rate_hz, "displacement_m": block.displacement_m.tolist(),
@@ -43,7 +57,7 @@ def offline_messages(config):
                                         "n_impacts_started": block.n_impacts_started}
             t = sim.time_s
             yield "/spindle/state", t, {"header": _stamp(t), "speed_rad_s": sim.speed_rad_s,
-                                        "target_speed_rad_s": speed, "settled": sim.settled}
+                                        "target_speed_rad_s": sim.target_speed_rad_s, "settled": sim.settled}
             if phase == "ramp" and sim.settled:
                 phase, t_mark = "settle", t
             if phase == "settle" and t >= t_mark + sw.settle_time_s or phase == "wait" and t >= t_mark:
@@ -54,6 +68,8 @@ def offline_messages(config):
                 sim.trigger_impact()
                 impacts += 1
                 phase, t_mark = "wait", t + sw.record_length_s + 0.01
+                if impacts == sw.impacts_per_step and next_speed_after_s is not None and step + 1 < len(speeds):
+                    ahead = (sim.sample_index + int(round(next_speed_after_s * sim.sample_rate_hz)), speeds[step + 1])
     yield "/sweep/status", sim.time_s, {"header": _stamp(sim.time_s), "step_index": len(speeds) - 1,
                                         "n_steps": len(speeds), "state": "done"}
 

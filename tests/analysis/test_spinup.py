@@ -128,3 +128,21 @@ def test_a_consumer_that_joined_mid_run_drops_the_records_it_cannot_tag(sweep):
     for f in frfs:
         assert np.array_equal(f.estimate.H, reference[f.step_index].estimate.H)
         assert f.speed_rad_s == reference[f.step_index].speed_rad_s
+
+
+def test_records_shorter_than_a_block_carry_their_steps_speed_when_the_next_speed_acts_in_the_same_block():
+    """0.05 s records in 1024-sample (0.0625 s) blocks, and each step's last impact followed 0.055 s later
+    by the next step's speed command inside the same block (as the rig's series mode stamps it): the state
+    at that block's end already shows the next ramp. Each FRF still carries the speed its step was
+    commanded and settled at (reference: the config's sweep speeds, exactly; every record of a step was
+    taken at it)."""
+    config = short_config(records_s=0.05, sweep__impacts_per_step=2)
+    assert config.sweep.record_length_s < 0.055 < config.vibrometer.block_size / config.vibrometer.sample_rate_hz
+    messages = [(KIND[t], _ns(m)) for t, _, m in offline_messages(config, next_speed_after_s=0.055)]
+    states = [m.speed_rad_s for kind, m in messages if kind == "state"]
+    speeds = config.sweep.speeds_rad_s()
+    assert any(not any(s == v for v in speeds) for s in states)    # the ramps are on the wire
+    frfs = _run(config, messages)
+    assert [f.step_index for f in frfs] == [0, 1, 2]
+    assert all(f.n_records == 2 and f.n_rejected == 0 for f in frfs)
+    assert [f.speed_rad_s for f in frfs] == speeds
