@@ -13,8 +13,8 @@
    one process that has done the imports (``start_nodes="fork"``, :class:`~.node_processes.NodeStarter`),
    one ``python -m`` process each, as ``ros2 run`` starts them (``"exec"``,
    :class:`~.node_processes.ExecStarter`), or all four composed in one process with one executor, as a
-   component container runs them (``"composed"``, :class:`~.node_processes.ComposedStarter`). While the nodes run, the launcher does nothing else: the
-   rig has both cores.
+   component container runs them (``"composed"``, :class:`~.node_processes.ComposedStarter`). While
+   the nodes run, the launcher does nothing else: the rig has both cores.
 3. **Post-run** (:func:`post_run`): the run's statistics, the report with its model work and plots,
    and the Rerun view of the bag (:mod:`.rerun_export`, decoded by rclpy in a process of its own,
    started when the nodes have stopped, while the report's model work and plots are done; a failure
@@ -318,7 +318,8 @@ def collect_runout(bag: Path, config: Any, status: str = "ok", message: str = ""
     return steps, status, message
 
 
-def _stats(out: Path, wall_s: float, starter_cpu_s: float | None = None, *, one_process: bool = False) -> dict[str, Any]:
+def _stats(out: Path, wall_s: float, starter_cpu_s: float | None = None, *,
+           one_process: bool = False) -> dict[str, Any]:
     """The run's statistics from the nodes' stats files; ``starter_cpu_s``: the node starter's CPU (the
     nodes' imports, done once for all of them), counted with the nodes' as ``node_starter``;
     ``one_process``: the nodes were composed in one process, whose CPU each stats file holds up to its
