@@ -37,6 +37,7 @@ Rules that hold for every program:
 
 from __future__ import annotations
 
+import abc
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence, Union
 
@@ -169,48 +170,50 @@ def run_request_sweep(request: Any, sweep: SweepConfig) -> tuple[list[float], in
     return sw.speeds_rad_s(), sw.impacts_per_step
 
 
-class StepProgram:
+class StepProgram(abc.ABC):
     """What the sweep does at a speed step once the spindle has settled there: the sweep's mode.
 
     The planner calls these hooks; a program reads the planner's state (``t_now``, ``step``,
     ``speeds``, ``lead_s``, ``state_period_s``, ``next_speed_stamp``) and acts through its
     ``send_speed``, ``send_next_speed``, ``send`` and ``status`` methods and its ``phase`` and
-    ``impacts`` fields. ``measuring_state`` is the status of a step while it is measured.
+    ``impacts`` fields. ``measuring_state`` is the status of a step while it is measured. Every hook is
+    abstract: a program that lacks one is refused when it is constructed (``TypeError`` naming it), not
+    when the planner first calls it mid-sweep.
     """
 
     measuring_state = "impacting"
 
+    @abc.abstractmethod
     def describe(self, count: int) -> str:
         """Say what ``count`` units of a step's measurement are, for the log (``3 impacts``)."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def prepare_step(self, planner: SweepPlanner) -> str:
         """Reset for the step that starts ramping now; return a note for its log line ('' for none)."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def start_step(self, planner: SweepPlanner) -> None:
         """Act after the step's speed command and its "ramping" status went out."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def on_state(self, planner: SweepPlanner, state: SpindleReading) -> None:
         """Read a spindle state before the planner advances on it (in any phase)."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def on_settled(self, planner: SweepPlanner) -> None:
         """Act when a state shows the spindle settled at the step's speed (the "settling" status is out)."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def on_settling_elapsed(self, planner: SweepPlanner) -> None:
         """Act when ``settle_time_s`` has passed in "settling" (the program did not start measuring earlier)."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def on_measuring(self, planner: SweepPlanner, state: SpindleReading) -> bool:
         """Advance the measurement on a state in ``measuring_state``; return True when the step is done."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def step_sim_time_s(self, ramp_s: float, *, block_s: float, lead_s: float) -> float:
         """Return the sim time [s] a step with a ``ramp_s`` ramp takes at most under this program."""
-        raise NotImplementedError
 
 
 class SweepPlanner:

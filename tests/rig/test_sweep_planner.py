@@ -17,7 +17,7 @@ from hdd_spindle_sim.config import HammerConfig, SweepConfig
 from hdd_spindle_sim.errors import ConfigError
 from hdd_spindle_sim.rig.impact_steps import ImpactSteps
 from hdd_spindle_sim.rig.sweep_planner import (ImpactSeries, LogLine, SpeedSetpoint, SpindleReading, StatusUpdate,
-                                               SweepOutcome, SweepPlanner, goal_sweep)
+                                               StepProgram, SweepOutcome, SweepPlanner, goal_sweep)
 
 BLOCK_S, LEAD_S = 0.25, 0.5
 # 100, 110, 120 rad/s at 100 rad/s^2; records 0.1 s with 2 ms pre-trigger: hit period 0.107 s, a record
@@ -266,3 +266,28 @@ def test_a_sweep_cut_before_its_first_step_is_done_at_once_with_its_note():
     log = _run(empty, KinematicRig(), n_states=3)
     assert not _of(log, SpeedSetpoint) and not _of(log, ImpactSeries)
     assert [o.message for _, o in _of(log, StatusUpdate) if o.state == "done"] == ["0 steps; stopped before step_index 0"]
+
+
+def test_a_step_program_is_abstract_and_an_incomplete_one_is_refused_at_construction():
+    """StepProgram's hooks are abstract: the bare class and a program lacking one hook cannot be built
+    (TypeError naming the hook); the hooks are exactly the program methods the planner calls (read from
+    its source), and both programs of the rig (impacts, runout) implement them all."""
+    import inspect
+    import re
+
+    from hdd_spindle_sim.rig import sweep_planner
+    from hdd_spindle_sim.rig.runout_steps import RunoutSteps
+
+    called = set(re.findall(r"\.program\.(\w+)\(", inspect.getsource(sweep_planner.SweepPlanner)))
+    assert called == set(StepProgram.__abstractmethods__) and len(called) == 8
+    with pytest.raises(TypeError, match="abstract"):
+        StepProgram()
+    hooks = {name: (lambda self, *args, **kwargs: None) for name in called}
+    incomplete = type("Incomplete", (StepProgram,), {k: v for k, v in hooks.items() if k != "on_measuring"})
+    with pytest.raises(TypeError, match="on_measuring"):
+        incomplete()
+    complete = type("Complete", (StepProgram,), hooks)()
+    assert isinstance(complete, StepProgram)
+    assert ImpactSteps.__abstractmethods__ == frozenset() and RunoutSteps.__abstractmethods__ == frozenset()
+    SweepPlanner(SWEEP, ImpactSteps(SWEEP, HammerConfig()))
+    SweepPlanner(SWEEP, RunoutSteps(SWEEP))
