@@ -53,7 +53,8 @@ from .fastdds import PROFILE_FILE, fastdds_profile, use_profile
 from .node_processes import ComposedStarter, ExecStarter, NodeStarter
 from .pacing import ACK_TOPICS
 from ..analysis.step_stability import steps_to_run
-from .report import build_report, run_status, write_plots, write_report, write_runout_plots
+from .report import build_report, run_status, write_plots, write_report
+from .runout_report import write_runout_plots
 from .supervisor import MIN_FREE_BYTES, Supervision, Supervisor, read_json
 from .sweep_planner import planner_for
 

@@ -222,8 +222,8 @@ def analyze_bag(bag_path: str | os.PathLike[str], out_dir: str | os.PathLike[str
         raise BagError(f"bag path={str(bag_path)!r}: no impact found on {topics['force']} (no FRF)")
     if out_dir is not None:
         from hdd_spindle_sim.model.spindle import assemble_spindle
-        from hdd_spindle_sim.rig.report import (build_report, run_status, write_plots, write_report,
-                                                write_runout_plots)
+        from hdd_spindle_sim.rig.report import build_report, run_status, write_plots, write_report
+        from hdd_spindle_sim.rig.runout_report import write_runout_plots
 
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)

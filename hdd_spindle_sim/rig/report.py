@@ -26,7 +26,6 @@ import numpy as np
 import numpy.typing as npt
 
 from ..analysis.peak_finding import prominent_peaks
-from ..analysis.runout import UNEXPLAINED
 from ..analysis.spinup import StepFrf
 from ..analysis.waterfall import build_waterfall
 from ..analysis.step_stability import growing_mode, stop_message, sweep_plan, unstable_steps
@@ -37,6 +36,7 @@ from ..model.spindle import SpindleModel
 from ..solve.campbell import campbell
 from ..solve.modal import modes
 from ..units import magnitude_db, rad_s_to_rpm, reported_rpm
+from .runout_report import runout_markdown, runout_sections
 
 DISK_FAMILIES = ("(0,0)", "(0,1)", "(0,2)", "(0,3)")
 
@@ -221,40 +221,6 @@ def run_status(config: SpindleConfig, frfs: Sequence[Any], model: SpindleModel |
                           f"step_index {shown}")
 
 
-def runout_section(steps: Sequence[Any]) -> list[dict[str, Any]]:
-    """``report.json`` key ``runout``: per step (in step order) and sensor, the runout's dict
-    (:meth:`~hdd_spindle_sim.analysis.runout.RunoutResult.to_dict`: ``sensor``, ``speed_rpm`` and the
-    runout's names)."""
-    return [r.to_dict() for step in sorted(steps, key=lambda s: s.step_index) for r in step.results]
-
-
-def runout_settings_section(config: SpindleConfig) -> dict[str, Any]:
-    """``report.json`` key ``runout_settings``: what every step's record was analysed with, once per run
-    (``sweep.runout_revolutions`` whole revolutions at ``sweep.samples_per_revolution`` angles)."""
-    return {"revolutions": config.sweep.runout_revolutions,
-            "samples_per_revolution": config.sweep.samples_per_revolution}
-
-
-def write_runout_plots(out_dir: str | os.PathLike[str], config: SpindleConfig, steps: Sequence[Any]) -> list[Path]:
-    """A runout sweep's PNGs (:mod:`hdd_spindle_sim.io.runout_plots`): the NRRO spectrum with its lines,
-    RRO and NRRO against rpm, the 1x Bode plot, the RRO polar plot (spectrum and polar at the middle step)."""
-    from ..io.runout_plots import plot_1x_bode, plot_nrro_spectrum, plot_rro_polar, plot_runout_vs_speed
-
-    rows = runout_section(steps)
-    if not rows:
-        return []
-    out, name = Path(out_dir), config.name
-    middle = sorted(steps, key=lambda s: s.step_index)[len(steps) // 2]
-    at = f"{rad_s_to_rpm(middle.speed_rad_s):.0f} rpm"
-    spectra = {r.sensor: (r.nrro_spectrum_frequency_hz, r.nrro_spectrum_m) for r in middle.results}
-    return [plot_nrro_spectrum(out / "runout_nrro_spectrum.png", [r.to_dict() for r in middle.results], spectra,
-                               title=f"{name}: NRRO spectrum at {at}"),
-            plot_runout_vs_speed(out / "runout_vs_speed.png", rows, title=f"{name}: RRO and NRRO against speed"),
-            plot_1x_bode(out / "runout_1x_bode.png", rows, title=f"{name}: 1x RRO"),
-            plot_rro_polar(out / "runout_polar.png", rows, {r.sensor: r.rro_m for r in middle.results},
-                           title=f"{name}: RRO at {at}")]
-
-
 def _finite(x: float) -> float | None:
     return float(x) if np.isfinite(x) else None
 
@@ -311,10 +277,10 @@ def build_report(config: SpindleConfig, model: SpindleModel, frfs: Sequence[Step
                  safe_window: dict[str, Any] | None = None, runout: Sequence[Any] | None = None) -> dict[str, Any]:
     """Assemble the report dictionary (what ``report.json`` holds); ``safe_window``: the model's
     :func:`safe_window_section`, if computed already; ``runout``: a runout sweep's steps
-    (:class:`~hdd_spindle_sim.analysis.runout_steps.StepRunout`), key ``runout`` (none without)."""
+    (:class:`~hdd_spindle_sim.analysis.runout_steps.StepRunout`), keys ``runout_settings``, ``runout``
+    and ``runout_predicted`` (:func:`~hdd_spindle_sim.rig.runout_report.runout_sections`; none without)."""
     rows = step_rows(model, frfs)
-    extra = {} if runout is None else {"n_steps": len(runout), "runout_settings": runout_settings_section(config),
-                                       "runout": runout_section(runout)}
+    extra = {} if runout is None else {"n_steps": len(runout), **runout_sections(config, model, runout)}
     return {"config_name": config.name, "seed": config.seed,
             "n_steps_planned": len(config.sweep.speeds_rad_s()), "n_steps": len(frfs),
             "exit_status": exit_status, "message": message,
@@ -339,29 +305,6 @@ def write_report(out_dir: str | os.PathLike[str], report: dict[str, Any]) -> tup
 
 def _pct(x: float | None, digits: int = 3) -> str:
     return "-" if x is None else f"{100 * x:.{digits}f} %"
-
-
-def _runout_markdown(rows: Sequence[dict[str, Any]], settings: dict[str, Any]) -> list[str]:
-    """The report's runout section: per step and sensor, RRO and NRRO and the 1x (docs/runout.md)."""
-    if not rows:
-        return []
-    record = (f" Each step's record: {settings['revolutions']} whole revolutions at {settings['samples_per_revolution']} "
-              "angles per revolution from the index." if settings else "")
-    out = ["## Runout", "",
-           "Zero-to-peak amplitudes, phases of a cosine from the index in the direction of rotation "
-           "(docs/runout.md). RRO by synchronous averaging, NRRO = total - RRO." + record, "",
-           "| speed [rpm] | sensor | RRO p-p [nm] | RRO p-p w/o 1x [nm] | NRRO 3 sigma [nm] | "
-           "NRRO p-p [nm] | 1x [nm] | 1x phase [deg] | largest line |", "|---:|---|---:|---:|---:|---:|---:|---:|---|"]
-    for r in rows:
-        one = r["orders"][0] if r["orders"] else {"amplitude_m": 0.0, "phase_deg": 0.0}
-        lines = [ln for ln in r["nrro_lines"] if ln["amplitude_m"] is not None and ln["name"] != UNEXPLAINED]
-        top = max(lines, key=lambda ln: ln["amplitude_m"], default=None)
-        line = "-" if top is None else f"{top['name']} {top['frequency_hz']:.1f} Hz, {1e9 * top['amplitude_m']:.3g} nm"
-        out.append(f"| {r['speed_rpm']:.0f} | {r['sensor']} | {1e9 * r['rro_peak_to_peak_m']:.4g} | "
-                   f"{1e9 * r['rro_peak_to_peak_without_1x_m']:.4g} | {1e9 * r['nrro_3sigma_m']:.4g} | "
-                   f"{1e9 * r['nrro_peak_to_peak_m']:.4g} | {1e9 * one['amplitude_m']:.4g} | {one['phase_deg']:.1f} | "
-                   f"{line} |")
-    return out + [""]
 
 
 def _markdown(report: dict[str, Any]) -> str:
@@ -445,7 +388,7 @@ def _markdown(report: dict[str, Any]) -> str:
                          f"{r['model_damping_ratio']:.5f} | {z_id} | {_pct(r['damping_error'], 2)} | {coh} | "
                          f"{('**' + r['crossing_line'] + '**') if r['crossing_line'] else ''} |")
         lines.append("")
-    lines += _runout_markdown(report.get("runout") or [], report.get("runout_settings") or {})
+    lines += runout_markdown(report)
     lines += ["## FRF peaks against the model", "",
               "| step | speed [rpm] | averages | rejected | peak [Hz] | model mode [Hz] | label | error [bins] |",
               "|---:|---:|---:|---:|---:|---:|---|---:|"]

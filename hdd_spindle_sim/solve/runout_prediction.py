@@ -154,7 +154,9 @@ def flutter_nrro_rms_m(model: SpindleModel, speed_rad_s: float) -> dict[str, flo
     return {sensor: float(np.sqrt(v)) for sensor, v in zip(SENSORS, variance)}
 
 
-def predict_runout(model: SpindleModel, speed_rad_s: float) -> RunoutPrediction:
-    """Steady-state RRO orders and NRRO lines of every sensor at ``speed_rad_s`` (module docstring)."""
+def predict_runout(model: SpindleModel, speed_rad_s: float, *, flutter: bool = True) -> RunoutPrediction:
+    """Steady-state RRO orders and NRRO lines of every sensor at ``speed_rad_s`` (module docstring);
+    ``flutter=False`` leaves out the disk flutter's rms (its eigenvalues and band integral)."""
     return RunoutPrediction(speed_rad_s=float(speed_rad_s), orders=_orders(model, speed_rad_s),
-                            lines=_lines(model, speed_rad_s), flutter_rms_m=flutter_nrro_rms_m(model, speed_rad_s))
+                            lines=_lines(model, speed_rad_s),
+                            flutter_rms_m=flutter_nrro_rms_m(model, speed_rad_s) if flutter else {})

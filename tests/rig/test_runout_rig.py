@@ -61,6 +61,36 @@ def test_every_step_and_sensor_against_the_prediction(run):
                 assert line["amplitude_m"] == pytest.approx(want.amplitude_m, rel=0.01), (rpm, sensor, line["name"])
 
 
+def test_the_report_shows_the_prediction_beside_the_measured(run):
+    """report.json runout_predicted: per step and sensor, the 1x and each line of predict_runout (computed
+    here) beside the measured (the runout rows), their relative difference; the lines within the 1 % the
+    rig is held to, the 1x within 0.2 % and 0.2 deg."""
+    _, report = run
+    rows, predicted = report["runout"], report["runout_predicted"]
+    assert [(p["speed_rpm"], p["sensor"]) for p in predicted] == [(r["speed_rpm"], r["sensor"]) for r in rows]
+    model = assemble_spindle(load_config(EXAMPLE2, TWO_STEPS))
+    n_lines = 0
+    for row, p in zip(rows, predicted):
+        want = predict_runout(model, rpm_to_rad_s(row["speed_rpm"]), flutter=False)
+        one, measured = p["order_1"], row["orders"][0]
+        assert one["predicted_amplitude_m"] == want.orders[row["sensor"]][0].amplitude_m
+        assert one["predicted_phase_deg"] == want.orders[row["sensor"]][0].phase_deg
+        assert (one["measured_amplitude_m"], one["measured_phase_deg"]) == (measured["amplitude_m"], measured["phase_deg"])
+        assert one["amplitude_relative_difference"] == pytest.approx(
+            measured["amplitude_m"] / one["predicted_amplitude_m"] - 1, rel=1e-9, abs=1e-15)
+        assert abs(one["amplitude_relative_difference"]) < 2e-3 and abs(one["phase_difference_deg"]) < 0.2
+        got = {ln["name"]: ln["amplitude_m"] for ln in row["nrro_lines"] if ln["name"] != "unexplained"}
+        assert [ln["name"] for ln in p["nrro_lines"]] == [ln.name for ln in want.lines[row["sensor"]]] == list(got)
+        for ln, w in zip(p["nrro_lines"], want.lines[row["sensor"]]):
+            assert (ln["predicted_amplitude_m"], ln["measured_amplitude_m"]) == (w.amplitude_m, got[w.name])
+            assert ln["relative_difference"] == pytest.approx(got[w.name] / w.amplitude_m - 1, rel=1e-9, abs=1e-15)
+            assert abs(ln["relative_difference"]) < 0.01, (row["speed_rpm"], row["sensor"], w.name)
+            n_lines += 1
+    assert n_lines == 2 * 3 * 4
+    md = (run[0] / "report.md").read_text()
+    assert "### Predicted beside measured" in md and md.count("| 7215 | probe_y |") == 2
+
+
 def test_the_offline_analysis_repeats_the_live_runout(run, tmp_path):
     from hdd_spindle_sim.io.bag import bag_summary
     from hdd_spindle_sim.rig.replay import analyze_bag
@@ -70,7 +100,7 @@ def test_the_offline_analysis_repeats_the_live_runout(run, tmp_path):
     assert topics["/probe/radial"].message_count > 0 and topics["/runout"].message_count == 6
     analyze_bag(out / "bag", tmp_path / "replay", plots=False, runout_uff=True)
     replay = json.loads((tmp_path / "replay" / "report.json").read_text())
-    assert replay["runout"] == report["runout"]
+    assert replay["runout"] == report["runout"] and replay["runout_predicted"] == report["runout_predicted"]
     # the UFF 58 export (pyuff reads it back) holds the live /runout's NRRO spectra and RRO orders
     from hdd_spindle_sim.io.export import read_uff_functions
     from hdd_spindle_sim.rig.replay import RUNOUT_UFF, live_runout

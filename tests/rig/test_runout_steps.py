@@ -116,7 +116,8 @@ def test_the_streaming_cut_equals_the_direct_analysis(block):
 def test_the_report_of_two_steps(tmp_path, waviness):
     """report.json's runout: one dict per step and sensor, in step order, with the issue's names plus
     speed_rpm and sensor; the report's table and the four PNGs are written (also without lines)."""
-    from hdd_spindle_sim.rig.report import runout_section, runout_settings_section, write_runout_plots, _runout_markdown
+    from hdd_spindle_sim.rig.runout_report import (_measured_table, runout_section, runout_settings_section,
+                                                   write_runout_plots)
 
     cfg = load_config(EXAMPLE2, ["variant=runout", "sweep.runout_revolutions=4", f"waviness.enabled={waviness}"])
     speed = cfg.sweep.start_speed_rad_s
@@ -138,7 +139,7 @@ def test_the_report_of_two_steps(tmp_path, waviness):
         assert names == lines + ["unexplained"] * 5   # the configured lines, then the largest unexplained peaks
         assert all(set(ln) == {"name", "frequency_hz", "amplitude_m"} for ln in row["nrro_lines"])
     assert runout_settings_section(cfg) == {"revolutions": 4, "samples_per_revolution": 256}
-    md = _runout_markdown(rows, runout_settings_section(cfg))
+    md = _measured_table(rows, runout_settings_section(cfg))
     assert len(md) == 6 + len(rows) + 1   # heading, text, table head, a row each, blank
     assert "4 whole revolutions at 256 angles per revolution" in md[2]
     _check_csv(tmp_path / "runout.csv", rows)
