@@ -93,6 +93,9 @@ class RunoutResult:
     nrro_peaks: tuple[NrroPeak, ...]
     nrro_spectrum_m: FloatArray = field(default_factory=lambda: np.zeros(0))   # at nrro_spectrum_frequency_hz
     nrro_spectrum_resolution_hz: float = 0.0   # f_spin / R; 0 with no spectrum (read from an older bag)
+    # the NRRO itself (R, N) and the time of each sample [s]: for the viewer, not on the wire (empty when read)
+    nrro_m: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
+    times_s: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
 
     @property
     def nrro_spectrum_frequency_hz(self) -> FloatArray:
@@ -293,4 +296,5 @@ def analyze_runout(samples: npt.ArrayLike, spin_hz: float, *, sensor: str = "", 
         nrro_lines=tuple(NrroLine(name, float(f), None if a is None else float(abs(a)))
                          for (name, f), a in zip(lines, amps)),
         nrro_peaks=tuple(unexplained_peaks(residual, n * spin_hz, n_peaks)),
-        nrro_spectrum_m=amplitude_spectrum(nrro.ravel()), nrro_spectrum_resolution_hz=float(spin_hz / n_rev))
+        nrro_spectrum_m=amplitude_spectrum(nrro.ravel()), nrro_spectrum_resolution_hz=float(spin_hz / n_rev),
+        nrro_m=nrro, times_s=times)

@@ -118,7 +118,8 @@ def bag_to_rrd(bag_path: str | os.PathLike[str], rrd_path: str | os.PathLike[str
     tmp = out.with_name(out.name + ".tmp")
     rec = None
     try:
-        rec = rrec.open_recording(tmp, blueprint=default_blueprint(speed_axis_rpm(config)))
+        rec = rrec.open_recording(tmp, blueprint=default_blueprint(speed_axis_rpm(config),
+                                                                   runout=config.sweep.mode == "runout"))
         view = RigView(rec, config, **view_options)
         summary = _summary(bag, complete=bag_closed)   # the topics and the end time
         messages = rig_messages(bag, decoder, summary=summary)

@@ -26,6 +26,9 @@ LOG_PATH = "/log/steps"
 STACK_PATH = "/stack"
 FRF_PATH, COHERENCE_PATH = "/frf/magnitude", "/frf/coherence"
 WATERFALL_PATH, CAMPBELL_PATH = "/waterfall", "/campbell"
+# a runout sweep's entities (rig/rerun_runout_view.py)
+RRO_PATH, NRRO_PATH = "/runout/rro", "/runout/nrro_nm"
+NRRO_3SIGMA_PATH, RRO_1X_PATH = "/runout/nrro_3sigma_nm", "/runout/rro_1x_nm"
 
 
 def labelled_range(lo: float, hi: float) -> tuple[float, float]:
@@ -47,7 +50,7 @@ def _whole_run_axis() -> Any:
                                                 end=rrb.TimeRangeBoundary.infinite()))
 
 
-def default_blueprint(speed_range_rpm: tuple[float, float] | None = None) -> Any:
+def default_blueprint(speed_range_rpm: tuple[float, float] | None = None, *, runout: bool = False) -> Any:
     """Return the default layout, read like an NVH bench.
 
     Top row: LDV displacement [µm], hammer force [N] and spindle speed [rpm] against sim time, the
@@ -55,11 +58,28 @@ def default_blueprint(speed_range_rpm: tuple[float, float] | None = None) -> Any
     mean). Middle: the FRF at the time cursor (|H| in dB re 1 m/N against Hz with the model's modes),
     its coherence, the disk stack in 3D. Bottom: the waterfall, the Campbell diagram (static) and
     the log of the steps. ``speed_range_rpm`` fixes the speed plot's axis (the sweep range; None: fit).
+    A ``runout`` sweep (no FRF) has in the middle the RRO against the rotor angle at the cursor and
+    the NRRO against sim time, at the bottom the 3-sigma NRRO and the 1x RRO per step
+    (:mod:`.rerun_runout_view`; against rpm on the ``speed_rpm`` timeline) beside the Campbell diagram.
     """
     import rerun.blueprint as rrb
 
     series = dict(axis_x=_whole_run_axis(), plot_legend=rrb.PlotLegend(visible=True))
     speed_axis = None if speed_range_rpm is None else rrb.ScalarAxis(range=labelled_range(*speed_range_rpm))
+    stack = rrb.Spatial3DView(origin=STACK_PATH, name="Disk stack: axial motion magnified, colour w (blue -, red +)",
+                              eye_controls=rrb.EyeControls3D(position=(0.075, -0.095, 0.045),
+                                                             look_target=(0.0, 0.0, -0.004)))
+    campbell = plot_view(CAMPBELL_PATH, "Campbell diagram: [Hz] vs speed [rpm]")
+    if runout:
+        middle = [plot_view(RRO_PATH, "RRO at the cursor [nm] vs rotor angle from the index [deg]"),
+                  rrb.TimeSeriesView(origin=NRRO_PATH, name="NRRO [nm] vs sim time [s]", **series), stack]
+        bottom = [rrb.TimeSeriesView(origin=NRRO_3SIGMA_PATH, name="NRRO 3 sigma [nm] per step", **series),
+                  rrb.TimeSeriesView(origin=RRO_1X_PATH, name="1x RRO [nm] per step", **series), campbell]
+    else:
+        middle = [plot_view(FRF_PATH, "FRF |H| at the cursor [dB re 1 m/N] vs [Hz]"),
+                  plot_view(COHERENCE_PATH, "Coherence at the cursor vs [Hz]"), stack]
+        bottom = [plot_view(WATERFALL_PATH, "Waterfall |H| [dB re 1 m/N]: speed [rpm] vs [Hz]", colour_bar=True),
+                  campbell]
     return rrb.Blueprint(
         rrb.Vertical(
             rrb.Horizontal(
@@ -69,19 +89,8 @@ def default_blueprint(speed_range_rpm: tuple[float, float] | None = None) -> Any
                                    "safe window green", axis_x=_whole_run_axis(), axis_y=speed_axis,
                                    plot_legend=rrb.PlotLegend(visible=False)),
             ),
-            rrb.Horizontal(
-                plot_view(FRF_PATH, "FRF |H| at the cursor [dB re 1 m/N] vs [Hz]"),
-                plot_view(COHERENCE_PATH, "Coherence at the cursor vs [Hz]"),
-                rrb.Spatial3DView(origin=STACK_PATH,
-                                  name="Disk stack: axial motion magnified, colour w (blue -, red +)",
-                                  eye_controls=rrb.EyeControls3D(position=(0.075, -0.095, 0.045),
-                                                                 look_target=(0.0, 0.0, -0.004))),
-            ),
-            rrb.Horizontal(
-                plot_view(WATERFALL_PATH, "Waterfall |H| [dB re 1 m/N]: speed [rpm] vs [Hz]", colour_bar=True),
-                plot_view(CAMPBELL_PATH, "Campbell diagram: [Hz] vs speed [rpm]"),
-                rrb.TextLogView(origin="/log", name="Steps"),
-            ),
+            rrb.Horizontal(*middle),
+            rrb.Horizontal(*bottom, rrb.TextLogView(origin="/log", name="Steps")),
             row_shares=[1.0, 1.25, 1.25],
         ),
         rrb.TimePanel(state="collapsed", timeline=SIM_TIME, play_state="following"),

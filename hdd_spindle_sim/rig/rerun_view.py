@@ -16,6 +16,7 @@ sweep status, FRFs) and lays them out for the default blueprint of
   speed (:func:`~hdd_spindle_sim.solve.modal.modes`) as vertical lines; its coherence; the step's
   FRF peaks as the cursor of the Campbell diagram.
 - The disk stack in 3D, moving after each impact (:mod:`.rerun_stack_view`).
+- In a runout sweep, each step's runout per sensor (:mod:`.rerun_runout_view`).
 - At the end: the waterfall of all FRFs and the model's Campbell diagram with the measured modes
   (the analyzer's per-step modal fit when it publishes /frf/modes, else the FRF peaks), the
   crossings and the safe operating window (:mod:`.rerun_model_plots`).
@@ -41,6 +42,7 @@ from .report import frf_peaks
 from .rerun_layout import (CAMPBELL_PATH, COHERENCE_PATH, FORCE_PATH, FRF_PATH, LDV_PATH, LOG_PATH, SPEED_PATH,
                            WATERFALL_PATH, view_frames)
 from .rerun_model_plots import ModelPlots, log_campbell, log_waterfall
+from .rerun_runout_view import RunoutView
 from .rerun_stack_view import StackView
 
 DETAIL_S = 0.2                        # default cap of the full-rate LDV window after each impact [s]
@@ -67,7 +69,7 @@ class RigView:
         3D frames per impact (0: no 3D motion); ``frame_interval_s`` [s] apart.
     """
 
-    TOPICS = ("/ldv", "/hammer/force", "/spindle/state", "/sweep/status", "/frf", "/frf/modes")
+    TOPICS = ("/ldv", "/hammer/force", "/spindle/state", "/sweep/status", "/frf", "/frf/modes", *RunoutView.TOPICS)
 
     def __init__(self, rec: Any, config: SpindleConfig, *, model: SpindleModel | None = None,
                  detail_s: float | None = None, force_detail_s: float = 0.004, envelope_s: float = 0.002,
@@ -103,6 +105,7 @@ class RigView:
         self.stack = StackView(rec, config, self.model, pre=self.pre, frames_per_impact=int(frames_per_impact),
                                frame_stride=max(1, round(frame_interval_s * fs)), time_of=self._time)
         self._model_plots = ModelPlots(config, self.model, self.frames.rpm_range, self.f_max_hz)
+        self.runout = RunoutView(rec, config, self.model) if config.sweep.mode == "runout" else None
 
     def _log_static(self) -> None:
         rec, fr = self.rec, self.frames
@@ -118,6 +121,8 @@ class RigView:
 
     def message(self, topic: str, t_s: float, msg: Any) -> None:
         """Dispatch one message of the rig's topics (ROS or bag-decoded, read by field name) at ``t_s`` [s]."""
+        if self.runout is not None:
+            self.runout.message(topic, msg)
         if topic in ("/ldv", "/hammer/force"):
             self.samples("ldv" if topic == "/ldv" else "force", msg.first_sample_index, t_s,
                          msg.displacement_m if topic == "/ldv" else msg.force_n)
@@ -232,6 +237,8 @@ class RigView:
         """Flush the sample streams; log the waterfall, the Campbell diagram, the crossings and the safe window."""
         for ch in (0, 1):
             self._send(ch, final=True)
+        if self.runout is not None:
+            self.runout.close()
         log_waterfall(self.rec, self.frames.waterfall, self.config, [self.frfs[k] for k in sorted(self.frfs)],
                       self.f_max_hz)
         log_campbell(self.rec, self.frames.campbell, self._model_plots.result(),

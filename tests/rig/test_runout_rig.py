@@ -114,3 +114,49 @@ def test_the_offline_analysis_repeats_the_live_runout(run, tmp_path):
         np.testing.assert_allclose(nrro.frequency_hz, r.nrro_spectrum_frequency_hz, rtol=1e-5, atol=1e-9)
         np.testing.assert_allclose(rro.values, [o.amplitude_m * np.exp(1j * np.radians(o.phase_deg)) for o in r.orders],
                                    rtol=1e-10)
+
+
+def test_the_rerun_view_shows_each_steps_runout(run, tmp_path):
+    """rig.rrd's runout entities (tests/rrd_read.py reads them back): per sensor the RRO curve of the
+    last step against the rotor angle (the live /runout's averaged revolution), the 3-sigma NRRO and
+    the 1x RRO per step on sim time and on the speed_rpm timeline (the report's numbers), and the NRRO
+    against time within each step's record, bounded by the step's NRRO p-p (|x - mean| <= spread)."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    import rrd_read
+    from hdd_spindle_sim.config import load_config as load
+    from hdd_spindle_sim.rig.replay import live_runout
+    from hdd_spindle_sim.rig.rerun_export import bag_to_rrd
+    from hdd_spindle_sim.rig.rerun_runout_view import rro_frame
+
+    out, report = run
+    rrd = rrd_read.read(bag_to_rrd(out / "bag", tmp_path / "view.rrd"))
+    assert rrd_read.verify(tmp_path / "view.rrd").returncode == 0
+    steps = live_runout(out / "bag")
+    cfg = load(EXAMPLE2, TWO_STEPS)
+    frame = rro_frame(cfg, assemble_spindle(cfg))
+    rows = {(r["speed_rpm"], r["sensor"]): r for r in report["runout"]}
+    for k, sensor in enumerate(("ldv_axial", "probe_x", "probe_y")):
+        strips = [b for b in rrd[f"/runout/rro/{sensor}"] if "LineStrips2D:strips" in b.schema.names]
+        last = strips[-1].column("LineStrips2D:strips").to_pylist()[-1][0]
+        angle, rro_nm = rrd_read.plot_to_data(frame, last)
+        want = steps[-1].results[k].rro_m
+        np.testing.assert_allclose(angle, 360.0 * np.arange(len(want) + 1) / len(want), atol=1e-4 * 360)
+        np.testing.assert_allclose(rro_nm, 1e9 * np.append(want, want[0]), atol=1e-5 * np.ptp(frame.y_range))
+        for path, value in (("nrro_3sigma_nm", lambda r: r["nrro_3sigma_m"]),
+                            ("rro_1x_nm", lambda r: r["orders"][0]["amplitude_m"])):
+            batches = rrd[f"/runout/{path}/{sensor}"]
+            t, v = rrd_read.series(batches)
+            assert t == pytest.approx([s.t_end_s for s in steps], abs=1e-9)
+            assert v.tolist() == [1e9 * value(rows[(rpm, sensor)]) for rpm in (7200.0, 7215.0)]
+            rpm = np.concatenate([b.column("speed_rpm").to_numpy() for b in batches if "speed_rpm" in b.schema.names])
+            assert sorted(rpm.tolist()) == [7200, 7215]
+        t, v = rrd_read.series(rrd[f"/runout/nrro_nm/{sensor}"])
+        spin = [rpm / 60.0 for rpm in (7200.0, 7215.0)]
+        for step, f in zip(steps, spin):
+            inside = (t > step.t_end_s - 34 / f) & (t <= step.t_end_s)
+            assert inside.sum() > 2 * 32 * 8 * 0.9     # min and max of 8 bins per revolution, 32 revolutions
+            assert np.max(np.abs(v[inside])) <= 1e9 * rows[(step.results[k].speed_rpm, sensor)]["nrro_peak_to_peak_m"]
+            assert np.ptp(v[inside]) > 0.5 * 1e9 * rows[(step.results[k].speed_rpm, sensor)]["nrro_3sigma_m"]
+        assert t.size == inside.sum() + ((t > steps[0].t_end_s - 34 / spin[0]) & (t <= steps[0].t_end_s)).sum()
