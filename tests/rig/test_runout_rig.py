@@ -3,8 +3,10 @@
 References, independent of the rig: the steady-state runout from the model's receptances
 (solve/runout_prediction, held to the rigid rotor's closed forms in tests/solve/test_runout_prediction.py)
 -- each step's 1x within 0.2 % of the 1x and its 2x as the prescribed geometry, each waviness line
-within 1 % (the simulator's first-order hold of the waviness: 0.2-0.7 % low); and the live analysis
-itself for the replay (``analyze BAG`` must give the same runout bit for bit).
+within 1 % (the simulator's first-order hold of the waviness: 0.2-0.7 % low), also as the report's
+prediction-beside-measured section gives it; and the live analysis itself for the replay (``analyze
+BAG`` must give the same runout bit for bit), for its UFF 58 export (read back by pyuff) and for the
+Rerun view (read back by rerun-sdk's reader).
 """
 
 from __future__ import annotations
