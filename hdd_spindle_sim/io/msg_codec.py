@@ -144,7 +144,7 @@ def decode_runout(msg: Any) -> tuple[int, "RunoutResult"]:
     Older bags: without ``nrro_spectrum_m`` the result has no NRRO spectrum (empty, resolution 0).
     """
     from hdd_spindle_sim.analysis.runout import NrroLine, NrroPeak, RunoutOrder, RunoutResult
-    from hdd_spindle_sim.units import rad_s_to_rpm
+    from hdd_spindle_sim.units import reported_rpm
 
     orders = tuple(RunoutOrder(k + 1, float(a), float(p))
                    for k, (a, p) in enumerate(zip(msg.order_amplitude_m, msg.order_phase_deg)))
@@ -152,7 +152,7 @@ def decode_runout(msg: Any) -> tuple[int, "RunoutResult"]:
                   zip(msg.line_names, msg.line_frequency_hz, msg.line_amplitude_m, [int(v) for v in msg.line_on_harmonic]))
     peaks = tuple(NrroPeak(float(f), float(a)) for f, a in zip(msg.peak_frequency_hz, msg.peak_amplitude_m))
     return int(msg.step_index), RunoutResult(
-        sensor=str(msg.sensor), speed_rpm=float(rad_s_to_rpm(float(msg.speed_rad_s))),
+        sensor=str(msg.sensor), speed_rpm=reported_rpm(float(msg.speed_rad_s)),
         revolutions=int(msg.revolutions), samples_per_revolution=int(msg.samples_per_revolution),
         rro_m=np.asarray(msg.rro_m, dtype=float), rro_peak_to_peak_m=float(msg.rro_peak_to_peak_m),
         rro_peak_to_peak_without_1x_m=float(msg.rro_peak_to_peak_without_1x_m),

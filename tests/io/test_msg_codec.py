@@ -80,10 +80,11 @@ def test_runout_round_trip_through_rclpy_carries_no_nan(ros):
     """A sensor's runout goes and comes back bit for bit (the report's dict and the waveform); a line on
     a harmonic (amplitude None) is 0 with its flag on the wire and None again when read."""
     hmsg, wire = ros
-    speed = 753.9822368615503   # 7200 rpm
-    from hdd_spindle_sim.units import rad_s_to_rpm
+    from hdd_spindle_sim.units import rad_s_to_rpm, reported_rpm, rpm_to_rad_s
+    speed = float(rpm_to_rad_s(7780.0))   # back to rpm: 7779.999999999999, reported as 7780 (as the analysis gives it)
+    assert float(rad_s_to_rpm(speed)) != 7780.0 and reported_rpm(speed) == 7780.0
     result = RunoutResult(
-        sensor="probe_y", speed_rpm=float(rad_s_to_rpm(speed)), revolutions=32, samples_per_revolution=256,
+        sensor="probe_y", speed_rpm=reported_rpm(speed), revolutions=32, samples_per_revolution=256,
         rro_m=np.sin(np.arange(256) / 7.0) * 1e-7, rro_peak_to_peak_m=2e-7, rro_peak_to_peak_without_1x_m=3.1e-8,
         nrro_3sigma_m=1.7e-9, nrro_peak_to_peak_m=4.4e-9,
         orders=(RunoutOrder(1, 1.1e-7, -33.3), RunoutOrder(2, 3e-8, 151.0)),
