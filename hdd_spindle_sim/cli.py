@@ -333,7 +333,8 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     from .analysis.waterfall import build_waterfall
     from .io.export import write_frf_csv, write_waterfall_uff
 
-    frfs = analyze_bag(args.bag, args.out, topics=_topics(args.topic), settings=_frf_settings(args), runout_uff=args.uff)
+    frfs = analyze_bag(args.bag, args.out, topics=_topics(args.topic), settings=_frf_settings(args),
+                       runout_uff=args.uff, runout_csv=args.csv)
     out = Path(args.out)
     report = json.loads((out / "report.json").read_text(encoding="utf-8"))
     if "runout" in report:   # a runout sweep: no FRFs
@@ -343,6 +344,9 @@ def cmd_analyze(args: argparse.Namespace) -> int:
             from .io.export import write_runout_csv
 
             print(f"  CSV (one line per step and sensor): {write_runout_csv(out / 'runout.csv', report['runout'])}")
+            from .rig.replay import RUNOUT_SPECTRA_CSV
+
+            print(f"  CSV NRRO spectra (one file per step): {out / RUNOUT_SPECTRA_CSV}")
         if args.uff:
             from .rig.replay import RUNOUT_UFF
 
@@ -475,7 +479,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="topic names of a bag from another rig, KIND in force, ldv, state, status")
     p.add_argument("--uff", action="store_true",
                    help="also export the FRFs (a runout sweep: the NRRO spectra and RRO orders) as Universal File Format 58")
-    p.add_argument("--csv", action="store_true", help="also export each step's FRF as CSV")
+    p.add_argument("--csv", action="store_true",
+                   help="also export each step's FRF as CSV (a runout sweep: runout.csv and each step's NRRO spectra)")
     p.set_defaults(func=cmd_analyze)
 
     p = sub.add_parser("view", help="build the Rerun view (.rrd) of a rig bag",

@@ -47,7 +47,7 @@ from hdd_spindle_sim.errors import ConfigError
 from hdd_spindle_sim.io.atomic import atomic_path
 
 __all__ = ["UffFunction", "write_frf_uff", "write_waterfall_uff", "write_runout_uff", "read_uff_functions",
-           "write_frf_csv", "write_runout_csv", "SENSOR_DOFS", "FUNCTION_TYPE_SPECTRUM",
+           "write_frf_csv", "write_runout_csv", "write_nrro_spectrum_csv", "SENSOR_DOFS", "FUNCTION_TYPE_SPECTRUM",
            "read_frf_csv", "CSV_COLUMNS", "csv_columns", "FUNCTION_TYPE_FRF", "FUNCTION_TYPE_COHERENCE", "DIRECTION_Z"]
 
 FUNCTION_TYPE_FRF = 4
@@ -276,6 +276,21 @@ def write_runout_uff(path: str | Path, steps: Sequence) -> Path:
     with atomic_path(path, create=False) as tmp:   # never a half-typed file in place
         _write_sets(tmp, sets)
         _set_spectrum_type(Path(tmp))
+    return Path(path)
+
+
+def write_nrro_spectrum_csv(path: str | Path, step) -> Path:
+    """Write one runout step's NRRO amplitude spectra as CSV: ``frequency_hz``, then ``<sensor>_nrro_m`` per
+    sensor (the sensors share the step's grid ``m f_spin / R``), 17 significant digits (``repr``)."""
+    results = [r for r in step.results if len(r.nrro_spectrum_m)]
+    if not results:
+        raise ConfigError(f"step_index={step.step_index}: has no NRRO spectrum to write (read from an older bag)")
+    f = results[0].nrro_spectrum_frequency_hz
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["frequency_hz", *(f"{r.sensor}_nrro_m" for r in results)])
+        for row in zip(f, *(r.nrro_spectrum_m for r in results)):
+            w.writerow([repr(float(v)) for v in row])
     return Path(path)
 
 

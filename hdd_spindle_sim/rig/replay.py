@@ -24,8 +24,16 @@ from hdd_spindle_sim.errors import BagError, ConfigError
 from hdd_spindle_sim.io.msg_codec import SETTINGS_TOPIC, decode_frf_settings, decode_step_modes, frf_settings_of_frf
 
 RUNOUT_UFF = "runout_spectra.uff"   # analyze_bag's UFF 58 of a runout sweep's spectra (runout_uff)
+RUNOUT_SPECTRA_CSV = "runout_spectra"   # analyze_bag's folder of per-step NRRO spectrum CSVs (runout_csv)
 
-__all__ = ["RUNOUT_UFF", "analyze_bag", "analyze_runout_bag", "bag_config", "live_frfs", "live_results", "live_runout",
+
+def nrro_spectrum_csv_name(step: Any) -> str:
+    """The CSV file name of a runout step's NRRO spectra: ``step_IIII_RPMrpm.csv``."""
+    from hdd_spindle_sim.units import reported_rpm
+
+    return f"step_{step.step_index:04d}_{reported_rpm(step.speed_rad_s):.0f}rpm.csv"
+
+__all__ = ["RUNOUT_SPECTRA_CSV", "RUNOUT_UFF", "analyze_bag", "nrro_spectrum_csv_name", "analyze_runout_bag", "bag_config", "live_frfs", "live_results", "live_runout",
            "live_step_modes", "recorded_frf_settings"]
 
 
@@ -154,7 +162,8 @@ def step_modes_of(config: Any, model: Any, frfs: list[StepFrf]) -> list[Any]:
 
 def analyze_bag(bag_path: str | os.PathLike[str], out_dir: str | os.PathLike[str] | None = None, *,
                 topics: dict[str, str] | None = None, trigger_level_n: float | None = None, plots: bool = True,
-                settings: Mapping[str, Any] | None = None, runout_uff: bool = False) -> list[StepFrf]:
+                settings: Mapping[str, Any] | None = None, runout_uff: bool = False,
+                runout_csv: bool = False) -> list[StepFrf]:
     """Estimate one FRF per sweep step from a bag alone and (with ``out_dir``) write the outputs.
 
     The FRF settings are, in order of precedence: ``settings``, those the live analyzer used (the
@@ -177,6 +186,9 @@ def analyze_bag(bag_path: str | os.PathLike[str], out_dir: str | os.PathLike[str
     runout_uff : bool, optional
         A runout sweep's NRRO spectra and RRO orders per step and sensor as UFF 58 into ``out_dir``
         (:data:`RUNOUT_UFF`, :func:`~hdd_spindle_sim.io.export.write_runout_uff`).
+    runout_csv : bool, optional
+        A runout sweep's NRRO spectra as one CSV per step into ``out_dir`` / :data:`RUNOUT_SPECTRA_CSV`
+        (:func:`nrro_spectrum_csv_name`, :func:`~hdd_spindle_sim.io.export.write_nrro_spectrum_csv`).
 
     Returns
     -------
@@ -237,6 +249,12 @@ def analyze_bag(bag_path: str | os.PathLike[str], out_dir: str | os.PathLike[str
             from hdd_spindle_sim.io.export import write_runout_uff
 
             write_runout_uff(out / RUNOUT_UFF, runout)
+        if runout_csv and runout:
+            from hdd_spindle_sim.io.export import write_nrro_spectrum_csv
+
+            for step in runout:
+                if any(len(r.nrro_spectrum_m) for r in step.results):
+                    write_nrro_spectrum_csv(out / RUNOUT_SPECTRA_CSV / nrro_spectrum_csv_name(step), step)
         status, reason = run_status(config, frfs, model) if runout is None else \
             run_status(config, runout, model, what="runout")
         message = f"offline analysis of {bag_path}" + (f"; {reason}" if reason else "")

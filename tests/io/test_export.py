@@ -143,3 +143,19 @@ def test_runout_spectra_units_records(tmp_path):
     assert lines[11].split()[0] == "0"                                             # no denominator
     with pytest.raises(ConfigError, match="steps: hold no runout spectrum"):
         write_runout_uff(tmp_path / "none.uff", [])
+
+
+def test_nrro_spectrum_csv_reads_back_bit_for_bit(tmp_path):
+    import csv
+
+    from hdd_spindle_sim.io.export import write_nrro_spectrum_csv
+
+    step = _runout_steps()[1]
+    with open(write_nrro_spectrum_csv(tmp_path / "s.csv", step), newline="") as fh:
+        rows = list(csv.reader(fh))
+    assert rows[0] == ["frequency_hz", "ldv_axial_nrro_m", "probe_x_nrro_m", "probe_y_nrro_m"]
+    data = np.array(rows[1:], dtype=float)
+    assert np.array_equal(data[:, 0], step.results[0].nrro_spectrum_frequency_hz)
+    for k, r in enumerate(step.results):
+        assert np.array_equal(data[:, 1 + k], r.nrro_spectrum_m)
+    assert data[int(round(3.625 * 8)), 1] == pytest.approx(5e-9, rel=1e-9)   # the line on the grid

@@ -100,7 +100,7 @@ def test_the_offline_analysis_repeats_the_live_runout(run, tmp_path):
     out, report = run
     topics = bag_summary(out / "bag").topics
     assert topics["/probe/radial"].message_count > 0 and topics["/runout"].message_count == 6
-    analyze_bag(out / "bag", tmp_path / "replay", plots=False, runout_uff=True)
+    analyze_bag(out / "bag", tmp_path / "replay", plots=False, runout_uff=True, runout_csv=True)
     replay = json.loads((tmp_path / "replay" / "report.json").read_text())
     assert replay["runout"] == report["runout"] and replay["runout_predicted"] == report["runout_predicted"]
     # the UFF 58 export (pyuff reads it back) holds the live /runout's NRRO spectra and RRO orders
@@ -116,6 +116,15 @@ def test_the_offline_analysis_repeats_the_live_runout(run, tmp_path):
         np.testing.assert_allclose(nrro.frequency_hz, r.nrro_spectrum_frequency_hz, rtol=1e-5, atol=1e-9)
         np.testing.assert_allclose(rro.values, [o.amplitude_m * np.exp(1j * np.radians(o.phase_deg)) for o in r.orders],
                                    rtol=1e-10)
+    # the CSV of each step's NRRO spectra: the live /runout's, bit for bit
+    from hdd_spindle_sim.rig.replay import RUNOUT_SPECTRA_CSV, nrro_spectrum_csv_name
+
+    for step in live_runout(out / "bag"):
+        data = np.loadtxt(tmp_path / "replay" / RUNOUT_SPECTRA_CSV / nrro_spectrum_csv_name(step), delimiter=",",
+                          skiprows=1)
+        assert np.array_equal(data[:, 0], step.results[0].nrro_spectrum_frequency_hz)
+        for k, r in enumerate(step.results):
+            assert np.array_equal(data[:, 1 + k], r.nrro_spectrum_m)
 
 
 def test_the_rerun_view_shows_each_steps_runout(run, tmp_path):
