@@ -209,17 +209,7 @@ class NodeStarter:
 
     def close(self, timeout_s: float = 5.0) -> None:
         """End the starter (after its nodes have stopped): end of its stdin, then SIGKILL after ``timeout_s``."""
-        try:
-            self.proc.stdin.close()
-        except OSError:
-            pass
-        try:
-            self.proc.wait(timeout_s)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait()
-        self._reader.join(timeout_s)
-        self.proc.stdout.close()
+        _end_process(self.proc, self._reader, timeout_s)
 
 
 class ExecNode:
@@ -380,14 +370,20 @@ class ComposedStarter:
 
     def close(self, timeout_s: float = 5.0) -> None:
         """End the process (after its nodes have stopped): end of its stdin, then SIGKILL after ``timeout_s``."""
-        try:
-            self.proc.stdin.close()
-        except OSError:
-            pass
-        try:
-            self.proc.wait(timeout_s)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait()
-        self._reader.join(timeout_s)
-        self.proc.stdout.close()
+        _end_process(self.proc, self._reader, timeout_s)
+
+
+def _end_process(proc: subprocess.Popen, reader: threading.Thread, timeout_s: float) -> None:
+    """End a starter process that reads commands from its stdin: close the stdin (its cue to exit), wait
+    ``timeout_s``, then SIGKILL; then join the thread that reads its stdout and close that pipe."""
+    try:
+        proc.stdin.close()
+    except OSError:
+        pass
+    try:
+        proc.wait(timeout_s)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+    reader.join(timeout_s)
+    proc.stdout.close()
