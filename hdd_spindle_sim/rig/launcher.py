@@ -51,6 +51,7 @@ from ..model.spindle import assemble_spindle
 from .domain import DomainLease, lease_domain
 from .fastdds import PROFILE_FILE, fastdds_profile, use_profile
 from .node_processes import ComposedStarter, ExecStarter, NodeStarter
+from .simulator import refuse_above_critical_speed
 from .pacing import ACK_TOPICS
 from ..analysis.step_stability import steps_to_run
 from .report import build_report, run_status, write_plots, write_report
@@ -192,6 +193,9 @@ def prepare_run(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[
         if name not in RESPAWNABLE:
             raise RigError(f"respawn={name!r}: must be one of {', '.join(RESPAWNABLE)} (the recorder, sweep and "
                            f"simulator hold the run's data and state)")
+    if config.bearings.type == "ball":   # refused here, before any node starts, as the simulator would
+        refuse_above_critical_speed(assemble_spindle(config), max(config.sweep.speeds_rad_s(), default=0.0),
+                                    "sweep.stop_speed_rpm")
     out = Path(out_dir)
     _prepare_out(out, config, (node_params or {}).get("sweep"))
     try:

@@ -23,7 +23,10 @@ All randomness comes from one ``numpy.random.Generator`` seeded by ``config.seed
 flutter's force (``disk_flutter``, seeded by its own ``seed``, a function of the sample index), whose
 response is stepped apart and added (:mod:`.flutter_channel`).
 
-Unstable speeds (fluid-dynamic bearings only; ball bearings never make a mode grow): the exact
+Ball bearings make no mode grow below the disks' critical speed
+(:func:`~hdd_spindle_sim.solve.stability.critical_speed_rad_s`); a ball-bearing simulator refuses a speed
+at or above it (a sweep planned there at construction, a command there when given), in one line.
+Unstable speeds (fluid-dynamic bearings): the exact
 discretisation of a system with an eigenvalue in the right half plane grows without bound, as
 ``exp(Re(lambda) t)``. A real whirl stays inside the journal clearance, held there by the film's
 nonlinearity, which the linear model lacks. So at a speed where a mode grows the block is stepped in
@@ -48,6 +51,7 @@ from ..model.bearings import (waviness_components, waviness_directions, waviness
 from ..model.coordinates import Z, lateral_rows
 from ..model.spindle import SpindleModel, assemble_spindle
 from ..solve.frf import hammer_point, vibrometer_point
+from ..solve.stability import critical_speed_rad_s
 from ..solve.time_response import ExactStepper, half_sine
 from .hammer import LEAD_SAMPLES, band_limited_kernel
 from .flutter_channel import FlutterChannel, flutter_enabled
@@ -141,6 +145,8 @@ class SpindleSimulator:
         self._hub_rows = np.vstack([*lateral_rows(float(m.bearing_z_m[0]), nd), *lateral_rows(float(m.bearing_z_m[1]), nd),
                                     np.eye(nd)[Z]]) if m.fluid is not None else None
         self.n_limited_pieces = 0
+        self._passive_up_to_rad_s = 0.0   # ball bearings: speeds verified below the critical speed
+        self._check_passive(max(config.sweep.speeds_rad_s(), default=0.0), "sweep.stop_speed_rpm")
 
     @property
     def time_s(self) -> float:
@@ -158,11 +164,18 @@ class SpindleSimulator:
         if not (math.isfinite(target_speed_rad_s) and 0.0 <= target_speed_rad_s <= limit):
             raise ConfigError(f"target_speed_rpm={rad_s_to_rpm(target_speed_rad_s):g}: must be >= 0 and <= "
                               f"sweep.max_speed_rpm={rad_s_to_rpm(limit):g}")
+        self._check_passive(float(target_speed_rad_s), "target_speed_rpm")
         if ramp_rate_rad_s2 is not None:
             if not (math.isfinite(ramp_rate_rad_s2) and ramp_rate_rad_s2 > 0.0):
                 raise ConfigError(f"ramp_rate_rpm_per_s={rad_s_to_rpm(ramp_rate_rad_s2):g}: must be > 0")
             self.ramp_rate_rad_s2 = ramp_rate_rad_s2
         self.target_speed_rad_s = float(target_speed_rad_s)
+
+    def _check_passive(self, speed_rad_s: float, field: str) -> None:
+        """:func:`refuse_above_critical_speed`, skipped below a speed already verified."""
+        if self.model.fluid is None and speed_rad_s > self._passive_up_to_rad_s:
+            refuse_above_critical_speed(self.model, speed_rad_s, field)
+            self._passive_up_to_rad_s = speed_rad_s
 
     def trigger_impact(self, peak_force_n: float | None = None, duration_s: float | None = None) -> int:
         """Schedule a half-sine hammer impact (contact ``LEAD_SAMPLES`` samples from now); return its id."""
@@ -408,3 +421,19 @@ def impact_record(config: SpindleConfig, speed_rad_s: float, record_s: float, *,
     sim.advance(32)
     sim.trigger_impact()
     return sim.advance(int(round(record_s * sim.sample_rate_hz)))
+
+
+def refuse_above_critical_speed(model: SpindleModel, speed_rad_s: float, field: str) -> None:
+    """ConfigError naming ``field`` when ``model`` has ball bearings and ``speed_rad_s`` is at or above
+    the disks' critical speed (module docstring), where ``K(Omega)`` is no longer positive definite: there
+    the linear model grows without bound and no limit cycle holds it. One Cholesky factorisation (positive
+    definite at a speed means at every lower one: solve/stability.is_passive); the critical speed itself
+    is computed only for the message."""
+    if model.fluid is not None:
+        return
+    try:
+        np.linalg.cholesky(model.K0 + speed_rad_s**2 * model.K2)
+    except np.linalg.LinAlgError:
+        limit = rad_s_to_rpm(critical_speed_rad_s(model))
+        raise ConfigError(f"{field}={rad_s_to_rpm(speed_rad_s):g}: must be below the disks' critical speed, "
+                          f"{limit:.0f} rpm with ball bearings (above it a backward wave grows without bound)") from None

@@ -166,6 +166,17 @@ def is_passive(model: SpindleModel, speeds_rad_s: npt.ArrayLike) -> bool:
     return True
 
 
+def critical_speed_rad_s(model: SpindleModel) -> float:
+    """The least speed [rad/s] at which ``K0 + Omega^2 K2`` stops being positive definite: the disks'
+    critical speed, where a backward travelling wave stands still in the ground frame (eq. 21's
+    centrifugal ``-n^2 Omega^2 m`` cancels the wave's stiffness) and, with ball bearings, the lowest speed
+    at which a mode can grow (module notes). The least positive real ``s`` of ``K0 v = -s K2 v``, as
+    ``sqrt(s)``; ``inf`` when no ``s > 0`` makes the stiffness singular."""
+    s = scipy.linalg.eigvals(model.K0, -model.K2)
+    s = s[np.isfinite(s) & (np.abs(s.imag) <= 1e-9 * np.abs(s)) & (s.real > 0.0)].real
+    return float(np.sqrt(s.min())) if s.size else float("inf")
+
+
 def damping_ratio_of_log_decrement(log_decrement: float) -> float:
     """``zeta = delta / sqrt(4 pi^2 + delta^2)``, the inverse of ``delta = 2 pi zeta / sqrt(1 - zeta^2)``."""
     return float(log_decrement / np.sqrt(4.0 * np.pi**2 + log_decrement**2))
