@@ -96,12 +96,13 @@ class FrfFile:
         self.write()
 
     def note_ldv_end(self, end_s: float) -> None:
-        """/ldv is recorded up to sim time ``end_s`` (counted once a step has an /frf); written at most
-        every ``MIRROR_PERIOD_S``."""
-        if self.steps:
-            self.ldv_end_s = max(self.ldv_end_s, end_s)
-            if time.monotonic() - self._t_written >= MIRROR_PERIOD_S:
-                self.write()
+        """/ldv is recorded up to sim time ``end_s``; written at most every ``MIRROR_PERIOD_S``. Counted
+        from the first block, not only once a step has an /frf: a sweep whose only step result comes
+        after its last /ldv block (a one-step runout sweep: /runout follows the record) would otherwise
+        list ``ldv_end_s`` 0 and hold the launcher for the whole wait of ``wait_for_recorded_frf``."""
+        self.ldv_end_s = max(self.ldv_end_s, end_s)
+        if time.monotonic() - self._t_written >= MIRROR_PERIOD_S:
+            self.write()
 
     def write_if_behind(self) -> None:
         """Write the file if ``ldv_end_s`` has moved since it was last written."""

@@ -1,0 +1,59 @@
+"""nodes/recorder.FrfFile and rig/supervisor.wait_for_recorded_frf: the launcher's end-of-run wait is
+released by what the recorder has written, in whatever order the last step result and the last /ldv
+block reach it.
+
+Reference: the sim times fed in (the end of each /ldv block, as the recorder computes it from the
+block's first sample index, length and rate) against the ``ldv_end_s`` the file lists; the wait is
+called with ``timeout_s=0``, so it answers from the file alone (no timing).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+
+import pytest
+
+pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
+from hdd_spindle_sim.nodes.recorder import FrfFile  # noqa: E402
+from hdd_spindle_sim.rig.supervisor import wait_for_recorded_frf  # noqa: E402
+
+FS_HZ, BLOCK = 40960.0, 20480   # 0.5 s blocks
+LAST_STATUS_S = 10.5            # the sweep's last status: /ldv must be in the bag up to here
+
+
+def block_end_s(k: int) -> float:
+    return (k * BLOCK + BLOCK) / FS_HZ
+
+
+def feed_blocks(frf: FrfFile, n: int) -> None:
+    for k in range(n):
+        frf.note_ldv_end(block_end_s(k))
+
+
+def test_ldv_end_counts_blocks_recorded_before_the_only_step_result(tmp_path):
+    """A one-step runout sweep: every /ldv block is recorded before the analyzer's /runout of the step
+    (it follows the record), and no block comes after it."""
+    path = tmp_path / "frf.json"
+    frf = FrfFile(str(path), logging.getLogger("test"))
+    feed_blocks(frf, 23)   # 23 blocks: sim time 0 to 11.5 s
+    frf.note_frf("/frf", 0)
+    recorded = json.loads(path.read_text())
+    assert recorded["frf_step_indices"] == [0]
+    assert recorded["ldv_end_s"] == pytest.approx(11.5, abs=1e-12)
+    assert wait_for_recorded_frf(path, 0, 0.0, None, ldv_end_s=LAST_STATUS_S)
+
+
+def test_the_wait_still_needs_the_step_result_and_the_ldv(tmp_path):
+    """Neither half alone releases the wait: no step result yet, or /ldv short of the last status."""
+    path = tmp_path / "frf.json"
+    frf = FrfFile(str(path), logging.getLogger("test"))
+    feed_blocks(frf, 23)
+    frf.write_if_behind()
+    assert json.loads(path.read_text())["ldv_end_s"] == pytest.approx(11.5, abs=1e-12)
+    assert not wait_for_recorded_frf(path, 0, 0.0, None, ldv_end_s=LAST_STATUS_S)   # no /runout yet
+    short = tmp_path / "short.json"
+    frf = FrfFile(str(short), logging.getLogger("test"))
+    feed_blocks(frf, 20)   # up to 10.0 s
+    frf.note_frf("/frf", 0)
+    assert not wait_for_recorded_frf(short, 0, 0.0, None, ldv_end_s=LAST_STATUS_S)
