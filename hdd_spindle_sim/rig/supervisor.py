@@ -27,6 +27,7 @@ import shutil
 import signal
 import subprocess
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -229,9 +230,14 @@ class Supervisor:
     def after_sweep(self) -> tuple[str, str]:
         """The verdict once the sweep is done: "ok" unless a node has stopped by itself."""
         if self.last_step >= 0:   # a sweep of no steps (it ends before an unstable first step) has no FRF
-            wait_for_recorded_frf(self.out_dir / "logs" / "frf.json", self.last_step, self.stall_timeout_s,
-                                  self.nodes.get("recorder"), modes=self.modal_fit,
-                                  ldv_end_s=float(self.status.get("sim_time_s", 0.0)))
+            end_s = float(self.status.get("sim_time_s", 0.0))
+            recorder = self.nodes.get("recorder")
+            if (not wait_for_recorded_frf(self.out_dir / "logs" / "frf.json", self.last_step, self.stall_timeout_s,
+                                          recorder, modes=self.modal_fit, ldv_end_s=end_s)
+                    and (recorder is None or recorder.poll() is None)):   # a recorder gone fails the run below
+                warnings.warn(f"the recorder had not written step_index {self.last_step}'s result and /ldv up to "
+                              f"t_sim={end_s:.3f} s within stall_timeout_s={self.stall_timeout_s:g}: the bag may "
+                              f"end short of the sweep", UserWarning, stacklevel=2)
         # none stops by itself: one that did (also mid-sweep, when the rest of the sweep went on within
         # the simulator's pacing window of its last acknowledgement) fails the run
         gone = [name for name, node in self.nodes.items() if node.poll() is not None]

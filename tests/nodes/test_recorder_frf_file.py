@@ -57,3 +57,25 @@ def test_the_wait_still_needs_the_step_result_and_the_ldv(tmp_path):
     feed_blocks(frf, 20)   # up to 10.0 s
     frf.note_frf("/frf", 0)
     assert not wait_for_recorded_frf(short, 0, 0.0, None, ldv_end_s=LAST_STATUS_S)
+
+
+def test_a_run_whose_wait_runs_out_says_so_in_one_warning(tmp_path):
+    """The launcher's end-of-sweep verdict stays "ok" (the report says what is missing), but a wait that
+    ran out is no longer silent."""
+    from hdd_spindle_sim.rig.supervisor import Supervisor
+
+    (tmp_path / "logs").mkdir()
+    frf = FrfFile(str(tmp_path / "logs" / "frf.json"), logging.getLogger("test"))
+    feed_blocks(frf, 20)   # up to 10.0 s, short of the last status
+    frf.note_frf("/frf", 0)
+    sup = Supervisor(None, [], tmp_path, last_step=0, stall_timeout_s=0.0)
+    sup.status = {"state": "done", "sim_time_s": LAST_STATUS_S}
+    with pytest.warns(UserWarning, match=r"^the recorder had not written step_index 0's result and /ldv up to "
+                                         r"t_sim=10\.500 s within stall_timeout_s=0"):
+        assert sup.after_sweep() == ("ok", "")
+    feed_blocks(frf, 21)   # now up to 10.5 s: no warning
+    frf.write_if_behind()
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert sup.after_sweep() == ("ok", "")
