@@ -8,7 +8,10 @@ catchable: inside a message's ``__init__`` called from rclpy's C++ (deserialize,
 surfaces as pybind11's "TypeError: Unable to convert function return value to a Python type!"
 (reproduced 8 of 8 times with a deserialize loop; seen as the recorder exiting 1 on SIGINT). An
 inherited "ignore SIGINT" (a job started in the background by a shell) is overridden the same way.
-A second SIGINT while the recorder closes its files does not interrupt it.
+A second SIGINT while the recorder closes its files does not interrupt it. A SIGINT between the
+handler's replacement and ``rclpy.init`` (rclpy's handler not in yet) is noted and acted on after the
+init as rclpy would (shutdown): before, it was lost and the node ran on (seen as a stop sent as a
+forked node started, never ending it).
 
 A user's mistake (``errors``, and rclpy's refusals of bad ``--ros-args``: ``ROS_ARGUMENT_ERRORS``)
 prints one line, ``<name>: error: ...``, and exits with status 2, no traceback.
@@ -67,8 +70,13 @@ def one_line(err: BaseException) -> str:
     return parameter_refusal_reason(err) or str(err)
 
 
+_SIGINT_SEEN = threading.Event()
+
+
 def _leave_sigint_to_rclpy(signum, frame) -> None:
-    """Python's SIGINT handler in a node: nothing (rclpy's handler, which calls it, shuts down)."""
+    """Python's SIGINT handler in a node: it only notes the signal (rclpy's handler, which calls it,
+    shuts down; one that came before ``rclpy.init`` put rclpy's handler in, run_node acts on)."""
+    _SIGINT_SEEN.set()
 
 
 @dataclass(frozen=True)
@@ -98,13 +106,18 @@ def run_node(name: str, make_node: Callable[[], object], *, args=None, spin: Cal
     the error line is printed (the recorder closes its files first); ``finish(node)`` runs at exit
     (statistics files).
     """
-    if threading.current_thread() is threading.main_thread():
+    main_thread = threading.current_thread() is threading.main_thread()
+    if main_thread:
+        _SIGINT_SEEN.clear()
         signal.signal(signal.SIGINT, _leave_sigint_to_rclpy)   # before init: rclpy chains to it
     try:
         rclpy.init(args=args)
     except RuntimeError as err:   # RCLError: rcl could not parse the --ros-args (a bad remap rule, ...)
         print(f"{name}: error: --ros-args: {init_error_text(err)}", flush=True)
         raise SystemExit(2) from None
+    if main_thread and _SIGINT_SEEN.is_set():   # a SIGINT before rclpy's handler was in: stop, cleanly
+        rclpy.try_shutdown()
+        return
     node = None
     try:
         node = make_node()

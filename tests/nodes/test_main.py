@@ -48,3 +48,30 @@ def test_sigint_while_deserializing_ends_the_node_cleanly(attempt):
     proc.send_signal(signal.SIGINT)
     out, _ = proc.communicate(timeout=30)
     assert proc.returncode == 0 and "clean exit" in out and "Traceback" not in out, out
+
+
+WINDOW_CHILD = textwrap.dedent("""
+    import os, signal
+    import rclpy
+    from rclpy.node import Node
+    from hdd_spindle_sim.nodes import _main
+
+    real_init = rclpy.init
+
+    def init_after_a_sigint(args=None):   # SIGINT after run_node's handler swap, before rclpy's handler
+        os.kill(os.getpid(), signal.SIGINT)
+        real_init(args=args)
+
+    _main.rclpy.init = init_after_a_sigint
+    _main.run_node("early", lambda: Node("early"))
+    print("clean exit", flush=True)
+""")
+
+
+def test_a_sigint_before_rclpy_takes_it_over_is_not_lost():
+    """A SIGINT that comes after run_node put in its do-nothing handler and before rclpy.init put in
+    rclpy's is held and then taken by rclpy: the node ends cleanly (0) instead of spinning on forever
+    (before: the signal was lost; rclpy.spin never returned, this test timed out). The signal is sent
+    by the process to itself at that point, so the window is hit every time."""
+    proc = subprocess.run([sys.executable, "-c", WINDOW_CHILD], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0 and "clean exit" in proc.stdout and "Traceback" not in proc.stderr, proc

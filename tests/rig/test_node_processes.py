@@ -127,16 +127,20 @@ def test_signals_reach_a_forked_node_as_a_process_of_its_own(tmp_path, node_env,
 
 
 def test_a_stop_as_a_node_starts_ends_it_by_the_signal_and_never_in_the_starter(tmp_path, node_env):
-    """SIGINT sent before the node is forked reaches it between the fork and rclpy's own handler. It
-    ends as ``python -m`` ends on SIGINT then (status -2), without a traceback; before SIGINT was
-    blocked across the fork it raised KeyboardInterrupt inside the starter's loop, in the child (a
-    traceback in node_starter.log, status 1). The starter serves on."""
+    """SIGINT sent before the node is forked reaches it when the launcher reads the fork's ``started``
+    line: by then the child may still be before its ``main`` (SIGINT held blocked across the fork: it
+    ends as ``python -m`` ends on SIGINT then, status -2) or already in run_node (which stops cleanly,
+    0, also before rclpy's handler is in: nodes/_main.py). Either way it ends, without a traceback;
+    before SIGINT was blocked across the fork it raised KeyboardInterrupt inside the starter's loop, in
+    the child (a traceback in node_starter.log, status 1); before run_node noted an early SIGINT, one
+    landing between its handler and rclpy's was lost and the node ran on (this test timed out, about
+    1 run in 10). The starter serves on."""
     starter = _starter(tmp_path, node_env)
     try:
         nodes = [starter.start(name) for name in ("sweep", "recorder")]
         for node in nodes:
             node.send_signal(signal.SIGINT)
-        assert [node.wait(60) for node in nodes] == [-signal.SIGINT, -signal.SIGINT]
+        assert all(node.wait(60) in (-signal.SIGINT, 0) for node in nodes), [node.returncode for node in nodes]
         later = starter.start("sweep", "a")
         later.send_signal(signal.SIGKILL)
         assert later.wait(60) == -signal.SIGKILL
