@@ -100,6 +100,10 @@ class ExactStepper:
 
     CLOSED_FORM_MIN_SAMPLES = 64   # from this many samples on, a sum of sinusoids is cheaper in closed form
     DIAGONALISE_MIN_STEPS = 64     # fewer steps at a speed not diagonalised yet: dense (an expm costs less than an eig)
+    # dense discretisations (a ramp: a new speed every few dozen samples, seldom seen again) in an LRU of
+    # their own, so they neither fill the cache of the speeds that dwell (bases, modal gains) nor hold
+    # ``cache_size`` of them (Example 1: 39 kB each, 10 MB at 256); recomputing one is exact (the same expm)
+    DENSE_CACHE_SIZE = 8
 
     def __init__(self, model: SpindleModel, force_directions: FloatArray, sample_rate_hz: float, *,
                  x0: FloatArray | None = None, output_matrix: FloatArray | None = None,
@@ -112,6 +116,7 @@ class ExactStepper:
         self._c = None if output_matrix is None else np.atleast_2d(np.asarray(output_matrix, dtype=float))
         self._cache: OrderedDict[tuple, object] = OrderedDict()
         self._cache_size = cache_size
+        self._dense_cache: OrderedDict[tuple, object] = OrderedDict()
         self.speed_rad_s = 0.0
         self._powers_entry: tuple | None = None
 
@@ -120,13 +125,15 @@ class ExactStepper:
         self.speed_rad_s = float(speed_rad_s)
 
     def _cached(self, key: tuple, build):
-        if key in self._cache:
-            self._cache.move_to_end(key)
-            return self._cache[key]
+        cache, size = ((self._dense_cache, self.DENSE_CACHE_SIZE) if key[0] == "dense"
+                       else (self._cache, self._cache_size))
+        if key in cache:
+            cache.move_to_end(key)
+            return cache[key]
         entry = build()
-        self._cache[key] = entry
-        if len(self._cache) > self._cache_size:
-            self._cache.popitem(last=False)
+        cache[key] = entry
+        if len(cache) > size:
+            cache.popitem(last=False)
         return entry
 
     def _discretization(self, substeps: int = 1) -> tuple[FloatArray, FloatArray, FloatArray]:

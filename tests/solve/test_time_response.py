@@ -391,3 +391,24 @@ def test_decoupled_blocks_are_the_independent_mode_families(speed_rpm, sizes):
     for idx in blocks:      # a block holds both the displacement and the velocity of its DOFs
         dofs = set(idx % n)
         assert set(idx) == dofs | {d + n for d in dofs}
+
+
+def test_a_ramp_keeps_few_dense_discretisations_and_steps_as_the_dense_recursion(model):
+    """A ramp (32-sample blocks, each at a new speed: the dense path) over 40 speeds and back down the
+    same speeds keeps at most ``DENSE_CACHE_SIZE`` dense discretisations (not one per speed), none in the
+    cache of the dwelling speeds, and its response is the dense recursion's (the definition of the exact
+    first-order hold, scipy's expm) to 1e-10: a speed recomputed after its eviction steps the same."""
+    rng = np.random.default_rng(7)
+    b = _hammer(model)
+    speeds = np.concatenate([np.linspace(100.0, 900.0, 40), np.linspace(900.0, 100.0, 40)])
+    u = rng.normal(size=(len(speeds), 32, 1)) * 0.01
+    stepper, dense = ExactStepper(model, b[:, None], FS, cache_size=256), DenseRecursion(model, b[:, None])
+    got, ref = [], []
+    for w, u_block in zip(speeds, u):
+        stepper.set_speed(w)
+        got.append(stepper.step(u_block))
+        ref.append(dense.step(w, u_block))
+    assert len(stepper._dense_cache) == ExactStepper.DENSE_CACHE_SIZE == 8
+    assert not any(key[0] == "dense" for key in stepper._cache)
+    got, ref = np.vstack(got), np.vstack(ref)
+    assert np.max(np.abs(got - ref)) < 1e-10 * np.abs(ref).max()
