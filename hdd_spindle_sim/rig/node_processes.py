@@ -138,24 +138,57 @@ class ForkedNode:
         self.send_signal(signal.SIGKILL)
 
 
-class NodeStarter:
+class _LineServer:
+    """A process that takes commands, one per line, on its stdin and answers on its stdout, read by a
+    thread (``_read``, the subclass's protocol); its stderr goes to ``log_dir / log_name``. A subclass
+    sets up the state its reader uses before calling this ``__init__``, which starts the reader."""
+
+    def __init__(self, module: str, log_name: str, thread_name: str, node_args: Sequence[str], *,
+                 env: dict[str, str], log_dir: Path, pass_fds: Sequence[int] = ()) -> None:
+        self.log_dir = Path(log_dir)
+        self.lock = threading.Lock()
+        self.changed = threading.Condition(self.lock)
+        with open(self.log_dir / log_name, "w", encoding="utf-8") as log:
+            self.proc = subprocess.Popen([sys.executable, "-m", module, "--log-dir", str(self.log_dir), "--",
+                                          *node_args], env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                         stderr=log, start_new_session=True, pass_fds=tuple(pass_fds))
+        self._reader = threading.Thread(target=self._read, name=thread_name, daemon=True)
+        self._reader.start()
+
+    def command(self, line: str) -> None:
+        """Send one command line; nothing if the process is gone (its reader sees the end)."""
+        try:
+            self.proc.stdin.write(f"{line}\n".encode())
+            self.proc.stdin.flush()
+        except (OSError, ValueError):   # gone, or its stdin already closed
+            pass
+
+    def close(self, timeout_s: float = 5.0) -> None:
+        """End the process (after its nodes have stopped): end of its stdin (its cue to exit), then SIGKILL
+        after ``timeout_s``; then join the reader and close its stdout."""
+        try:
+            self.proc.stdin.close()
+        except OSError:
+            pass
+        try:
+            self.proc.wait(timeout_s)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+        self._reader.join(timeout_s)
+        self.proc.stdout.close()
+
+
+class NodeStarter(_LineServer):
     """``python -m hdd_spindle_sim.nodes._forkserver`` with ``node_args`` for every node, logs in ``log_dir``."""
 
     def __init__(self, node_args: Sequence[str], *, env: dict[str, str], log_dir: Path,
                  pass_fds: Sequence[int] = ()) -> None:
-        self.log_dir = Path(log_dir)
-        self.lock = threading.Lock()
-        self.changed = threading.Condition(self.lock)
         self.gone = False
         self._waiting: list[ForkedNode] = []   # asked for, not yet forked (the starter answers in order)
         self._running: dict[int, ForkedNode] = {}
-        with open(self.log_dir / STARTER_LOG, "w", encoding="utf-8") as log:
-            self.proc = subprocess.Popen([sys.executable, "-m", "hdd_spindle_sim.nodes._forkserver", "--log-dir",
-                                          str(self.log_dir), "--", *node_args], env=env, stdin=subprocess.PIPE,
-                                         stdout=subprocess.PIPE, stderr=log, start_new_session=True,
-                                         pass_fds=tuple(pass_fds))
-        self._reader = threading.Thread(target=self._read, name="node-starter", daemon=True)
-        self._reader.start()
+        super().__init__("hdd_spindle_sim.nodes._forkserver", STARTER_LOG, "node-starter", node_args, env=env,
+                         log_dir=log_dir, pass_fds=pass_fds)
 
     def start(self, name: str, mode: str = "w") -> ForkedNode:
         """Ask for node ``name`` (``mode`` ``a``: append to its log, a restart)."""
@@ -165,11 +198,7 @@ class NodeStarter:
                 node._exited(self.proc.returncode or STATUS_LOST, self.log_dir / STARTER_LOG)
                 return node
             self._waiting.append(node)
-        try:
-            self.proc.stdin.write(f"start {name} {mode}\n".encode())
-            self.proc.stdin.flush()
-        except OSError:   # the starter is gone: the reader fails the node when it sees the end
-            pass
+        self.command(f"start {name} {mode}")   # the starter gone: the reader fails the node when it sees the end
         return node
 
     def _read(self) -> None:
@@ -207,9 +236,6 @@ class NodeStarter:
         except (OSError, ValueError, IndexError):
             return 0.0
 
-    def close(self, timeout_s: float = 5.0) -> None:
-        """End the starter (after its nodes have stopped): end of its stdin, then SIGKILL after ``timeout_s``."""
-        _end_process(self.proc, self._reader, timeout_s)
 
 
 class ExecNode:
@@ -306,31 +332,16 @@ class ComposedNode:
                 pass
 
 
-class ComposedStarter:
+class ComposedStarter(_LineServer):
     """``python -m hdd_spindle_sim.nodes._composed`` with ``node_args``: every node in that one process, with
     one executor (its protocol there), logs in ``log_dir``. If the process dies, every node it held
     ends with its exit code (``-9``: SIGKILL), and one it had not built has ``composed.log`` as its log."""
 
     def __init__(self, node_args: Sequence[str], *, env: dict[str, str], log_dir: Path,
                  pass_fds: Sequence[int] = ()) -> None:
-        self.log_dir = Path(log_dir)
-        self.lock = threading.Lock()
-        self.changed = threading.Condition(self.lock)
         self._nodes: dict[str, ComposedNode] = {}
-        with open(self.log_dir / COMPOSED_LOG, "w", encoding="utf-8") as log:
-            self.proc = subprocess.Popen([sys.executable, "-m", "hdd_spindle_sim.nodes._composed", "--log-dir",
-                                          str(self.log_dir), "--", *node_args], env=env, stdin=subprocess.PIPE,
-                                         stdout=subprocess.PIPE, stderr=log, start_new_session=True,
-                                         pass_fds=tuple(pass_fds))
-        self._reader = threading.Thread(target=self._read, name="composed-starter", daemon=True)
-        self._reader.start()
-
-    def command(self, line: str) -> None:
-        try:
-            self.proc.stdin.write(f"{line}\n".encode())
-            self.proc.stdin.flush()
-        except (OSError, ValueError):   # the process is gone (or closed): the reader ends its nodes
-            pass
+        super().__init__("hdd_spindle_sim.nodes._composed", COMPOSED_LOG, "composed-starter", node_args, env=env,
+                         log_dir=log_dir, pass_fds=pass_fds)
 
     def start(self, name: str, mode: str = "w") -> ComposedNode:
         """Ask for node ``name`` (``mode`` ``a``: append to its log, a restart)."""
@@ -367,23 +378,3 @@ class ComposedStarter:
     def cpu_s(self) -> float | None:
         """None: the process's CPU is in its nodes' statistics (each writes the whole process's)."""
         return None
-
-    def close(self, timeout_s: float = 5.0) -> None:
-        """End the process (after its nodes have stopped): end of its stdin, then SIGKILL after ``timeout_s``."""
-        _end_process(self.proc, self._reader, timeout_s)
-
-
-def _end_process(proc: subprocess.Popen, reader: threading.Thread, timeout_s: float) -> None:
-    """End a starter process that reads commands from its stdin: close the stdin (its cue to exit), wait
-    ``timeout_s``, then SIGKILL; then join the thread that reads its stdout and close that pipe."""
-    try:
-        proc.stdin.close()
-    except OSError:
-        pass
-    try:
-        proc.wait(timeout_s)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait()
-    reader.join(timeout_s)
-    proc.stdout.close()
