@@ -28,7 +28,7 @@ from hdd_spindle_sim.config import config_to_dict
 from hdd_spindle_sim.io.atomic import atomic_path
 from hdd_spindle_sim.model.spindle import SpindleModel
 from hdd_spindle_sim.rig.report import safe_window_section
-from hdd_spindle_sim.units import magnitude_db, rad_s_to_rpm
+from hdd_spindle_sim.units import magnitude_db, reported_rpm
 
 __all__ = ["calibration_payload", "fitted_yaml", "write_calibration"]
 
@@ -73,7 +73,7 @@ def calibration_payload(cal) -> dict[str, Any]:
     return {
         "config": cal.config.name, "measured": cal.measurement.path, "source": cal.measurement.source,
         "n_speeds": int(len(cal.measurement.waterfall.speed_rad_s)),
-        "speed_rpm": [float(s) for s in rad_s_to_rpm(cal.measurement.waterfall.speed_rad_s)],
+        "speed_rpm": [reported_rpm(s) for s in cal.measurement.waterfall.speed_rad_s],
         "residuals": list(cal.kinds), "n_poles": 0 if cal.poles is None else len(cal.poles),
         "n_bands": len(cal.bands),
         "parameters": {e.key: e.as_dict() for e in fit.estimates},

@@ -258,7 +258,7 @@ def misfit_summary(residual, fit, n_averages: np.ndarray | None) -> dict:
     ``residual`` the :class:`~.residuals.CalibrationResidual` the fit ``fit``
     (:class:`~.fit.FitResult`) was made on; ``n_averages`` per waterfall row (None: unknown).
     """
-    from hdd_spindle_sim.units import rad_s_to_rpm
+    from hdd_spindle_sim.units import reported_rpm
 
     wf = residual.waterfall
     out: dict = {"noise_reference": None, "reduced_chi_square": None, "n_lines": 0, "normalised_residual_rms": None,
@@ -277,7 +277,7 @@ def misfit_summary(residual, fit, n_averages: np.ndarray | None) -> dict:
                        "(1 - coherence) / (coherence (n - 1)), pooled over each band)",
                        reduced_chi_square=m.reduced_chi_square, n_lines=m.n_lines,
                        normalised_residual_rms=float(np.sqrt(m.reduced_chi_square)),
-                       by_speed={"speed_rpm": [float(v) for v in rad_s_to_rpm(wf.speed_rad_s[m.speed_index])],
+                       by_speed={"speed_rpm": [reported_rpm(v) for v in wf.speed_rad_s[m.speed_index]],
                                  "normalised_residual_rms": [float(v) for v in m.rms_by_speed]})
     white = fit.whiteness
     out["whiteness"] = dict(white.as_dict(), of="the band scores (residual projected on the parameters' "

@@ -73,6 +73,9 @@ def test_a_vibrometer_spot_the_model_does_not_know_warns_and_widens_the_interval
     assert misfit["model_form_error"] and misfit["reduced_chi_square"] > MISFIT_CHI2_LIMIT
     assert misfit["warning"].startswith("model-form error: reduced chi-square")
     assert misfit["scale_factor"] == pytest.approx(np.sqrt(misfit["reduced_chi_square"]))
+    # per speed, at the commanded speeds as written in the config (no 7800.000000000001 from the rpm round trip)
+    assert set(misfit["by_speed"]["speed_rpm"]) <= {6400.0, 6750.0, 7100.0, 7450.0, 7800.0}
+    assert len(misfit["by_speed"]["speed_rpm"]) == len(misfit["by_speed"]["normalised_residual_rms"]) >= 3
     for e in cal.fit.estimates:
         lo, hi = e.interval_95
         assert lo <= truth[e.key] <= hi, (e.key, truth[e.key], e.interval_95)

@@ -105,6 +105,8 @@ def test_cli_recovers_the_parameters_from_a_bag_and_reports_the_pitch_unidentifi
                  ",".join(TRUTH) + ",stack.pitch_m=0.002:0.004", "--out", str(out), "--json"]) == 0
     payload = json.loads(capsys.readouterr().out)
     assert payload["source"] == "bag /frf" and payload["n_speeds"] == 3
+    # the commanded speeds as written in the config (the plain rad/s -> rpm round trip gives 7800.000000000001)
+    assert payload["speed_rpm"] == [6400.0, 7100.0, 7800.0]
     for e in payload["parameters"].values():
         assert {"initial", "fitted", "standard_error", "bound_hit"} <= set(e)
     _assert_recovered(payload["parameters"])
