@@ -80,9 +80,10 @@ def disk_health(bag: BagWriter, min_free: int, last: tuple[float, int]) -> tuple
 
 
 class FrfFile:
-    """``frf_file``: the step indices of the /frf and /frf/modes written to the bag, and ``ldv_end_s``, the
-    sim time up to which /ldv is in the bag (the launcher stops the recorder only once both are there).
-    Written whole, then renamed."""
+    """``frf_file``: the step indices whose result (``result_step_indices``: the /frf, or in a runout sweep the
+    /runout, listed once per step whatever the number of sensors) and whose /frf/modes
+    (``modes_step_indices``) are in the bag, and ``ldv_end_s``, the sim time up to which /ldv is in the bag
+    (the launcher stops the recorder only once both are there). Written whole, then renamed."""
 
     def __init__(self, path: str, logger) -> None:
         self.path, self._logger = path, logger
@@ -91,8 +92,10 @@ class FrfFile:
         self._written_end_s, self._t_written = 0.0, 0.0
 
     def note_frf(self, topic: str, step_index: int) -> None:
-        """Add a recorded /frf or /frf/modes and write the file."""
-        self.steps.setdefault(topic, []).append(int(step_index))
+        """Add a recorded /frf, /runout or /frf/modes and write the file."""
+        steps = self.steps.setdefault("modes" if topic == "/frf/modes" else "result", [])
+        if int(step_index) not in steps:
+            steps.append(int(step_index))
         self.write()
 
     def note_ldv_end(self, end_s: float) -> None:
@@ -115,8 +118,8 @@ class FrfFile:
         self._written_end_s, self._t_written = self.ldv_end_s, time.monotonic()
         try:
             with open(tmp, "w", encoding="utf-8") as f:
-                f.write(json.dumps({"frf_step_indices": self.steps.get("/frf", []),
-                                    "modes_step_indices": self.steps.get("/frf/modes", []),
+                f.write(json.dumps({"result_step_indices": self.steps.get("result", []),
+                                    "modes_step_indices": self.steps.get("modes", []),
                                     "ldv_end_s": self.ldv_end_s}))
             os.replace(tmp, self.path)
         except OSError as err:
@@ -205,9 +208,8 @@ class RecorderNode(RigNode):
             self.bag.write(topic, raw, log_time_ns=t_ns)
         if topic == "/spindle/state" and not self.closed:
             self.acks.joined(round(t_ns * self.config.vibrometer.sample_rate_hz / 1e9))
-        if topic in ("/frf", "/frf/modes", "/runout") and self.frf is not None:   # a runout sweep's step results
-            self.frf.note_frf("/frf" if topic == "/runout" else topic,  # count as its FRFs
-                              deserialize_message(raw, self.types[topic]).step_index)
+        if topic in ("/frf", "/frf/modes", "/runout") and self.frf is not None:
+            self.frf.note_frf(topic, deserialize_message(raw, self.types[topic]).step_index)
         if topic in SAMPLE_TOPICS:
             msg = deserialize_message(raw, self.types[topic])
             values = msg.displacement_m if topic == "/ldv" else msg.force_n

@@ -120,12 +120,12 @@ def stop_nodes(nodes: dict[str, NodeProcess], timeout_s: float) -> dict[str, int
 
 def wait_for_recorded_frf(frf_file: Path, step_index: int, timeout_s: float, recorder: NodeProcess | None, *,
                           modes: bool = False, ldv_end_s: float = 0.0) -> bool:
-    """Wait until the recorder's ``frf_file`` lists ``step_index`` (it wrote that /frf, and with ``modes``
-    that /frf/modes, to the bag) and has /ldv in the bag up to sim time ``ldv_end_s``, the recorder
+    """Wait until the recorder's ``frf_file`` lists ``step_index`` (it wrote that step's /frf or /runout,
+    and with ``modes`` its /frf/modes, to the bag) and has /ldv in the bag up to sim time ``ldv_end_s``, the recorder
     exits, or ``timeout_s`` passes; True if it is there. A missing FRF is then reported by
     :func:`~hdd_spindle_sim.rig.report.run_status`, not waited for longer."""
     deadline = time.monotonic() + timeout_s
-    keys = ("frf_step_indices", "modes_step_indices") if modes else ("frf_step_indices",)
+    keys = ("result_step_indices", "modes_step_indices") if modes else ("result_step_indices",)
     while True:
         recorded = read_json(frf_file)
         if (all(step_index in recorded.get(key, []) for key in keys)

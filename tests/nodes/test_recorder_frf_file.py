@@ -39,7 +39,7 @@ def test_ldv_end_counts_blocks_recorded_before_the_only_step_result(tmp_path):
     feed_blocks(frf, 23)   # 23 blocks: sim time 0 to 11.5 s
     frf.note_frf("/frf", 0)
     recorded = json.loads(path.read_text())
-    assert recorded["frf_step_indices"] == [0]
+    assert recorded["result_step_indices"] == [0]
     assert recorded["ldv_end_s"] == pytest.approx(11.5, abs=1e-12)
     assert wait_for_recorded_frf(path, 0, 0.0, None, ldv_end_s=LAST_STATUS_S)
 
@@ -79,3 +79,20 @@ def test_a_run_whose_wait_runs_out_says_so_in_one_warning(tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert sup.after_sweep() == ("ok", "")
+
+
+def test_a_runout_step_is_listed_once_whatever_its_sensors_and_modes_apart(tmp_path):
+    """A runout sweep publishes one /runout per sensor per step (here the LDV and two probes): the step is
+    listed once among the results; /frf/modes is counted apart and only a wait with ``modes`` needs it."""
+    path = tmp_path / "frf.json"
+    frf = FrfFile(str(path), logging.getLogger("test"))
+    feed_blocks(frf, 23)
+    for step in (0, 1):
+        for _sensor in range(3):
+            frf.note_frf("/runout", step)
+    recorded = json.loads(path.read_text())
+    assert recorded["result_step_indices"] == [0, 1] and recorded["modes_step_indices"] == []
+    assert wait_for_recorded_frf(path, 1, 0.0, None, ldv_end_s=LAST_STATUS_S)
+    assert not wait_for_recorded_frf(path, 1, 0.0, None, modes=True, ldv_end_s=LAST_STATUS_S)
+    frf.note_frf("/frf/modes", 1)
+    assert wait_for_recorded_frf(path, 1, 0.0, None, modes=True, ldv_end_s=LAST_STATUS_S)
