@@ -20,16 +20,17 @@ from ..rig.rerun_export import bag_to_rrd
 from ._qos import message_class
 
 
-def ros_messages(bag: Path, topics: dict[str, str]) -> Iterator[tuple[str, int, Any]] | None:
+def ros_messages(bag: Path, topics: dict[str, str], *, closed: bool = False) -> Iterator[tuple[str, int, Any]] | None:
     """``(topic, log_time_ns, message)`` of ``topics`` (name -> ``pkg/msg/Type``) decoded by rclpy, or
     None if the interfaces are not importable or do not decode the first message of every topic (a
-    bag written with other definitions: the caller falls back to the schema-driven decoder)."""
+    bag written with other definitions: the caller falls back to the schema-driven decoder);
+    ``closed``: the recorder closed the bag (read_bag_raw reads it through its indexes)."""
     try:
         types = {topic: message_class(type_name) for topic, type_name in topics.items()}
     except (ImportError, AttributeError, ValueError):
         return None
     unchecked = set(types)
-    for raw in read_bag_raw(bag, topics=list(types)):
+    for raw in read_bag_raw(bag, topics=list(types), closed=closed):
         if raw.topic in unchecked:
             try:
                 deserialize_message(raw.data, types[raw.topic])
@@ -40,7 +41,7 @@ def ros_messages(bag: Path, topics: dict[str, str]) -> Iterator[tuple[str, int, 
                 break
 
     def messages() -> Iterator[tuple[str, int, Any]]:
-        for raw in read_bag_raw(bag, topics=list(types)):
+        for raw in read_bag_raw(bag, topics=list(types), closed=closed):
             try:
                 msg = deserialize_message(raw.data, types[raw.topic])
             except Exception as err:  # noqa: BLE001

@@ -289,17 +289,18 @@ def supervise(setup: RunSetup, *, progress: bool, timeout_s: float | None, stop_
 
 # -- post-run --------------------------------------------------------------------------------------
 def collect_results(bag: Path, config: Any, status: str = "ok", message: str = "", *,
-                    sweep_message: str = "") -> tuple[list[StepFrf], list[Any], str, str]:
+                    sweep_message: str = "", closed: bool = False) -> tuple[list[StepFrf], list[Any], str, str]:
     """The live FRFs and modal fits of a run's bag, and the run's status and message after checking them.
 
     A run that was "ok" so far stays "ok" only if every planned step has its FRF in the bag: else
     "incomplete" (with the missing steps and what the sweep said, e.g. that the last FRF came late);
-    a bag that cannot be read or has no ``/frf`` topic makes it "failed".
+    a bag that cannot be read or has no ``/frf`` topic makes it "failed". ``closed``: the recorder closed
+    the bag (its results are read through the files' indexes, :func:`~.replay.live_results`).
     """
     frfs: list[StepFrf] = []
     step_modes: list[Any] = []
     try:
-        messages, modes = live_results(bag)
+        messages, modes = live_results(bag, closed=closed)
         frfs = sorted((decode_frf(m) for m in messages), key=lambda s: s.step_index)
         step_modes = sorted(modes, key=lambda m: m.step_index)
     except BagError as err:
@@ -446,12 +447,14 @@ def post_run(setup: RunSetup, run: Supervision, *, rrd: bool) -> RunReport:
     stats = _run_stats(setup, run)
     # After the nodes, not beside them: on two cores these jobs slowed the rig by as much as they saved
     # (BENCHMARKS.md, the rig's timing design). The export, the longest, first.
-    export = _start_rrd_export(out, closed=run.exit_codes.get("recorder") == 0) if rrd else None
+    closed = run.exit_codes.get("recorder") == 0   # the recorder closed the bag: its indexes are complete
+    export = _start_rrd_export(out, closed=closed) if rrd else None
     model_work = _ModelWork(config, out / "logs" / "campbell.png")
     model_work.start()
     try:
         frfs, step_modes, status, message = collect_results(out / "bag", config, run.status, run.message,
-                                                            sweep_message=run.last_status.get("message") or "")
+                                                            sweep_message=run.last_status.get("message") or "",
+                                                            closed=closed)
         runout = None
         if config.sweep.mode == "runout":   # no FRFs: the run is judged by its runout results
             runout, status, message = collect_runout(out / "bag", config, run.status, run.message)

@@ -51,14 +51,15 @@ def bag_config(bag_path: str | os.PathLike[str]) -> Any:
         raise BagError(f"bag path={str(bag_path)!r}: bad custom_data config_text: {err}") from None
 
 
-def _first_per_step(bag_path: str | os.PathLike[str], topics: dict[str, bool]) -> dict[str, list[Any]]:
+def _first_per_step(bag_path: str | os.PathLike[str], topics: dict[str, bool], *,
+                    closed: bool = False) -> dict[str, list[Any]]:
     """The decoded messages of each topic, the first per ``step_index`` (the first of all where the
     messages have none), in the order published, in one pass over the bag. ``topics`` maps each topic
-    to whether it may be missing (else BagError)."""
+    to whether it may be missing (else BagError); ``closed``: the recorder closed the bag (read_bag)."""
     from hdd_spindle_sim.io.bag import BagWarning, bag_summary, read_bag
 
     first: dict[str, dict[int, Any]] = {t: {} for t in topics}
-    for topic, _, msg in read_bag(bag_path, list(topics), missing_ok=True):
+    for topic, _, msg in read_bag(bag_path, list(topics), missing_ok=True, closed=closed):
         first[topic].setdefault(getattr(msg, "step_index", 0), msg)
     required = [t for t, missing_ok in topics.items() if not missing_ok and not first[t]]
     if required:   # no message: is the topic there at all? (a rig bag always has /frf)
@@ -93,9 +94,10 @@ def live_step_modes(bag_path: str | os.PathLike[str], topic: str = "/frf/modes")
 
 
 def live_results(bag_path: str | os.PathLike[str], frf_topic: str = "/frf",
-                 modes_topic: str = "/frf/modes") -> tuple[list[Any], list[Any]]:
-    """:func:`live_frfs` and :func:`live_step_modes` of a rig bag from one pass over it."""
-    got = _first_per_step(bag_path, {frf_topic: False, modes_topic: True})
+                 modes_topic: str = "/frf/modes", *, closed: bool = False) -> tuple[list[Any], list[Any]]:
+    """:func:`live_frfs` and :func:`live_step_modes` of a rig bag from one pass over it; ``closed``: its
+    recorder closed it, so only these topics' messages are read, through the files' indexes (read_bag)."""
+    got = _first_per_step(bag_path, {frf_topic: False, modes_topic: True}, closed=closed)
     return got[frf_topic], [decode_step_modes(m) for m in got[modes_topic]]
 
 

@@ -51,9 +51,11 @@ def frf_peaks(frequency_hz: npt.ArrayLike, H: npt.ArrayLike, *, max_frequency_hz
     return f[idx[(f[idx] > 0.0) & (f[idx] <= max_frequency_hz)]]
 
 
-def disk_mode_limit_hz(model: SpindleModel, speed_rad_s: float, margin: float = 1.15) -> float:
-    """Upper frequency of the disk families (0,0)..(0,3) at ``speed_rad_s``, times ``margin`` [Hz]."""
-    m = modes(model, speed_rad_s)
+def disk_mode_limit_hz(model: SpindleModel, speed_rad_s: float, margin: float = 1.15, *,
+                       model_modes: Any | None = None) -> float:
+    """Upper frequency of the disk families (0,0)..(0,3) at ``speed_rad_s``, times ``margin`` [Hz];
+    ``model_modes``: ``modes(model, speed_rad_s)`` if the caller has them already."""
+    m = model_modes if model_modes is not None else modes(model, speed_rad_s)
     disk = [f for f, lab in zip(m.frequency_hz, m.labels) if lab.split(" ")[0] in DISK_FAMILIES]
     return margin * max(disk) if disk else float(m.frequency_hz.max())
 
@@ -67,7 +69,8 @@ def step_rows(model: SpindleModel, frfs: Sequence[StepFrf]) -> list[dict[str, An
         df = float(f[1] - f[0]) if f.size > 1 else float("nan")
         m = modes(model, frf.speed_rad_s)
         peaks = []
-        for fp in frf_peaks(f, est.H[0, 0], max_frequency_hz=disk_mode_limit_hz(model, frf.speed_rad_s)):
+        limit_hz = disk_mode_limit_hz(model, frf.speed_rad_s, model_modes=m)   # one eigenproblem per step
+        for fp in frf_peaks(f, est.H[0, 0], max_frequency_hz=limit_hz):
             j = int(np.argmin(np.abs(m.frequency_hz - fp)))
             peaks.append({"frequency_hz": float(fp), "mode_frequency_hz": float(m.frequency_hz[j]),
                           "mode_label": m.labels[j], "error_bins": float(abs(fp - m.frequency_hz[j]) / df)})

@@ -77,19 +77,20 @@ def rig_topics(bag_path: str | os.PathLike[str], summary: Any | None = None) -> 
     return present
 
 
-Decoder = Callable[[Path, dict], "Iterator[tuple[str, int, Any]] | None"]
+Decoder = Callable[..., "Iterator[tuple[str, int, Any]] | None"]   # (bag, topics, *, closed=False)
 
 
 def rig_messages(bag_path: str | os.PathLike[str], decoder: Decoder | None = None, *,
-                 summary: Any | None = None) -> Iterator[tuple[str, int, Any]]:
+                 summary: Any | None = None, closed: bool = False) -> Iterator[tuple[str, int, Any]]:
     """The bag's messages on :data:`TOPICS` as ``(topic, log_time_ns, message)``, in file order:
-    from ``decoder(bag, topics)`` if it gives them (nodes/_bag_decode: rclpy's), else from read_bag."""
+    from ``decoder(bag, topics, closed=closed)`` if it gives them (nodes/_bag_decode: rclpy's), else
+    from read_bag; ``closed``: the recorder closed the bag (read through its indexes, read_bag)."""
     from ..io.bag import read_bag
 
     bag = Path(bag_path)
     present = rig_topics(bag, summary)
-    fast = decoder(bag, present) if decoder is not None else None
-    return fast if fast is not None else read_bag(bag, topics=list(present))
+    fast = decoder(bag, present, closed=closed) if decoder is not None else None
+    return fast if fast is not None else read_bag(bag, topics=list(present), closed=closed)
 
 
 def bag_to_rrd(bag_path: str | os.PathLike[str], rrd_path: str | os.PathLike[str], config: Any | None = None, *,
@@ -102,7 +103,8 @@ def bag_to_rrd(bag_path: str | os.PathLike[str], rrd_path: str | os.PathLike[str
     ``envelope_s``, ``frames_per_impact`` ...); ``progress(fraction)`` is called as the bag is read;
     ``decoder``: a faster message source (:func:`rig_messages`); ``bag_closed``: its recorder has
     closed the bag, so its topics and end time come from the files' summary sections instead of a
-    first pass over the data (a bag cut short after a checkpoint ends in an older summary).
+    first pass over the data, and its messages are read through the files' indexes (a bag cut short
+    after a checkpoint ends in an older summary).
     Raises BagError (unreadable bag) or OutputError (the .rrd cannot be written); nothing is left
     at ``rrd_path`` or its ``.tmp`` then.
     """
@@ -122,7 +124,7 @@ def bag_to_rrd(bag_path: str | os.PathLike[str], rrd_path: str | os.PathLike[str
                                                                    runout=config.sweep.mode == "runout"))
         view = RigView(rec, config, **view_options)
         summary = _summary(bag, complete=bag_closed)   # the topics and the end time
-        messages = rig_messages(bag, decoder, summary=summary)
+        messages = rig_messages(bag, decoder, summary=summary, closed=bag_closed)
         t_end = (summary.end_time_ns or 0) / 1e9
         for topic, t_ns, msg in messages:
             view.message(topic, t_ns / 1e9, msg)

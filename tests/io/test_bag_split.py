@@ -19,7 +19,9 @@ import pytest
 import yaml
 
 from hdd_spindle_sim.errors import BagError
-from hdd_spindle_sim.io.bag import QOS_LATCHED, BagWarning, BagWriter, bag_summary, indexed_bag_summary, read_bag
+from hdd_spindle_sim.io.bag import (QOS_LATCHED, BagWarning, BagWriter, Compression, bag_summary, indexed_bag_summary,
+                                    read_bag, read_bag_raw)
+from hdd_spindle_sim.io.bag.indexed import indexed_records
 
 pytest.importorskip("mcap")
 pytest.importorskip("mcap_ros2")
@@ -134,6 +136,56 @@ def test_indexed_summary_of_a_closed_split_bag_equals_the_linear_read(tmp_path):
     last = sorted(bag.glob("*.mcap"), key=lambda p: int(p.stem.rpartition("_")[2]))[-1]
     last.write_bytes(last.read_bytes()[:-100])
     assert indexed_bag_summary(bag) is None
+
+
+def _as_read(messages) -> list:
+    return [(topic, t, list(m.displacement_m) if topic == "/ldv" else m.target_speed_rad_s)
+            for topic, t, m in messages]
+
+
+@pytest.mark.parametrize("compression", [Compression.ZSTD, Compression.LZ4, Compression.NONE])
+def test_indexed_read_of_a_closed_bag_equals_the_linear_read(tmp_path, compression):
+    """read_bag / read_bag_raw of a closed bag through its indexes (closed=True) give what the linear
+    read of every record gives, message for message in file order, for one topic, the other, both and
+    all: a split bag of 16 KiB chunks whose log times run backwards every 7th block (as a recorder's
+    callbacks may stamp them), so file order is not time order."""
+    bag = tmp_path / "closed"
+    rng = np.random.default_rng(3)
+    with BagWriter(bag, chunk_size=16 * 1024, max_bag_size_bytes=64 * 1024, compression=compression) as w:
+        w.add_topic("/ldv", LDV)
+        w.add_topic("/spindle/speed_command", CMD, qos=QOS_LATCHED)
+        for i in range(300):
+            t_ns = (i - 3 * (i % 7 == 6)) * 10**7
+            w.write_message("/ldv", _ldv(i, t_ns, rng), log_time_ns=t_ns)
+            if i % 40 == 0:
+                w.write_message("/spindle/speed_command", {"target_speed_rad_s": float(i)}, log_time_ns=t_ns + 1)
+    assert len(list(bag.glob("*.mcap"))) >= 3
+    linear = list(read_bag(bag))
+    times = [t for _, t, _ in linear]
+    assert len(linear) == 308 and times != sorted(times)
+    for topics in (["/ldv"], ["/spindle/speed_command"], ["/ldv", "/spindle/speed_command"], None):
+        fast = indexed_records(bag, topics)
+        assert fast is not None   # the writer's summaries index every chunk
+        assert _as_read(read_bag(bag, topics, closed=True)) == _as_read(read_bag(bag, topics))
+        assert list(read_bag_raw(bag, topics, closed=True)) == list(read_bag_raw(bag, topics))
+    with pytest.raises(BagError, match="none of topics"):
+        list(read_bag(bag, ["/nope"], closed=True))
+    assert list(read_bag(bag, ["/nope"], closed=True, missing_ok=True)) == []
+
+
+def test_indexed_read_falls_back_to_the_linear_read_of_a_cut_file(tmp_path):
+    """A file cut short has no readable summary: indexed_records gives None and read_bag(closed=True)
+    salvages what the linear read salvages, with its warning."""
+    bag = tmp_path / "cut"
+    written = _write(bag, 120, 10**7, chunk_size=8192)
+    path = next(bag.glob("*.mcap"))
+    path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    assert indexed_records(bag, ["/ldv"]) is None
+    with pytest.warns(BagWarning):
+        fast = _as_read(read_bag(bag, ["/ldv"], closed=True))
+    with pytest.warns(BagWarning):
+        linear = _as_read(read_bag(bag, ["/ldv"]))
+    assert fast == linear and 0 < len(fast) < sum(1 for topic, _, _ in written if topic == "/ldv")
 
 
 def _summary_start(path: Path) -> int:

@@ -22,7 +22,8 @@ salvages a file cut at an arbitrary byte (it stops at the first unreadable recor
 
 Modules: :mod:`.qos` (offered QoS profiles), :mod:`.writer` with :mod:`.checkpoint` (the MCAP
 summary built at each checkpoint) and :mod:`.metadata` (metadata.yaml), :mod:`.reader`, :mod:`.records`
-(the linear, salvaging read) and :mod:`.summary`. Every public name is importable from here.
+(the linear, salvaging read), :mod:`.indexed` (a closed bag's wanted messages through its indexes) and
+:mod:`.summary`. Every public name is importable from here.
 """
 
 from .layout import METADATA_FILE, BagWarning, Compression

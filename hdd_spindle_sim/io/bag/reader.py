@@ -1,7 +1,8 @@
 """Reading a bag's messages without ROS: decoded (:func:`read_bag`) or as recorded (:func:`read_bag_raw`).
 
 Both read the files linearly, in the order metadata.yaml lists them, salvaging a damaged file up to
-its first unreadable record (:mod:`.records`).
+its first unreadable record (:mod:`.records`); of a bag its writer closed (``closed=True``), only the
+wanted messages, through the files' indexes (:mod:`.indexed`), in the same order.
 """
 
 from __future__ import annotations
@@ -15,11 +16,21 @@ from typing import Any
 from hdd_spindle_sim.errors import BagError
 
 from .qos import Qos, offered_qos
+from .indexed import indexed_records
 from .records import bag_records
 
 
+def _records(path: str | os.PathLike[str], topics: Iterable[str] | None, *, missing_ok: bool = False,
+             closed: bool = False) -> Iterator[tuple[Path, Any, Any, Any]]:
+    """The wanted records: through the indexes of a ``closed`` bag where its files have them, else linearly."""
+    topics = None if topics is None else list(topics)
+    fast = indexed_records(path, topics, missing_ok=missing_ok) if closed else None
+    return fast if fast is not None else bag_records(path, topics, missing_ok=missing_ok)
+
+
 def read_bag(
-    path: str | os.PathLike[str], topics: Iterable[str] | None = None, *, missing_ok: bool = False
+    path: str | os.PathLike[str], topics: Iterable[str] | None = None, *, missing_ok: bool = False,
+    closed: bool = False,
 ) -> Iterator[tuple[str, int, Any]]:
     """Iterate over ``(topic, log_time_ns, message)`` in file order, decoded without ROS.
 
@@ -31,6 +42,10 @@ def read_bag(
     topics : iterable of str, optional
         Only these topics. If none of them is in the bag, raise BagError (after the pass), unless
         ``missing_ok``.
+    closed : bool
+        The bag's writer closed it: read only the wanted messages, through the files' chunk and
+        message indexes (:mod:`.indexed`; the same messages in the same order). A file without them
+        is read linearly. Not for a bag cut short: it may end in an older checkpoint's summary.
 
     Notes
     -----
@@ -43,7 +58,7 @@ def read_bag(
 
     factory = decoder_factory()
     decoders: dict[tuple[Path, int], Any] = {}   # channel ids are per file (a split bag registers them anew)
-    for mcap_path, schema, channel, message in bag_records(path, topics, missing_ok=missing_ok):
+    for mcap_path, schema, channel, message in _records(path, topics, missing_ok=missing_ok, closed=closed):
         decoder = decoders.get((mcap_path, channel.id))
         if decoder is None:
             if schema is None or channel.message_encoding != "cdr":
@@ -75,11 +90,12 @@ class RawMessage:
 
 
 
-def read_bag_raw(path: str | os.PathLike[str], topics: Iterable[str] | None = None) -> Iterator[RawMessage]:
+def read_bag_raw(path: str | os.PathLike[str], topics: Iterable[str] | None = None, *,
+                 closed: bool = False) -> Iterator[RawMessage]:
     """Iterate over the bag's messages undecoded (:class:`RawMessage`), in file order, as
-    :func:`read_bag` reads them (salvaging, split bags): what a player republishes."""
+    :func:`read_bag` reads them (salvaging, split bags, ``closed``): what a player republishes."""
     qos: dict[tuple[Path, int], Qos | None] = {}
-    for mcap_path, schema, channel, message in bag_records(path, topics):
+    for mcap_path, schema, channel, message in _records(path, topics, closed=closed):
         key = (mcap_path, channel.id)
         if key not in qos:
             if schema is None or channel.message_encoding != "cdr":
