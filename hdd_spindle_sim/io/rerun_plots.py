@@ -17,6 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hdd_spindle_sim.errors import SpindleSimError
+from hdd_spindle_sim.io.colour_tables import TABLES
 from hdd_spindle_sim.io.rerun_recording import rerun_sdk
 
 if TYPE_CHECKING:
@@ -154,8 +155,9 @@ _LUTS: dict[str, np.ndarray] = {}
 
 
 def colour_map(values: npt.ArrayLike, lo: float, hi: float, name: str = "viridis") -> np.ndarray:
-    """Return ``values`` mapped to RGB uint8 with matplotlib's colormap ``name`` (256 levels) over ``[lo, hi]``."""
-    lut = _LUTS.get(name)
+    """Return ``values`` mapped to RGB uint8 with matplotlib's colormap ``name`` (256 levels) over ``[lo, hi]``
+    (``viridis`` and ``coolwarm`` from :mod:`.colour_tables`, without importing matplotlib)."""
+    lut = _LUTS.get(name, TABLES.get(name))
     if lut is None:
         import matplotlib
 

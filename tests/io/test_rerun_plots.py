@@ -73,3 +73,17 @@ def test_a_curve_and_an_image_read_back_in_data_coordinates(tmp_path):
     _, cy = plot_to_data(frame, np.column_stack([np.zeros(2), ty + (np.arange(2) + 0.5) * sy]))
     np.testing.assert_allclose(cx, [1.5, 2.5, 3.5], atol=1e-5)
     np.testing.assert_allclose(cy, [0.75, 0.25], atol=1e-6)
+
+
+@pytest.mark.parametrize("name", ["viridis", "coolwarm"])
+def test_stored_colour_tables_are_matplotlibs(name):
+    """The tables colour_map uses without matplotlib are matplotlib's own colormap at 256 levels, byte
+    for byte, and colour_map maps lo, hi and a value between onto their levels."""
+    import matplotlib
+
+    from hdd_spindle_sim.io.colour_tables import TABLES
+
+    ref = (matplotlib.colormaps[name](np.linspace(0.0, 1.0, 256))[:, :3] * 255).astype(np.uint8)
+    assert TABLES[name].shape == (256, 3) and np.array_equal(TABLES[name], ref)
+    np.testing.assert_array_equal(rp.colour_map([-1.0, 0.0, 0.5, 1.0, 2.0], 0.0, 1.0, name),
+                                  ref[[0, 0, 128, 255, 255]])
