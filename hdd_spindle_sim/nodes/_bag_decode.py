@@ -16,7 +16,7 @@ from rclpy.serialization import deserialize_message
 
 from ..errors import BagError, SpindleSimError
 from ..io.bag import read_bag_raw
-from ..rig.rerun_export import bag_to_rrd
+from ..rig.rerun_export import MODEL_PLOTS_STDIN, bag_to_rrd, model_plots_from
 from ._qos import message_class
 
 
@@ -53,23 +53,29 @@ def ros_messages(bag: Path, topics: dict[str, str], *, closed: bool = False) -> 
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``BAG RRD [--error-log FILE] [--closed]``: write the Rerun view of BAG to RRD (the export process of
-    the launcher and of the recorder's ``rrd_path``); an error is one line, on stderr or in FILE.
-    ``--closed``: the recorder has closed the bag (``bag_to_rrd(bag_closed=True)``)."""
+    """``BAG RRD [--error-log FILE] [--closed] [--model-plots-stdin]``: write the Rerun view of BAG to RRD
+    (the export process of the launcher and of the recorder's ``rrd_path``); an error is one line, on
+    stderr or in FILE. ``--closed``: the recorder has closed the bag (``bag_to_rrd(bag_closed=True)``);
+    ``--model-plots-stdin``: the view's model plots come on stdin (rig.rerun_export.send_model_plots)."""
     args = list(sys.argv[1:] if argv is None else argv)
     closed = "--closed" in args
     if closed:
         args.remove("--closed")
+    view_options = {}
+    if MODEL_PLOTS_STDIN in args:   # the launcher sends the view's model plots (rig.rerun_export.send_model_plots)
+        args.remove(MODEL_PLOTS_STDIN)
+        view_options["model_plots_from"] = model_plots_from(sys.stdin.buffer)
     error_log = None
     if len(args) == 4 and args[2] == "--error-log":
         error_log = args.pop(3)
         args.pop(2)
     if len(args) != 2:
-        print("usage: python -m hdd_spindle_sim.nodes._bag_decode BAG RRD [--error-log FILE] [--closed]",
+        print("usage: python -m hdd_spindle_sim.nodes._bag_decode BAG RRD [--error-log FILE] [--closed] "
+              f"[{MODEL_PLOTS_STDIN}]",
               file=sys.stderr)
         return 2
     try:
-        bag_to_rrd(args[0], args[1], decoder=ros_messages, bag_closed=closed)
+        bag_to_rrd(args[0], args[1], decoder=ros_messages, bag_closed=closed, **view_options)
     except SpindleSimError as err:
         line = f"rerun_export: error: {err}"
         if error_log is None:

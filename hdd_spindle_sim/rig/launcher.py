@@ -359,14 +359,15 @@ def _stats(out: Path, wall_s: float, starter_cpu_s: float | None = None, *,
 def _start_rrd_export(out: Path, *, closed: bool = False) -> subprocess.Popen | None:
     """Start building ``out/rig.rrd`` from ``out/bag`` in a process of its own (it runs beside the
     report's model work and plots: two cores, two jobs); None if there is no bag. ``closed``: the
-    recorder closed the bag (rerun_export.start_export)."""
+    recorder closed the bag (rerun_export.start_export). The model part of its view (Campbell branches,
+    safe window) comes from the launcher's model work on its stdin (:class:`_ModelWork`): computed once."""
     if not (out / "bag").is_dir():
         return None
     from .rerun_export import start_export
 
     log = open(out / "logs" / "rerun_export.log", "w", encoding="utf-8")
     try:
-        return start_export(out / "bag", out / "rig.rrd", stdout=log, closed=closed)
+        return start_export(out / "bag", out / "rig.rrd", stdout=log, closed=closed, model_plots_stdin=True)
     finally:
         log.close()
 
@@ -377,6 +378,11 @@ def _finish_rrd_export(proc: subprocess.Popen | None, out: Path, *, kill: bool =
 
     if proc is None:
         return
+    if proc.stdin is not None and not proc.stdin.closed:   # the model work did not get to send its plots
+        try:
+            proc.stdin.close()
+        except OSError:
+            pass
     try:
         if kill:
             proc.terminate()
@@ -393,12 +399,14 @@ def _finish_rrd_export(proc: subprocess.Popen | None, out: Path, *, kill: bool =
 
 class _ModelWork(threading.Thread):
     """The report's model-only parts (the model, its safe window, ``campbell.png`` into ``campbell_png``),
-    computed on a thread while the launcher reads the bag's results."""
+    computed on a thread while the launcher reads the bag's results; the .rrd ``export`` process (if
+    any) is sent the model part of its view (rerun_export.send_model_plots) before the Campbell plot."""
 
-    def __init__(self, config: Any, campbell_png: Path) -> None:
+    def __init__(self, config: Any, campbell_png: Path, export: subprocess.Popen | None = None) -> None:
         super().__init__(name="report-model", daemon=True)
         self.config = config
         self.campbell_png = campbell_png
+        self.export = export
         self.result: tuple[Any, dict[str, Any]] | None = None
         self.error: BaseException | None = None
 
@@ -411,6 +419,11 @@ class _ModelWork(threading.Thread):
         except BaseException as err:  # noqa: BLE001 - raised where the result is used
             self.error = err
             return
+        finally:
+            if self.export is not None and self.export.stdin is not None:
+                from .rerun_export import send_model_plots
+
+                send_model_plots(self.export, self.config, *(self.result or (None, None)))
         try:
             write_campbell_plot(self.campbell_png, self.config, *self.result)
         except (OSError, SpindleSimError):   # e.g. a full disk: write_plots tries again and reports it
@@ -449,7 +462,7 @@ def post_run(setup: RunSetup, run: Supervision, *, rrd: bool) -> RunReport:
     # (BENCHMARKS.md, the rig's timing design). The export, the longest, first.
     closed = run.exit_codes.get("recorder") == 0   # the recorder closed the bag: its indexes are complete
     export = _start_rrd_export(out, closed=closed) if rrd else None
-    model_work = _ModelWork(config, out / "logs" / "campbell.png")
+    model_work = _ModelWork(config, out / "logs" / "campbell.png", export)
     model_work.start()
     try:
         frfs, step_modes, status, message = collect_results(out / "bag", config, run.status, run.message,

@@ -31,24 +31,73 @@ from .rerun_view import RigView
 
 TOPICS = RigView.TOPICS
 EXPORT_MODULE = "hdd_spindle_sim.nodes._bag_decode"   # rclpy's decoder lives in nodes/ (the layering)
+MODEL_PLOTS_STDIN = "--model-plots-stdin"             # its option: the view's model plots come on stdin
 
 
 def start_export(bag_path: str | os.PathLike[str], rrd_path: str | os.PathLike[str], *,
                  error_log: str | os.PathLike[str] | None = None, stdout: Any = None,
-                 detach: bool = False, closed: bool = False) -> subprocess.Popen:
+                 detach: bool = False, closed: bool = False, model_plots_stdin: bool = False) -> subprocess.Popen:
     """Start ``python -m hdd_spindle_sim.nodes._bag_decode BAG RRD`` (:func:`bag_to_rrd` with rclpy's
     decoder) in a process of its own, with one BLAS thread; its error line goes to ``error_log`` if
     given (created only on an error), else to ``stdout``. ``detach``: in a session of its own, so
     that the terminal's Ctrl-C that stopped its parent does not stop it. ``closed``: the bag's
-    recorder has closed it (``bag_closed``)."""
+    recorder has closed it (``bag_closed``). ``model_plots_stdin``: the view's model plots come on the
+    process's stdin (:func:`send_model_plots`; computed there if the pipe closes without them)."""
     cmd = [sys.executable, "-m", EXPORT_MODULE, str(bag_path), str(rrd_path)]
     if error_log is not None:
         cmd += ["--error-log", str(error_log)]
     if closed:
         cmd += ["--closed"]
+    if model_plots_stdin:
+        cmd += [MODEL_PLOTS_STDIN]
     return subprocess.Popen(cmd, stdout=stdout if stdout is not None else subprocess.DEVNULL,
-                            stderr=subprocess.STDOUT, start_new_session=detach, stdin=subprocess.DEVNULL,
+                            stderr=subprocess.STDOUT, start_new_session=detach,
+                            stdin=subprocess.PIPE if model_plots_stdin else subprocess.DEVNULL,
                             env={**os.environ, **SINGLE_THREAD_ENV})
+
+
+def send_model_plots(proc: subprocess.Popen, config: Any, model: Any, window: dict[str, Any] | None) -> None:
+    """Send an export process started with ``model_plots_stdin`` the model part of its view (the
+    Campbell branches and bearing lines at its view's range; ``window``: the safe window computed
+    already), then close its stdin; ``model`` None: close it only (the process computes them). A
+    process that has gone (its stdin broken) is left to its exit code."""
+    import pickle
+
+    data = b""
+    if model is not None:
+        try:
+            from .rerun_layout import view_frames
+            from .rerun_model_plots import model_plot_products
+
+            frames = view_frames(config, model)
+            products = model_plot_products(config, model, frames.rpm_range, frames.f_max_hz, window=window)
+            data = pickle.dumps(products, protocol=pickle.HIGHEST_PROTOCOL)
+        except Exception:  # noqa: BLE001 - the export process computes them itself and reports a failure
+            data = b""
+    try:
+        if data:
+            proc.stdin.write(data)
+    except OSError:   # BrokenPipeError: the export has ended (its log says why)
+        pass
+    finally:
+        try:
+            proc.stdin.close()
+        except OSError:
+            pass
+
+
+def model_plots_from(stream: Any) -> Callable[[], Any]:
+    """The export process's side of :func:`send_model_plots`: a function that reads the products from
+    ``stream`` (binary), once; None if it closes without them."""
+    import pickle
+
+    def read() -> Any:
+        try:
+            return pickle.load(stream)
+        except (EOFError, pickle.UnpicklingError, OSError):
+            return None
+
+    return read
 
 
 def _summary(bag_path: str | os.PathLike[str], *, complete: bool = False) -> Any:

@@ -10,13 +10,14 @@
   them (``crossing N (R rpm): line x mode``).
 
 The model's part takes a second or more: :class:`ModelPlots` computes it on a worker thread while
-the run goes on.
+the run goes on, or takes it from a source that has computed it already (:func:`model_plot_products`
+with the same key: the launcher's model work sends it to its export process, rig/rerun_export.py).
 """
 
 from __future__ import annotations
 
 import threading
-from typing import Any, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -56,24 +57,41 @@ def campbell_branches(model: SpindleModel, speeds_rad_s: np.ndarray, max_frequen
     return branches
 
 
+def model_plot_products(config: SpindleConfig, model: SpindleModel, rpm_range: tuple[float, float],
+                        f_max_hz: float, *, window: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The model's part of the plots: ``{key, plots: {rpm, branches, bearing, window}}``, the Campbell
+    branches and bearing lines at ``N_CAMPBELL_SPEEDS`` speeds over ``rpm_range`` up to 1.05 ``f_max_hz``
+    and the safe window (``window``: ``safe_window_section(config, model)`` if computed already). ``key``
+    says what they were computed for (:class:`ModelPlots` takes them only for the same)."""
+    rpm = np.linspace(*rpm_range, N_CAMPBELL_SPEEDS)
+    speeds = rpm_to_rad_s(rpm)
+    branches = campbell_branches(model, speeds, 1.05 * f_max_hz)
+    return {"key": (config, tuple(rpm_range), float(f_max_hz)),
+            "plots": {"rpm": rpm, "branches": branches, "bearing": bearing_lines(config, speeds),
+                      "window": window if window is not None else safe_window_section(config, model)}}
+
+
 class ModelPlots:
     """The model's Campbell branches, bearing lines and safe window over ``rpm_range``, computed on a
-    worker thread started at construction; :meth:`result` waits for them."""
+    worker thread started at construction; :meth:`result` waits for them. ``given``: a function the
+    worker calls first, returning :func:`model_plot_products` computed elsewhere (or None); taken if
+    its key is this config, range and ``f_max_hz``, else they are computed here."""
 
     def __init__(self, config: SpindleConfig, model: SpindleModel, rpm_range: tuple[float, float],
-                 f_max_hz: float) -> None:
+                 f_max_hz: float, *, given: Callable[[], Mapping[str, Any] | None] | None = None) -> None:
         self.config, self.model, self.rpm_range, self.f_max_hz = config, model, rpm_range, f_max_hz
+        self._given = given
         self._plots: dict[str, Any] = {}
         self._worker = threading.Thread(target=self._compute, name="rerun-model-plots", daemon=True)
         self._worker.start()
 
     def _compute(self) -> None:
         try:
-            rpm = np.linspace(*self.rpm_range, N_CAMPBELL_SPEEDS)
-            speeds = rpm_to_rad_s(rpm)
-            branches = campbell_branches(self.model, speeds, 1.05 * self.f_max_hz)
-            self._plots.update(rpm=rpm, branches=branches, bearing=bearing_lines(self.config, speeds),
-                               window=safe_window_section(self.config, self.model))
+            given = self._given() if self._given is not None else None
+            key = (self.config, tuple(self.rpm_range), float(self.f_max_hz))
+            if given is None or given.get("key") != key:
+                given = model_plot_products(self.config, self.model, self.rpm_range, self.f_max_hz)
+            self._plots.update(given["plots"])
         except Exception as err:  # noqa: BLE001 - reported by log_campbell in the recording's log
             self._plots["error"] = f"{type(err).__name__}: {err}"
 

@@ -24,7 +24,7 @@ sweep status, FRFs) and lays them out for the default blueprint of
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -67,13 +67,17 @@ class RigView:
         Bin of the min/max envelope elsewhere [s].
     frames_per_impact : int
         3D frames per impact (0: no 3D motion); ``frame_interval_s`` [s] apart.
+    model_plots_from : callable, optional
+        Returns the model's Campbell branches and safe window computed elsewhere
+        (:class:`~.rerun_model_plots.ModelPlots` ``given``); by default computed here.
     """
 
     TOPICS = ("/ldv", "/hammer/force", "/spindle/state", "/sweep/status", "/frf", "/frf/modes", *RunoutView.TOPICS)
 
     def __init__(self, rec: Any, config: SpindleConfig, *, model: SpindleModel | None = None,
                  detail_s: float | None = None, force_detail_s: float = 0.004, envelope_s: float = 0.002,
-                 frames_per_impact: int = 8, frame_interval_s: float = 5e-4) -> None:
+                 frames_per_impact: int = 8, frame_interval_s: float = 5e-4,
+                 model_plots_from: Callable[[], Any] | None = None) -> None:
         if detail_s is None:
             detail_s = min(config.sweep.record_length_s, DETAIL_S)
         for name, value, low in (("detail_s", detail_s, 0.0), ("force_detail_s", force_detail_s, 0.0),
@@ -104,7 +108,8 @@ class RigView:
         self._log_static()
         self.stack = StackView(rec, config, self.model, pre=self.pre, frames_per_impact=int(frames_per_impact),
                                frame_stride=max(1, round(frame_interval_s * fs)), time_of=self._time)
-        self._model_plots = ModelPlots(config, self.model, self.frames.rpm_range, self.f_max_hz)
+        self._model_plots = ModelPlots(config, self.model, self.frames.rpm_range, self.f_max_hz,
+                                       given=model_plots_from)
         self.runout = RunoutView(rec, config, self.model) if config.sweep.mode == "runout" else None
 
     def _log_static(self) -> None:

@@ -144,3 +144,62 @@ def test_a_closed_bag_gives_the_same_view_from_its_summary_sections(bag, tmp_pat
     for entity in ("/force/force_n", "/ldv/displacement_um"):
         for a, b in zip(_series(closed[entity]), _series(passed[entity])):
             np.testing.assert_array_equal(a, b)
+
+
+def _model_plots(config):
+    from hdd_spindle_sim.model.spindle import assemble_spindle
+    from hdd_spindle_sim.rig.rerun_layout import view_frames
+    from hdd_spindle_sim.rig.rerun_model_plots import model_plot_products
+
+    model = assemble_spindle(config)
+    frames = view_frames(config, model)
+    return model, frames, model_plot_products(config, model, frames.rpm_range, frames.f_max_hz)
+
+
+def test_model_plots_from_a_source_are_taken_for_their_key_only(bag):
+    """ModelPlots takes products computed elsewhere when their key is its config, speed range and
+    f_max_hz (a marked copy comes back as sent), and computes its own otherwise: another key, none
+    sent. Reference: what ModelPlots computes with no source; model_plot_products gives the same."""
+    from hdd_spindle_sim.rig.rerun_model_plots import ModelPlots
+
+    _, config = bag
+    model, frames, sent = _model_plots(config)
+    args = (config, model, frames.rpm_range, frames.f_max_hz)
+    own = ModelPlots(*args).result()
+    assert sorted(own) == sorted(sent["plots"]) == ["bearing", "branches", "rpm", "window"]
+    np.testing.assert_array_equal(sent["plots"]["rpm"], own["rpm"])
+    assert sent["plots"]["branches"].keys() == own["branches"].keys()
+    for key, f in own["branches"].items():
+        np.testing.assert_array_equal(sent["plots"]["branches"][key], f)
+    assert sent["plots"]["window"] == own["window"]
+    marked = {"key": sent["key"], "plots": {**sent["plots"], "rpm": sent["plots"]["rpm"] + 1.0}}
+    np.testing.assert_array_equal(ModelPlots(*args, given=lambda: marked).result()["rpm"], own["rpm"] + 1.0)
+    other = {"key": (config, frames.rpm_range, frames.f_max_hz + 1.0), "plots": marked["plots"]}
+    for given in (lambda: other, lambda: None):
+        np.testing.assert_array_equal(ModelPlots(*args, given=given).result()["rpm"], own["rpm"])
+
+
+@pytest.mark.parametrize("send", ["marked", "none"])
+def test_export_process_takes_the_model_plots_sent_on_its_stdin(bag, tmp_path, send):
+    """The launcher's export process (start_export with model_plots_stdin) draws the Campbell bearing
+    lines it is sent (a line renamed in the products shows under its new name); when its stdin closes
+    with nothing sent (send_model_plots without a model) it computes them itself, as without the pipe."""
+    import pickle
+
+    from hdd_spindle_sim.rig.rerun_export import send_model_plots, start_export
+
+    path, config = bag
+    _, _, products = _model_plots(config)
+    name, line = products["plots"]["bearing"][0]
+    products["plots"]["bearing"][0] = ("sent_by_launcher", line)
+    out = tmp_path / "rig.rrd"
+    proc = start_export(path, out, closed=True, model_plots_stdin=True)
+    if send == "marked":
+        proc.stdin.write(pickle.dumps(products))
+        proc.stdin.close()
+    else:
+        send_model_plots(proc, config, None, None)
+    assert proc.wait(timeout=300) == 0
+    entities = _read(out)
+    assert ("/campbell/bearing/sent_by_launcher" in entities) == (send == "marked")
+    assert (f"/campbell/bearing/{name}" in entities) == (send == "none")
