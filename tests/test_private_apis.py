@@ -28,7 +28,7 @@ SHIMS = {
         r"mcap_ros2\._|from mcap_ros2 import _|ARRAY_PARSERS|CdrReader|serialize_dynamic"),
     "hdd_spindle_sim.nodes._rclpy_private": (
         "rclpy", ("rclpy", "ros-rclpy"), ("tools/setup.sh", r"'(ros-rclpy\[fastrtps\][^']*)'"),
-        r"_apply_descriptor|take_message|for parameter\. Reason|failed to initialize rcl"),
+        r"_apply_descriptor|take_message|rclpy_logging_rcutils_log|for parameter\. Reason|failed to initialize rcl"),
 }
 UNSUPPORTED = {"hdd_spindle_sim.io._mcap_ros2_private": ["0.7.0", "0.5.2", "1.0", "0.60.1"],
                "hdd_spindle_sim.nodes._rclpy_private": ["9.2.0", "9.0.4", "10.1.0", "9.10.0"]}

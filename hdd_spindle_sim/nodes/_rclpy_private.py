@@ -6,6 +6,10 @@
   that a refusal gets the project's one-line text (nodes/_params.py).
 - ``Subscription.handle.take_message(msg_type, raw)``: one message taken from a subscription as the
   executor takes it (:func:`take`, for nodes/_backlog.py).
+- ``rclpy_logging_rcutils_log(severity, name, message, function, file, line)``: the rcutils call behind
+  ``RcutilsLogger.log``, which first looks up its caller with ``inspect.getframeinfo`` (it reads the
+  caller's source file, about a millisecond a line); :func:`log` names the caller from its frame instead
+  (for the lines a node logs per sweep step).
 - The text of rclpy's errors: the reason inside an ``InvalidParameterValueException`` and the rcl
   message of a failed ``rclpy.init`` (:func:`parameter_refusal_reason`, :func:`init_error_text`).
 
@@ -20,6 +24,8 @@ from __future__ import annotations
 
 import importlib.metadata
 import inspect
+import os
+import sys
 from typing import Any
 
 from hdd_spindle_sim.errors import require_version
@@ -42,6 +48,8 @@ def _installed_version() -> str | None:
 require_version(LIBRARY, _installed_version(), SUPPORTED)
 
 from rclpy.exceptions import InvalidHandle, InvalidParameterValueException  # noqa: E402 - after the check
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy  # noqa: E402
+from rclpy.impl.logging_severity import LoggingSeverity  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
 
@@ -86,6 +94,15 @@ def take(subscription: Any) -> Any | None:
     except InvalidHandle:
         return None
     return None if taken is None else taken[0]
+
+
+def log(logger: Any, severity: LoggingSeverity, message: str) -> None:
+    """``logger.log(message, severity)`` without filters and without rclpy's caller lookup: the same
+    rcutils call (console, /rosout, log file), with the caller's function, file and line from its frame."""
+    if logger.is_enabled_for(severity):
+        frame = sys._getframe(1)
+        _rclpy.rclpy_logging_rcutils_log(severity, logger.name, message, frame.f_code.co_name,
+                                         os.path.abspath(frame.f_code.co_filename), frame.f_lineno)
 
 
 def parameter_refusal_reason(err: BaseException) -> str | None:

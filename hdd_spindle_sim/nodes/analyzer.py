@@ -18,6 +18,7 @@ each step's runout on /runout, one Runout message per sensor.
 
 from __future__ import annotations
 
+from rclpy.logging import LoggingSeverity
 
 from hdd_spindle_sim.msg import Frf, ForceBlock, LdvBlock, RadialProbeBlock, Runout, SpindleState, StepModes, SweepStatus
 from hdd_spindle_sim.msg import FrfSettings as FrfSettingsMsg
@@ -34,6 +35,7 @@ from ._ack import BlockAcknowledger
 from ._backlog import backlog
 from ._diagnostics import WARN, Diagnostics, Health, StreamWatch
 from ._qos import ACK_TOPICS, LATCHED, RESULTS, SAMPLES, STATE
+from ._rclpy_private import log
 from ._msg import stamp_s
 
 
@@ -152,10 +154,10 @@ class AnalyzerNode(RigNode):
         self.pub_frf.publish(msg)
         self.n_frfs += 1
         f = est.frequency_hz
-        self.get_logger().info(f"FRF step_index {step.step_index}: {rad_s_to_rpm(step.speed_rad_s):.0f} rpm, "
-                               f"{est.n_averages} averages, {step.n_rejected} rejected, "
-                               f"{msg.frequency_resolution_hz:.2f} Hz resolution to {f[-1] if f.size else 0.0:.0f} Hz"
-                               + (f" ({' / '.join(step.reasons)})" if step.n_rejected else ""))
+        log(self.get_logger(), LoggingSeverity.INFO,   # a line per step: without rclpy's caller lookup
+            f"FRF step_index {step.step_index}: {rad_s_to_rpm(step.speed_rad_s):.0f} rpm, {est.n_averages} averages, "
+            f"{step.n_rejected} rejected, {msg.frequency_resolution_hz:.2f} Hz resolution to "
+            f"{f[-1] if f.size else 0.0:.0f} Hz" + (f" ({' / '.join(step.reasons)})" if step.n_rejected else ""))
 
 
 def _write_stats(node: AnalyzerNode) -> None:

@@ -13,7 +13,10 @@ A sweep starts in one of three ways: at once with ``autostart`` (the configured 
 or range of speeds in rpm and the impacts per step; feedback at every change of step or state and
 twice a second during ramps; the result gives the status and the number of FRFs). A cancel ends
 the sweep with a "canceled" status. ``status_file`` mirrors /sweep/status into a JSON file for a
-launcher without ROS.
+launcher without ROS: a status that ends the sweep at once, the others at most every
+``STATUS_FILE_PERIOD_S`` (the newest one; the wall-clock timer writes one still due), as often as a
+launcher that polls the file can see them (rig/supervisor.py, ``POLL_S``): each write replaces the
+file whole, which costs a file system round trip per status.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import os
 import time
 
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.logging import LoggingSeverity
 from rclpy.task import Future
 
 from hdd_spindle_sim.action import Sweep
@@ -37,9 +41,11 @@ from ._diagnostics import ERROR, WARN, Diagnostics, Health
 from ._main import NodeSpec
 from ._params import WALL, BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks
 from ._qos import LATCHED, RESULTS, STATE
+from ._rclpy_private import log
 from ._msg import stamp, stamp_s
 
 FEEDBACK_PERIOD_S = 0.5   # wall seconds between feedback messages that report only a new speed
+STATUS_FILE_PERIOD_S = 0.1   # wall seconds between status_file writes, but for a status that ends the sweep
 
 
 def planned_speeds(config) -> tuple[list[float], str]:
@@ -105,10 +111,10 @@ class SweepNode(RigNode):
         self.goal_plan: tuple[list[float], int] | None = None   # accepted, not yet executing
         self.goal_future: Future | None = None
         self.t_feedback_wall, self.status_file_error = 0.0, False
+        self.t_status_file_wall, self.status_due = -STATUS_FILE_PERIOD_S, None   # the newest status not yet written
         self.action_server = ActionServer(self, Sweep, "/sweep", execute_callback=self.execute_goal,
                                           goal_callback=self.on_goal, cancel_callback=lambda _: CancelResponse.ACCEPT)
-        self.create_timer(0.1, lambda: self.emit(self.planner.tick(wall_s=time.monotonic(), cancel=self.canceling)),
-                          clock=WALL)
+        self.create_timer(0.1, self.on_tick, clock=WALL)
         self.diagnostics = Diagnostics(self, self.health, lambda: self.planner.t_now)
 
     def subscribers_ready(self) -> bool:
@@ -176,6 +182,11 @@ class SweepNode(RigNode):
                                      msg.n_impacts_started, msg.command_lead_s)
             self.emit(self.planner.on_state(reading, wall_s=time.monotonic(), cancel=self.canceling))
 
+    def on_tick(self) -> None:
+        """The planner's wall-clock rules, and a status_file write still due."""
+        self.emit(self.planner.tick(wall_s=time.monotonic(), cancel=self.canceling))
+        self.write_status_due()
+
     def on_frf(self, msg) -> None:
         self.emit(self.planner.on_frf(int(msg.step_index), stamp_s(msg), wall_s=time.monotonic()))
 
@@ -208,23 +219,30 @@ class SweepNode(RigNode):
                 speed_rpm=float(rad_s_to_rpm(s.speed_rad_s)), state=s.state, impacts_done=s.impacts_done,
                 progress=s.progress))
         if self.status_file and not s.heartbeat:
-            try:
-                write_status_file(self.status_file, s)
-            except OSError as err:   # e.g. a full disk: /sweep/status still goes out; keep sweeping
-                if not self.status_file_error:
-                    self.get_logger().error(f"status_file={self.status_file!r}: cannot write: {err.strerror}")
-                self.status_file_error = True
+            self.status_due = s
+            if s.state in IDLE_STATES or now - self.t_status_file_wall >= STATUS_FILE_PERIOD_S:
+                self.write_status_due(now)
+
+    def write_status_due(self, now: float | None = None) -> None:
+        """Write the newest status not yet in ``status_file`` (module docstring), if there is one."""
+        s, self.status_due = self.status_due, None
+        if s is None:
+            return
+        self.t_status_file_wall = time.monotonic() if now is None else now
+        try:
+            write_status_file(self.status_file, s)
+        except OSError as err:   # e.g. a full disk: /sweep/status still goes out; keep sweeping
+            if not self.status_file_error:
+                self.get_logger().error(f"status_file={self.status_file!r}: cannot write: {err.strerror}")
+            self.status_file_error = True
+
+
+LOG_SEVERITY = {"error": LoggingSeverity.ERROR, "warning": LoggingSeverity.WARN, "info": LoggingSeverity.INFO}
 
 
 def log_line(logger, line: LogLine) -> None:
-    """Log ``line`` at its level, from one call site per level (rclpy refuses a call site whose severity
-    changes between calls)."""
-    if line.level == "error":
-        logger.error(line.text)
-    elif line.level == "warning":
-        logger.warning(line.text)
-    else:
-        logger.info(line.text)
+    """Log ``line`` at its level (a few lines per sweep step: without rclpy's caller lookup, _rclpy_private.log)."""
+    log(logger, LOG_SEVERITY.get(line.level, LoggingSeverity.INFO), line.text)
 
 
 def to_message(out: SpeedSetpoint | ImpactSeries | StatusUpdate):
@@ -250,6 +268,7 @@ def write_status_file(path: str, s: StatusUpdate) -> None:
 
 
 def _write_stats(node: SweepNode) -> None:
+    node.write_status_due()
     node.busy.write(node.stats_file, phase=node.planner.phase, published=node.published_counts)
 
 
