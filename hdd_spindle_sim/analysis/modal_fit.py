@@ -150,12 +150,14 @@ def fit_poles(frequency_hz: npt.ArrayLike, H: npt.ArrayLike, *, band_hz: tuple[f
     vd = _vander(x, m - 1)                      # D: monic degree m -> unknown low coefficients
     d_prev = np.ones(n_lines, dtype=complex)
     d_coef = np.zeros(m, dtype=complex)
+    # N(x) - H (x^m + sum d_j x^j) = 0  ->  [vn, -H vd] [n; d] = H x^m; only the weights change per pass
+    a = np.hstack([vn, -h[:, None] * vd])
+    x_m = x**m
+    rhs = h * x_m
     for _ in range(max(1, int(n_iterations))):
-        # N(x) - H (x^m + sum d_j x^j) = 0  ->  [vn, -H vd] [n; d] = H x^m
-        a = np.hstack([vn, -h[:, None] * vd])
-        sol = _solve_ls(a, h * x**m, wt / np.abs(d_prev))
+        sol = _solve_ls(a, rhs, wt / np.abs(d_prev))
         new = sol[m + 2:]
-        d_prev = x**m + vd @ new
+        d_prev = x_m + vd @ new
         if np.all(np.abs(new - d_coef) <= 1e-12 + 1e-10 * np.abs(d_coef)):   # np.allclose, without its overhead
             d_coef = new
             break

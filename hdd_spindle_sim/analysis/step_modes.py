@@ -25,6 +25,7 @@ the bearing lines); the fit and the window correction: :mod:`~hdd_spindle_sim.an
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,6 +36,7 @@ from hdd_spindle_sim.analysis.mode_tracking import visible_modes
 from hdd_spindle_sim.errors import ConfigError
 from hdd_spindle_sim.model.bearings import line_frequencies
 from hdd_spindle_sim.model.spindle import SpindleModel
+from hdd_spindle_sim.solve.frf import hammer_point, vibrometer_point
 from hdd_spindle_sim.units import TWO_PI
 
 __all__ = ["StepModes", "identify_step_modes", "BANDWIDTHS_PER_SIDE", "MIN_LINES_PER_SIDE"]
@@ -97,6 +99,24 @@ class StepModes:
         return self.damping_ratio / self.model_damping_ratio - 1.0
 
 
+_POINTS: dict[int, tuple[weakref.ref, np.ndarray, np.ndarray]] = {}   # id(model) -> (model, forces, outputs)
+
+
+def _hammer_and_vibrometer(model: SpindleModel) -> tuple[np.ndarray, np.ndarray]:
+    """The configured hammer's force vector and the vibrometer's output row of ``model``
+    (:func:`~hdd_spindle_sim.analysis.mode_tracking.visible_modes`' defaults), kept per model: a step
+    needs them each time, and they cost as much as a tenth of its fit."""
+    got = _POINTS.get(id(model))
+    if got is None or got[0]() is not model:
+        hp, vp = hammer_point(model), vibrometer_point(model)
+        forces = model.point_vector(hp.disk_index, hp.radius_m, hp.angle_rad)[0]
+        outputs = model.point_vector(vp.disk_index, vp.radius_m, vp.angle_rad)[0]
+        for key in [k for k, v in _POINTS.items() if v[0]() is None]:   # models gone
+            del _POINTS[key]
+        got = _POINTS[id(model)] = (weakref.ref(model), forces, outputs)
+    return got[1], got[2]
+
+
 def _max_frequency_hz(labels, frequency_hz) -> float:
     """``DISK_MODE_MARGIN`` times the highest (0,n) disk mode among ``labels`` (else the highest mode) [Hz]."""
     disk = [f for f, lab in zip(frequency_hz, labels) if lab.startswith("(0,")]
@@ -133,8 +153,10 @@ def identify_step_modes(model: SpindleModel, step_index: int, speed_rad_s: float
     h = np.asarray(estimate.H)[0, 0]
     coh = np.asarray(estimate.coherence)[0, 0]
     tau = estimate.exponential_tau_s
+    forces, outputs = _hammer_and_vibrometer(model)
     vis = visible_modes(model, speed_rad_s, max_frequency_hz=float(f[-1]) if max_frequency_hz is None
-                        else min(float(f[-1]), max_frequency_hz), relative_threshold=visible_threshold)
+                        else min(float(f[-1]), max_frequency_hz), relative_threshold=visible_threshold,
+                        forces=forces, outputs=outputs)
     keep = np.ones(len(vis.frequency_hz), dtype=bool)
     if max_frequency_hz is None and len(keep):
         keep = vis.frequency_hz <= _max_frequency_hz(vis.labels, vis.frequency_hz)
@@ -151,12 +173,13 @@ def identify_step_modes(model: SpindleModel, step_index: int, speed_rad_s: float
             groups.append([k])
     freq, damp = np.full(n, np.nan), np.full(n, np.nan)
     band_of = np.zeros((n, 2))
+    weights = np.maximum(coh, 1e-6)
     for g in groups:
         lo = max(float(f[1]), float(fm[g[0]] - half[g[0]]))
         hi = min(float(f[-1]), float(fm[g[-1]] + half[g[-1]]))
         band_of[g] = (lo, hi)
         try:
-            fit = fit_poles(f, h, band_hz=(lo, hi), n_modes=len(g), weights=np.maximum(coh, 1e-6),
+            fit = fit_poles(f, h, band_hz=(lo, hi), n_modes=len(g), weights=weights,
                             exponential_tau_s=tau)
         except ConfigError:
             continue   # too few lines in the band (a coarse FRF) or a pole the window correction refuses
