@@ -58,9 +58,7 @@ from typing import Callable
 
 import numpy as np
 import numpy.typing as npt
-import scipy.interpolate
 import scipy.linalg
-import scipy.optimize
 
 from hdd_spindle_sim.analysis.mode_tracking import eigenvalue_clusters, modal_projection
 from hdd_spindle_sim.errors import ConfigError
@@ -234,6 +232,8 @@ def true_runs(mask: npt.ArrayLike) -> list[tuple[int, int]]:
 
 def _branch_interpolant(x: np.ndarray, f: np.ndarray):
     """Cubic spline through the finite runs of ``f(x)``; NaN outside them (a run of one node is dropped)."""
+    import scipy.interpolate   # here, not at import (scipy.optimize with it, about 0.4 s): the .rrd export has none
+
     runs = [(x[j], x[e], scipy.interpolate.CubicSpline(x[j:e + 1], f[j:e + 1]))
             for j, e in true_runs(np.isfinite(f)) if e > j]
 
@@ -254,6 +254,8 @@ def _brent(fn, a: float, b: float, fa: float, fb: float) -> float:
         return a
     if fb == 0:
         return b
+    import scipy.optimize
+
     return float(scipy.optimize.brentq(fn, a, b, xtol=1e-9 * abs(b - a), rtol=1e-14))
 
 

@@ -44,7 +44,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-import scipy.optimize
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -60,6 +59,8 @@ def eccentricity_ratio(load_number: float) -> float:
     """The eccentricity ratio ``eps`` in ``[0, 1)`` at which :func:`ocvirk_load_number` equals ``load_number``."""
     if load_number <= 0.0:
         return 0.0
+    import scipy.optimize   # here, not at import: a ball-bearing model needs none of it
+
     return float(scipy.optimize.brentq(lambda e: ocvirk_load_number(e) - load_number, 0.0, MAX_ECCENTRICITY_RATIO,
                                        xtol=1e-15, rtol=1e-14))
 

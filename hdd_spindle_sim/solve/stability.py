@@ -27,7 +27,6 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 import scipy.linalg
-import scipy.optimize
 
 from ..model.spindle import SpindleModel
 from ..units import TWO_PI
@@ -199,5 +198,7 @@ def damping_crossing(model: SpindleModel, a_rad_s: float, b_rad_s: float, zeta: 
                      hub_damping_margin: float = 0.0) -> float:
     """The speed between ``a_rad_s`` and ``b_rad_s`` at which :func:`least_damping_at` equals ``zeta``
     (Brent's method; it minus ``zeta`` changes sign between them)."""
+    import scipy.optimize   # here, not at import (about 0.4 s): few callers need a crossing
+
     return float(scipy.optimize.brentq(lambda w: least_damping_at(model, w, hub_damping_margin)[0] - zeta,
                                        a_rad_s, b_rad_s, xtol=1e-12 * max(abs(a_rad_s), abs(b_rad_s)), rtol=1e-13))
