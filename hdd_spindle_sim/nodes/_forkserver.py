@@ -74,6 +74,28 @@ class _LttngFork:
             (lib.ust_after_fork_child if child else lib.ust_after_fork_parent)(sigset)
 
 
+def load_type_support() -> int:
+    """Load the C type support of every message, service and action type imported so far, as a
+    node's first publisher, subscription or service of the type does (``rclpy.type_support``), and
+    return how many types that is. Done here once, not in every node after the fork: the first one
+    also imports ``rosidl_generator_py`` (``rosidl_parser`` with ``lark``), 0.15-0.25 s in each node
+    that had to do it (its parameter-event publisher). Loading a type support library starts no
+    thread and opens no DDS participant."""
+    from rclpy.type_support import check_for_type_support
+
+    n = 0
+    for name, module in list(sys.modules.items()):
+        parts = name.split(".")
+        if len(parts) != 3 or parts[1] not in ("msg", "srv", "action") or not parts[2].startswith("_"):
+            continue
+        for value in list(vars(module).values()):
+            if (isinstance(value, type) and value.__module__ == name and hasattr(value, "_TYPE_SUPPORT")
+                    and hasattr(type(value), "__import_type_support__")):
+                check_for_type_support(value)
+                n += 1
+    return n
+
+
 def _exit_code(main) -> int:
     """Run a node's ``main()`` and return the exit status ``python -m`` would have (``-2``: SIGINT)."""
     try:
@@ -143,6 +165,7 @@ def _reap(answer) -> None:
 
 def serve(log_dir: str, node_args: list[str]) -> int:
     mains = {name: importlib.import_module(f"{__package__}.{name}").main for name in NODE_MODULES}
+    load_type_support()
     lttng = _LttngFork()
     gc.freeze()   # the imports' objects: never scanned by a node's collector (which would copy their pages)
     out = os.fdopen(os.dup(1), "w", buffering=1, encoding="utf-8")

@@ -27,6 +27,9 @@ import shutil
 import struct
 import time
 
+# the bag writer imports mcap (with zstandard and lz4) as it opens the bag: here too, so that the node
+# starter's one import serves the recorder it forks
+import mcap.writer  # noqa: F401
 import yaml
 from rclpy.serialization import deserialize_message
 
@@ -169,8 +172,8 @@ class RecorderNode(RigNode):
         topics = recorded_topics(cfg)
         self.types = {topic: message_class(type_name) for topic, (type_name, _) in topics.items()}
         self.subs = {}
+        self.bag.add_topics([(topic, type_name, bag_qos(qos)) for topic, (type_name, qos) in topics.items()])
         for topic, (type_name, qos) in topics.items():
-            self.bag.add_topic(topic, type_name, qos=bag_qos(qos))
             self.subs[topic] = self.create_subscription(self.types[topic], topic,
                                                         lambda raw, t=topic: self.on_topic(t, raw),
                                                         recording_qos(qos), raw=True)

@@ -582,3 +582,35 @@ def test_sigkill_loses_at_most_one_flush_interval(tmp_path):
     with open(path / "killed_0.mcap", "rb") as f:
         n_mcap = sum(1 for _ in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages())
     assert n_mcap == summary.message_count
+
+
+def test_add_topics_writes_the_metadata_of_one_by_one_once(tmp_path, monkeypatch):
+    """add_topics registers the topics as add_topic does one by one (same channels and metadata.yaml),
+    with one metadata write (each is fsynced) in place of one per topic; a bad topic mid-list is an
+    error that keeps the topics before it, as one by one."""
+    from hdd_spindle_sim.io.bag import writer as writer_module
+
+    topics = [("/clock", "rosgraph_msgs/msg/Clock", QOS_DEFAULT), ("/late", "builtin_interfaces/msg/Time", QOS_LATCHED),
+              ("/clock", "rosgraph_msgs/msg/Clock", QOS_DEFAULT)]   # again, same type: a no-op
+    writes = []
+    real = writer_module.write_metadata
+    monkeypatch.setattr(writer_module, "write_metadata", lambda path, info: (writes.append(path), real(path, info)))
+    one = BagWriter(tmp_path / "one")
+    for topic, type_name, qos in topics:
+        one.add_topic(topic, type_name, qos=qos)
+    n_one = len(writes)
+    many = BagWriter(tmp_path / "many")
+    n_open = len(writes) - n_one
+    many.add_topics(topics)
+    assert n_one == n_open + 2 and len(writes) - n_one - n_open == 1   # two topics: two writes, against one
+    assert many.topics == one.topics == {"/clock": "rosgraph_msgs/msg/Clock", "/late": "builtin_interfaces/msg/Time"}
+    meta = [yaml.safe_load((tmp_path / name / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+            for name in ("one", "many")]
+    assert meta[0]["topics_with_message_count"] == meta[1]["topics_with_message_count"]
+    with pytest.raises(BagError, match="must be an absolute name"):
+        many.add_topics([("/a", "std_msgs/msg/UInt64", QOS_DEFAULT), ("b", "std_msgs/msg/UInt64", QOS_DEFAULT)])
+    assert "/a" in many.topics
+    listed = yaml.safe_load((tmp_path / "many" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert "/a" in [t["topic_metadata"]["name"] for t in listed["topics_with_message_count"]]
+    one.close()
+    many.close()

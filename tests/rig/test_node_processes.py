@@ -237,3 +237,46 @@ def test_a_node_the_composed_process_has_no_module_for_fails_with_a_reason(tmp_p
         starter.close()
     assert "the composed process cannot start player_of_nothing: error player_of_nothing no such node" in \
         (tmp_path / "player_of_nothing.log").read_text()
+
+
+def _run_python(code: str) -> str:
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return proc.stdout
+
+
+def test_the_starter_loads_every_type_support_a_node_would_load_after_its_fork():
+    """nodes/_forkserver.load_type_support, in a fresh Python that has imported the four node modules (as
+    the starter has): before it no type support is loaded (what each forked node then did itself, with
+    rosidl_generator_py's import); after it, that of every message, service and action class of
+    the package and of rclpy's parameter events is, so a forked node creates its publishers with no import."""
+    out = _run_python(
+        "import sys, json\n"
+        "from hdd_spindle_sim.nodes import _forkserver\n"
+        "for name in _forkserver.NODE_MODULES:\n"
+        "    __import__(f'hdd_spindle_sim.nodes.{name}')\n"
+        "import hdd_spindle_sim.msg as m, hdd_spindle_sim.srv as s, hdd_spindle_sim.action as a\n"
+        "from rcl_interfaces.msg import ParameterEvent\n"
+        "types = [ParameterEvent] + [getattr(p, n) for p in (m, s, a) for n in dir(p) if n[:1].isupper()]\n"
+        "before = sum(t._TYPE_SUPPORT is not None for t in types)\n"
+        "generator = 'rosidl_generator_py' in sys.modules\n"
+        "n = _forkserver.load_type_support()\n"
+        "print(json.dumps([len(types), before, generator, n, [t.__name__ for t in types if t._TYPE_SUPPORT is None],\n"
+        "                  'rosidl_generator_py' in sys.modules]))\n")
+    n_types, before, generator_before, n_loaded, missing, generator_after = json.loads(out.splitlines()[-1])
+    assert n_types >= 15   # the package's messages (12), services (2), action (1) and ParameterEvent
+    assert (before, generator_before) == (0, False)
+    assert missing == [] and generator_after and n_loaded >= n_types
+
+
+def test_the_node_modules_leave_scipy_optimize_unimported():
+    """The starter imports the four node modules before forking them; scipy.optimize (with the sparse,
+    special and spatial packages it pulls in, about a sixth of those imports) is left to the fluid-
+    bearing solve and the launcher's safe window, which import it when they run."""
+    out = _run_python(
+        "import sys\n"
+        "from hdd_spindle_sim.nodes import _forkserver\n"
+        "for name in _forkserver.NODE_MODULES:\n"
+        "    __import__(f'hdd_spindle_sim.nodes.{name}')\n"
+        "print(sorted(m for m in ('scipy.optimize', 'scipy.sparse', 'scipy.special') if m in sys.modules))\n")
+    assert out.splitlines()[-1] == "[]"

@@ -14,7 +14,7 @@ import os
 import shutil
 import struct
 import time
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -215,16 +215,28 @@ class BagWriter:
 
         Adding a topic again with the same type is a no-op; with another type it is an error.
         """
+        self.add_topics([(topic, type_name, qos)])
+
+    def add_topics(self, topics: Iterable[tuple[str, str, Qos]]) -> None:
+        """Register each ``(topic, type_name, qos)`` as :meth:`add_topic` does, and write metadata.yaml
+        once for all of them (each write is fsynced: a recorder's dozen topics took 0.1-0.2 s one by one)."""
         self._check_open()
-        full = msg_schema.normalize_type_name(type_name)
-        if topic in self._topics:
-            if self._topics[topic].type_name != full:
-                raise BagError(f"topic={topic!r}: already added as {self._topics[topic].type_name}, not {full}")
-            return
-        if not topic.startswith("/"):
-            raise BagError(f"topic={topic!r}: must be an absolute name starting with '/'")
-        self._topics[topic] = _Topic(topic, full, qos, self._register(topic, full, qos))
-        self._write_metadata()
+        added = False
+        try:
+            for topic, type_name, qos in topics:
+                full = msg_schema.normalize_type_name(type_name)
+                if topic in self._topics:
+                    if self._topics[topic].type_name != full:
+                        raise BagError(f"topic={topic!r}: already added as {self._topics[topic].type_name}, "
+                                       f"not {full}")
+                    continue
+                if not topic.startswith("/"):
+                    raise BagError(f"topic={topic!r}: must be an absolute name starting with '/'")
+                self._topics[topic] = _Topic(topic, full, qos, self._register(topic, full, qos))
+                added = True
+        finally:   # the topics added before an error are in the metadata, as one by one
+            if added:
+                self._write_metadata()
 
     def _register(self, topic: str, full: str, qos: Qos) -> int:
         """Register the schema (once per file) and the channel of ``topic`` in the current file."""
