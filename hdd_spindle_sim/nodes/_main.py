@@ -36,6 +36,7 @@ from rclpy.exceptions import NameValidationException, ParameterException
 from rclpy.executors import ExternalShutdownException
 
 from ..errors import ConfigError
+from . import _memtrace
 from ._params import WALL
 from ._rclpy_private import init_error_text, parameter_refusal_reason
 
@@ -120,7 +121,9 @@ def run_node(name: str, make_node: Callable[[], object], *, args=None, spin: Cal
         return
     node = None
     try:
+        _memtrace.start()
         node = make_node()
+        _memtrace.dump(name, "built")
         node.log_refusals = True
         watch_launcher(node)
         (spin or rclpy.spin)(node)
@@ -139,6 +142,7 @@ def run_node(name: str, make_node: Callable[[], object], *, args=None, spin: Cal
         raise SystemExit(2)
     finally:
         if node is not None:
+            _memtrace.dump(name, "end")
             if finish is not None:
                 finish(node)
             node.destroy_node()
