@@ -44,8 +44,7 @@ class FlutterChannel:
     def __init__(self, model, output_matrix: FloatArray, sample_rate_hz: float) -> None:
         self.force = FlutterForce.from_config(model.config)
         self.directions = flutter_directions(model)
-        self.stepper = ExactStepper(model, self.directions, sample_rate_hz, output_matrix=output_matrix,
-                                    cache_size=256)
+        self.stepper = ExactStepper(model, self.directions, sample_rate_hz, output_matrix=output_matrix)
         self.stepper.u_last = self.force.samples(np.array([-1]))[0].copy()
 
     def step(self, index: npt.NDArray[np.int64], speed_rad_s: float) -> FloatArray:

@@ -123,7 +123,7 @@ class SpindleSimulator:
         outputs[0, :nd], outputs[1, nd:], outputs[2, :nd] = self._c_ldv, self._c_ldv, self._c_ldv_theta
         if self.runout is not None:
             outputs[3:, :nd] = self.runout.probe_rows
-        self._stepper = ExactStepper(m, directions, self.sample_rate_hz, output_matrix=outputs, cache_size=256)
+        self._stepper = ExactStepper(m, directions, self.sample_rate_hz, output_matrix=outputs)
         # disk flutter (rig/flutter_channel.py): its own stepper, superposed, only when configured
         self.flutter = FlutterChannel(m, outputs, self.sample_rate_hz) if flutter_enabled(config) else None
         self._rng = np.random.default_rng(config.seed)

@@ -87,7 +87,9 @@ class ExactStepper:
         If given, :meth:`step` returns the outputs ``y = C x`` instead of the states (and only those are
         formed), and :meth:`step_sinusoids` can be used.
     cache_size : int
-        Number of speeds (and sub-step counts) whose discretisation is kept.
+        Entries kept of the dwelling speeds' tables (eigenbasis, modal gains per sub-step count, free-decay
+        tables: 3-5 per speed), least recently used out first; the dense discretisations and the scaled
+        running-sum tables have small LRUs of their own (``DENSE_CACHE_SIZE``, ``SCALED_CACHE_SIZE``).
 
     Attributes
     ----------
@@ -104,6 +106,10 @@ class ExactStepper:
     # their own, so they neither fill the cache of the speeds that dwell (bases, modal gains) nor hold
     # ``cache_size`` of them (Example 1: 39 kB each, 10 MB at 256); recomputing one is exact (the same expm)
     DENSE_CACHE_SIZE = 8
+    # the scaled running-sum tables of filter_modes (a hammer contact's sub-steps, 1-3 per dwelling speed,
+    # 0.56-0.69 MB each in Examples 1-2) in an LRU of their own likewise: in the shared cache they were
+    # most of its bytes (about 0.8 MB per dwelling speed, 45 MB when full); recomputing one is exact
+    SCALED_CACHE_SIZE = 4
 
     def __init__(self, model: SpindleModel, force_directions: FloatArray, sample_rate_hz: float, *,
                  x0: FloatArray | None = None, output_matrix: FloatArray | None = None,
@@ -117,6 +123,7 @@ class ExactStepper:
         self._cache: OrderedDict[tuple, object] = OrderedDict()
         self._cache_size = cache_size
         self._dense_cache: OrderedDict[tuple, object] = OrderedDict()
+        self._scaled_cache: OrderedDict[tuple, object] = OrderedDict()
         self.speed_rad_s = 0.0
         self._powers_entry: tuple | None = None
 
@@ -125,8 +132,8 @@ class ExactStepper:
         self.speed_rad_s = float(speed_rad_s)
 
     def _cached(self, key: tuple, build):
-        cache, size = ((self._dense_cache, self.DENSE_CACHE_SIZE) if key[0] == "dense"
-                       else (self._cache, self._cache_size))
+        cache, size = {"dense": (self._dense_cache, self.DENSE_CACHE_SIZE),
+                       "scaled": (self._scaled_cache, self.SCALED_CACHE_SIZE)}.get(key[0], (self._cache, self._cache_size))
         if key in cache:
             cache.move_to_end(key)
             return cache[key]

@@ -151,3 +151,34 @@ def test_blocks_of_any_length_give_the_samples_of_one_long_call():
     for a, b in zip(one, blocks):
         assert np.max(np.abs(a)) > 0
         assert_allclose(b, a, rtol=0, atol=1e-10 * np.max(np.abs(a)))
+
+
+def _cached_bytes(stepper) -> int:
+    """Bytes of the arrays a stepper's caches hold (the per-speed tables)."""
+    def size(entry) -> int:
+        if isinstance(entry, np.ndarray):
+            return entry.nbytes
+        if isinstance(entry, (tuple, list)):
+            return sum(size(e) for e in entry)
+        fields = getattr(entry, "__dataclass_fields__", {})
+        return sum(size(getattr(entry, f)) for f in fields)
+    return sum(size(v) for cache in (stepper._cache, stepper._dense_cache, stepper._scaled_cache)
+               for v in cache.values())
+
+
+def test_a_long_sweep_keeps_the_stepper_caches_bounded():
+    """A sweep of 40 dwelling speeds (two hammer hits each, as the rig's steps) holds no more in the
+    stepper's caches after the 40th speed than after the 20th, and under 8 MB: what a speed adds (its
+    eigenbasis, modal gains, decay and contact tables, about 0.8 MB for Example 1) is evicted once the
+    caches are full (4.7 MB in all). With the contact tables in the shared 256-entry cache the held
+    bytes grew by 0.8 MB per speed up to about 40 MB: a simulation node's growth over a long run."""
+    sim = SpindleSimulator(SpindleConfig(vibrometer=QUIET))
+    held = {}
+    for i, rpm in enumerate(np.linspace(600.0, 12000.0, 40)):
+        _spin_up(sim, rpm)
+        for _ in range(2):
+            sim.trigger_impact()
+            sim.advance(2048)
+        held[i + 1] = _cached_bytes(sim._stepper)
+    assert held[40] <= 1.05 * held[20]
+    assert held[40] < 8e6

@@ -412,3 +412,26 @@ def test_a_ramp_keeps_few_dense_discretisations_and_steps_as_the_dense_recursion
     assert not any(key[0] == "dense" for key in stepper._cache)
     got, ref = np.vstack(got), np.vstack(ref)
     assert np.max(np.abs(got - ref)) < 1e-10 * np.abs(ref).max()
+
+
+def test_contact_substep_tables_stay_few_and_step_as_the_dense_recursion(model):
+    """Dwells at 7 speeds, each a 96-sample block (its eigenbasis) and a 64-sample block on a 16x finer
+    grid (the filter's scaled running-sum tables, 0.5-0.7 MB each), then back at the first two speeds:
+    at most ``SCALED_CACHE_SIZE`` of those tables are kept (not one per speed), none in the cache of the
+    dwelling speeds, and the response is the dense recursion's (the definition of the exact first-order
+    hold, scipy's expm) to 1e-10: a speed whose tables were evicted steps the same."""
+    rng = np.random.default_rng(11)
+    b = _hammer(model)
+    speeds = list(np.linspace(200.0, 800.0, 7)) + [200.0, 300.0]
+    stepper, dense = ExactStepper(model, b[:, None], FS, cache_size=256), DenseRecursion(model, b[:, None])
+    got, ref = [], []
+    for w in speeds:
+        stepper.set_speed(w)
+        for substeps, n in ((1, 96), (16, 64 * 16)):
+            u = rng.normal(size=(n, 1)) * 0.01
+            got.append(stepper.step(u, substeps=substeps))
+            ref.append(dense.step(w, u, substeps=substeps))
+    assert len(stepper._scaled_cache) == ExactStepper.SCALED_CACHE_SIZE == 4
+    assert not any(key[0] == "scaled" for key in stepper._cache)
+    got, ref = np.vstack(got), np.vstack(ref)
+    assert np.max(np.abs(got - ref)) < 1e-10 * np.abs(ref).max()
