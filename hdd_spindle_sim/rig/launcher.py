@@ -17,8 +17,9 @@
    the nodes run, the launcher does nothing else: the rig has both cores.
 3. **Post-run** (:func:`post_run`): the run's statistics, the report with its model work and plots,
    and the Rerun view of the bag (:mod:`.rerun_export`, decoded by rclpy in a process of its own,
-   started when the nodes have stopped, while the report's model work and plots are done; a failure
-   there is a warning and leaves no ``rig.rrd``).
+   started when the nodes have stopped, while the report's model work and plots are done; it gets the
+   model part of its view from that model work; a failure there is a warning and leaves no
+   ``rig.rrd``). A bag the recorder closed is read through its indexes (:mod:`..io.bag.indexed`).
 
 It leaves in ``out_dir``: ``bag/``, ``rig.rrd``, ``waterfall.png``, ``campbell.png``, ``report.json``,
 ``report.md``, ``params.yaml``, ``fastdds_profile.xml`` and ``logs/``. Every run ends the same way:
