@@ -371,7 +371,18 @@ class SpinupAnalyzer:
         keep = min([self._scan] + [t - self.n_pretrigger for t in self._pending]) - self.n_pretrigger
         self._force.drop_before(keep)
         self._disp.drop_before(keep)
+        self._drop_tags_before(min([self._scan] + self._pending))
         return out
+
+    def _drop_tags_before(self, first_trigger: int) -> None:
+        """Forget the states and statuses no trigger at or after ``first_trigger`` (every trigger still to
+        be finalised: pending, or still to be scanned) is tagged by: all but the last at or before it. A
+        run's tags (a state and a status per block) are then held for the records in flight only, not for
+        the whole run."""
+        for idx, values in ((self._state_idx, self._state_speed), (self._status_idx, self._status_step)):
+            k = bisect.bisect_right(idx, first_trigger) - 1
+            if k > 0:
+                del idx[:k], values[:k]
 
     def _finalize(self, t: int) -> list[StepFrf]:
         start, stop = t - self.n_pretrigger, t - self.n_pretrigger + self.n_record

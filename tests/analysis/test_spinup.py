@@ -146,3 +146,28 @@ def test_records_shorter_than_a_block_carry_their_steps_speed_when_the_next_spee
     assert [f.step_index for f in frfs] == [0, 1, 2]
     assert all(f.n_records == 2 and f.n_rejected == 0 for f in frfs)
     assert [f.speed_rad_s for f in frfs] == speeds
+
+
+
+def test_the_tags_held_follow_the_records_in_flight_not_the_run(monkeypatch):
+    """A state comes with every block (and, from the rig's sweep, a status with every state); the analyzer
+    holds only the tags the records still to be finalised need (the last at or before the first of them,
+    and any after it): over 3 steps of 3 s dwells (about 190 blocks) a few, not one per block (an hour of
+    Example 1 is 57,600 blocks), and the FRFs are bit for bit those of the analyzer that keeps every tag
+    (reference: the same analysis with the forgetting switched off), at the config's speeds exactly."""
+    config = short_config(sweep__impacts_per_step=2, sweep__settle_time_s=3.0)
+    messages = [(KIND[t], _ns(m)) for t, _, m in offline_messages(config)]
+    analyzer = SpinupAnalyzer.from_config(config)
+    held, frfs = [], []
+    for kind, msg in messages:
+        frfs += analyzer.feed(kind, msg)
+        held.append(max(len(analyzer._state_idx), len(analyzer._status_idx)))
+    frfs += analyzer.finish()
+    assert sum(kind == "state" for kind, _ in messages) > 150
+    assert max(held) <= 4
+    monkeypatch.setattr(SpinupAnalyzer, "_drop_tags_before", lambda self, first_trigger: None)
+    reference = _run(config, messages)
+    assert [f.step_index for f in frfs] == [f.step_index for f in reference] == [0, 1, 2]
+    assert [f.speed_rad_s for f in frfs] == config.sweep.speeds_rad_s()
+    for a, b in zip(frfs, reference):
+        assert np.array_equal(a.estimate.H, b.estimate.H) and a.speed_rad_s == b.speed_rad_s
