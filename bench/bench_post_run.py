@@ -14,8 +14,9 @@ the PNGs and ``rig.rrd``) on a finished run, side by side with the phase as it w
 The finished run is a copy of ``RUN`` (a main-job output directory: ``bag/``, ``logs/``,
 ``params.yaml``); each repeat runs ``before`` and ``now`` one after the other, and the results are
 checked equal (report.json, report.md and the PNGs byte for byte; the .rrd by ``rerun rrd compare
---unordered`` when the rerun CLI is found). Prints per run the wall time of post_run, when its own
-path (report, plots) was done and how long it then waited for the export, then the ratios.
+--unordered`` when the rerun CLI is found). Prints per run the wall time of post_run, the CPU of the launcher's process and of the export's
+(less sensitive to other load than the wall time), when its own path (report, plots) was done and
+how long it then waited for the export, then the ratios.
 Run: tools/env.sh python bench/bench_post_run.py RUN [--repeats 3]
 """
 
@@ -23,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -91,9 +93,12 @@ def run_variant(name: str, run_dir: Path, out: Path) -> dict[str, float]:
     try:
         t0 = time.monotonic()
         cpu0 = time.process_time()
+        child0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         result = launcher.post_run(setup, run, rrd=True)
         times["wall_s"] = time.monotonic() - t0
         times["cpu_s"] = time.process_time() - cpu0
+        child = resource.getrusage(resource.RUSAGE_CHILDREN)   # the export process, waited for by post_run
+        times["export_cpu_s"] = child.ru_utime + child.ru_stime - child0.ru_utime - child0.ru_stime
     finally:
         launcher._finish_rrd_export, launcher._start_rrd_export, launcher.collect_results = finish, start, collect
     assert result.exit_status == "ok" and (out / "rig.rrd").is_file(), (name, result.message)
@@ -131,17 +136,21 @@ def main() -> None:
             load = load_average()
             t = run_variant(name, args.run, work / name)
             rows[name].append(t)
-            print(f"repeat {i + 1} {name:<6} post_run {t['wall_s']:6.2f} s wall ({t['cpu_s']:.2f} s CPU in the "
-                  f"launcher process); its own path done at {t['own_path_s']:5.2f} s, then waited "
-                  f"{t['export_wait_s']:5.2f} s for the .rrd export  (load average {load})")
+            print(f"repeat {i + 1} {name:<6} post_run {t['wall_s']:6.2f} s wall, CPU {t['cpu_s']:.2f} s in the "
+                  f"launcher process + {t['export_cpu_s']:.2f} s in the export's; its own path done at "
+                  f"{t['own_path_s']:5.2f} s, then waited {t['export_wait_s']:5.2f} s for the .rrd export  "
+                  f"(load average {load})")
         differs = same_outputs(work / "before", work / "now")
         print(f"repeat {i + 1}: outputs {'the same' if not differs else 'DIFFER: ' + differs}")
     print()
     for name, ts in rows.items():
         walls = sorted(t["wall_s"] for t in ts)
-        print(f"{name:<6} post_run wall {walls[0]:.2f}-{walls[-1]:.2f} s (median {walls[len(walls) // 2]:.2f})")
-    ratio = [b["wall_s"] / n["wall_s"] for b, n in zip(rows["before"], rows["now"])]
-    print(f"before / now, per repeat: " + ", ".join(f"x{r:.2f}" for r in ratio))
+        cpus = sorted(t["cpu_s"] + t["export_cpu_s"] for t in ts)
+        print(f"{name:<6} post_run wall {walls[0]:.2f}-{walls[-1]:.2f} s (median {walls[len(walls) // 2]:.2f}); "
+              f"CPU of both processes {cpus[0]:.2f}-{cpus[-1]:.2f} s (median {cpus[len(cpus) // 2]:.2f})")
+    for what, key in (("wall", lambda t: t["wall_s"]), ("CPU", lambda t: t["cpu_s"] + t["export_cpu_s"])):
+        ratio = [key(b) / key(n) for b, n in zip(rows["before"], rows["now"])]
+        print(f"before / now, {what}, per repeat: " + ", ".join(f"x{r:.2f}" for r in ratio))
     shutil.rmtree(work, ignore_errors=True)
 
 
