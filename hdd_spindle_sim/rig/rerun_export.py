@@ -77,12 +77,12 @@ def send_model_plots(proc: subprocess.Popen, config: Any, model: Any, window: di
     try:
         if data:
             proc.stdin.write(data)
-    except OSError:   # BrokenPipeError: the export has ended (its log says why)
+    except (OSError, ValueError):   # the export has ended (its log says why), or was stopped and its pipe closed
         pass
     finally:
         try:
             proc.stdin.close()
-        except OSError:
+        except (OSError, ValueError):
             pass
 
 

@@ -203,3 +203,21 @@ def test_export_process_takes_the_model_plots_sent_on_its_stdin(bag, tmp_path, s
     entities = _read(out)
     assert ("/campbell/bearing/sent_by_launcher" in entities) == (send == "marked")
     assert (f"/campbell/bearing/{name}" in entities) == (send == "none")
+
+
+def test_sending_model_plots_to_an_export_that_has_gone_is_quiet(bag):
+    """The launcher's model work may send after its export was stopped (its pipe closed by the
+    launcher) or after the export ended by itself (a broken pipe): neither raises, both pipes closed."""
+    from hdd_spindle_sim.model.spindle import assemble_spindle
+    from hdd_spindle_sim.rig.rerun_export import send_model_plots
+
+    _, config = bag
+    model = assemble_spindle(config)
+    stopped = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"], stdin=subprocess.PIPE)
+    stopped.stdin.close()
+    stopped.terminate()
+    ended = subprocess.Popen([sys.executable, "-c", "pass"], stdin=subprocess.PIPE)
+    for proc in (stopped, ended):
+        proc.wait(timeout=60)
+        send_model_plots(proc, config, model, None)
+        assert proc.stdin.closed
