@@ -245,11 +245,20 @@ def cmd_runout(args: argparse.Namespace) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from .rig.launcher import run_rig
+    from .rig.node_processes import NodeStarter
 
+    # the fork starter first: its imports (rclpy, the nodes, the model) run beside the launcher's own and
+    # the config's checks, on the other core; run_rig gives it the run, or ends it if the run is refused
+    starter = NodeStarter.spawn() if args.nodes == "fork" else None
+    try:
+        from .rig.launcher import run_rig
+    except BaseException:
+        if starter is not None:
+            starter.close()
+        raise
     result = run_rig(args.config, args.out, overrides=list(args.set or []), progress=not args.no_progress,
                      ros_domain_id=args.ros_domain_id, respawn=("analyzer",) if args.respawn_analyzer else (),
-                     start_nodes=args.nodes)
+                     start_nodes=args.nodes, starter=starter)
     _print_run_summary(result.out_dir, result.report)
     return 0
 
@@ -549,7 +558,7 @@ def _normalise(args: argparse.Namespace) -> None:
         args.ros_domain_id = parse_number(args.ros_domain_id, "--ros-domain-id", whole=True, ge=0, le=232,
                                           allowed="a whole number in 0..232")
     if args.command == "run":
-        from .rig.launcher import DEFAULT_STARTER, STARTERS
+        from .rig.node_processes import DEFAULT_STARTER, STARTERS
 
         args.nodes = DEFAULT_STARTER if args.nodes is None else args.nodes
         if args.nodes not in STARTERS:

@@ -5,16 +5,23 @@ scipy and the model four times over, on two cores at once: 0.35-0.7 s of CPU eac
 wall time before the last one could build its node (a sixth of a whole Example 2 run). This process
 does the imports once; a node forked from it starts with them done and shares their memory.
 
-``python -m hdd_spindle_sim.nodes._forkserver --log-dir DIR -- NODE_ARGS...`` (the launcher starts it,
-:mod:`hdd_spindle_sim.rig.node_processes`) reads commands on stdin and answers on stdout, one line each:
+``python -m hdd_spindle_sim.nodes._forkserver`` (the launcher starts it, :mod:`hdd_spindle_sim.rig.node_processes`)
+does its imports at once, before it knows the run: the launcher starts it first thing and loads and
+checks the config meanwhile. Its stdin is a Unix socket; the first line on it is
+``setup {"log_dir": DIR, "node_args": [...], "env": {...}}`` (JSON), with the descriptors the nodes must
+inherit attached (the ROS domain's lease, rig/domain.py): the nodes' environment replaces this
+process's own (it started with the part read at start-up: the BLAS threads, unbuffered output), its
+stderr, until then a temporary file of the launcher's, goes on in ``DIR/node_starter.log`` with what
+it holds. Then it reads commands on stdin and answers on stdout, one line each:
 
 - ``start NAME MODE`` -> ``started NAME PID``: fork node ``NAME`` (a module of this package: ``sweep``,
   ``simulation``, ...) with ``sys.argv = [NAME, *NODE_ARGS]``, in a session of its own, stdin from
   /dev/null, stdout and stderr to ``DIR/NAME.log`` (MODE ``w``: a new log, ``a``: appended, a restart);
   ``error NAME TEXT`` if it cannot.
 - ``exit PID CODE`` when a node has exited: CODE as ``subprocess.Popen.returncode`` (``-N``: signal N).
-- End of stdin (the launcher is done, or gone): this process exits. A node still running then finds
-  its parent gone and stops as on SIGINT (nodes/_main.py ``watch_launcher``).
+- End of stdin (the launcher is done, or gone; before the setup line: the run was refused): this
+  process exits. A node still running then finds its parent gone and stops as on SIGINT
+  (nodes/_main.py ``watch_launcher``).
 
 A node runs exactly as it does started alone: ``main()`` of its module, which calls rclpy.init and
 builds its node in the child. Fork safety: nothing here initializes rclpy, starts a thread or opens a
@@ -32,15 +39,19 @@ from __future__ import annotations
 import ctypes
 import gc
 import importlib
+import json
 import os
 import selectors
 import signal
+import socket
 import sys
 import traceback
 
 from ._main import PARENT_PID_VARIABLE
 
 NODE_MODULES = ("recorder", "analyzer", "sweep", "simulation")
+STARTER_LOG = "node_starter.log"   # this process's stderr once the setup line has named the log directory
+MAX_FDS = 16   # descriptors the setup line may carry
 STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
 POLL_S = 0.02   # how often exited nodes are looked for (between commands)
 
@@ -163,9 +174,53 @@ def _reap(answer) -> None:
         answer(f"exit {pid} {os.waitstatus_to_exitcode(status)}")
 
 
-def serve(log_dir: str, node_args: list[str]) -> int:
+def read_setup(conn: socket.socket) -> tuple[dict | None, list[int], bytes]:
+    """The setup line on ``conn`` (module docstring) as a dict, the descriptors that came with it and the
+    bytes read past it; None for the dict at the end of input before a whole line (the run was refused)."""
+    data, fds = b"", []
+    while b"\n" not in data:
+        chunk, got, _flags, _addr = socket.recv_fds(conn, 65536, MAX_FDS)
+        fds += got
+        if not chunk:
+            return None, fds, b""
+        data += chunk
+    line, rest = data.split(b"\n", 1)
+    words = line.decode("utf-8", "replace").split(maxsplit=1)
+    if len(words) != 2 or words[0] != "setup":
+        raise SystemExit(f"node starter: the first line must be 'setup JSON', not {line[:80]!r}")
+    return json.loads(words[1]), fds, rest
+
+
+def log_stderr_to(path: str) -> None:
+    """Write this process's stderr to ``path`` (a new file) from now on, starting with what its stderr so
+    far (the launcher's temporary file) holds."""
+    log = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+    try:
+        sys.stderr.flush()
+        offset = 0
+        while chunk := os.pread(2, 65536, offset):
+            os.write(log, chunk)
+            offset += len(chunk)
+    except OSError:   # not a regular file (started by hand on a terminal): nothing to carry over
+        pass
+    os.dup2(log, 2)
+    os.close(log)
+
+
+def serve() -> int:
     mains = {name: importlib.import_module(f"{__package__}.{name}").main for name in NODE_MODULES}
     load_type_support()
+    conn = socket.socket(fileno=os.dup(0))   # the launcher's socket (a duplicate: fd 0 stays for the loop)
+    setup, inherited_fds, pending = read_setup(conn)
+    conn.close()
+    if setup is None:
+        return 0
+    os.environ.clear()
+    os.environ.update(setup["env"])
+    log_dir, node_args = setup["log_dir"], list(setup["node_args"])
+    for fd in inherited_fds:   # kept open: every node forked from here holds them as it would as a child
+        os.set_inheritable(fd, True)
+    log_stderr_to(os.path.join(log_dir, STARTER_LOG))
     lttng = _LttngFork()
     gc.freeze()   # the imports' objects: never scanned by a node's collector (which would copy their pages)
     out = os.fdopen(os.dup(1), "w", buffering=1, encoding="utf-8")
@@ -178,44 +233,44 @@ def serve(log_dir: str, node_args: list[str]) -> int:
 
     selector = selectors.DefaultSelector()
     selector.register(0, selectors.EVENT_READ)
-    pending = b""
     while True:
-        if selector.select(POLL_S):
+        if b"\n" not in pending and selector.select(POLL_S):
             data = os.read(0, 4096)
             if not data:
                 return 0
             pending += data
-            *lines, pending = pending.split(b"\n")
-            for line in lines:
-                words = line.decode("utf-8", "replace").split()
-                if len(words) != 3 or words[0] != "start" or words[2] not in ("w", "a"):
-                    answer(f"error ? not a command: {line!r}")
-                    continue
-                name, mode = words[1], words[2]
-                if name not in mains:
-                    answer(f"error {name} no such node (one of {', '.join(NODE_MODULES)})")
-                    continue
-                sys.stderr.flush()
-                out.flush()
-                server_pid = os.getpid()
-                mask = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
-                lttng.before()
-                pid = os.fork()
-                if pid == 0:
-                    _run_child(name, mode, log_dir, node_args, mains[name], server_pid, mask,
-                               lambda: lttng.after(child=True), (selector, out))
-                lttng.after(child=False)
-                signal.pthread_sigmask(signal.SIG_SETMASK, mask)
-                answer(f"started {name} {pid}")
+        *lines, pending = pending.split(b"\n")
+        for line in lines:
+            words = line.decode("utf-8", "replace").split()
+            if len(words) != 3 or words[0] != "start" or words[2] not in ("w", "a"):
+                answer(f"error ? not a command: {line!r}")
+                continue
+            name, mode = words[1], words[2]
+            if name not in mains:
+                answer(f"error {name} no such node (one of {', '.join(NODE_MODULES)})")
+                continue
+            sys.stderr.flush()
+            out.flush()
+            server_pid = os.getpid()
+            mask = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
+            lttng.before()
+            pid = os.fork()
+            if pid == 0:
+                _run_child(name, mode, log_dir, node_args, mains[name], server_pid, mask,
+                           lambda: lttng.after(child=True), (selector, out))
+            lttng.after(child=False)
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+            answer(f"started {name} {pid}")
         _reap(answer)
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    if len(argv) < 3 or argv[0] != "--log-dir" or argv[2] != "--":
-        print("usage: python -m hdd_spindle_sim.nodes._forkserver --log-dir DIR -- NODE_ARGS...", file=sys.stderr)
+    if argv:
+        print("usage: python -m hdd_spindle_sim.nodes._forkserver  (stdin: a socket; the setup line first)",
+              file=sys.stderr)
         return 2
-    return serve(argv[1], argv[3:])
+    return serve()
 
 
 if __name__ == "__main__":

@@ -5,7 +5,8 @@
 1. **Prepare** (:func:`prepare_run`): load the config, check that ``out_dir`` is writable and has room
    for the bag of the whole sweep (its sim time by the sweep planner's rules), write ``params.yaml``
    (every node's parameters) and ``fastdds_profile.xml`` (:mod:`.fastdds`), and lease a ROS domain no
-   other run on this host holds (:mod:`.domain`). Bad input is refused here, before anything starts.
+   other run on this host holds (:mod:`.domain`). Bad input is refused here, before any node starts (the
+   fork starter, spawned before this phase to do its imports meanwhile, is ended).
 2. **Supervise** (:func:`supervise`): start ``recorder``, ``analyzer``, ``sweep`` and ``spindle_sim``,
    each with ``--ros-args --params-file <out>/params.yaml``, in the leased domain with
    ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``; follow, respawn and stop them
@@ -47,11 +48,10 @@ from ..analysis.spinup import StepFrf
 from ..io.msg_codec import decode_frf
 from ..config import load_config
 from ..errors import BagError, OutputError, RigError, SpindleSimError
-from ..threads import default_to_single_thread
 from ..model.spindle import assemble_spindle
 from .domain import DomainLease, lease_domain
 from .fastdds import PROFILE_FILE, fastdds_profile, use_profile
-from .node_processes import ComposedStarter, ExecStarter, NodeStarter
+from .node_processes import DEFAULT_STARTER, STARTERS, NodeStarter, node_base_env
 from .simulator import refuse_above_critical_speed
 from .pacing import ACK_TOPICS
 from ..analysis.step_stability import steps_to_run
@@ -61,8 +61,7 @@ from .supervisor import MIN_FREE_BYTES, Supervision, Supervisor, read_json
 from .sweep_planner import planner_for
 
 NODES = ("recorder", "analyzer", "sweep", "simulation")   # start order; the simulator last
-DEFAULT_STARTER = "fork"   # the README says why
-STARTERS = {"fork": NodeStarter, "exec": ExecStarter, "composed": ComposedStarter}   # run_rig(start_nodes=...)
+__all__ = ["DEFAULT_STARTER", "STARTERS", "run_rig"]   # the starters: node_processes, chosen here by name
 # commands act 2 blocks after their stamp and the simulator is paced by /sweep/status: deterministic
 # runs (nodes/simulation.py); 2 blocks let the simulator compute one block while the sweep answers
 COMMAND_LEAD_BLOCKS = 2
@@ -177,13 +176,10 @@ def _prepare_out(out: Path, config: Any, sweep_params: Mapping[str, Any] | None 
 
 
 def _node_env(out: Path, lease: DomainLease) -> dict[str, str]:
-    """The nodes' environment: the leased domain on localhost, unbuffered output, the launcher's pid (the
-    nodes stop if it dies, nodes/_main.py), one BLAS thread and the run's Fast DDS profile."""
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1",
-               ROS_DOMAIN_ID=str(lease.domain_id), HDD_SPINDLE_SIM_LAUNCHER_PID=str(os.getpid()))
-    # Four node processes share the cores: a multi-threaded BLAS in each would spin its worker threads
-    # against the other nodes. One BLAS thread per node, unless set.
-    default_to_single_thread(env)
+    """The nodes' environment: :func:`~.node_processes.node_base_env` (unbuffered output, the launcher's
+    pid, one BLAS thread) with the leased domain on localhost and the run's Fast DDS profile."""
+    env = node_base_env()
+    env.update(ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(lease.domain_id))
     use_profile(env, out / PROFILE_FILE)
     return env
 
@@ -264,14 +260,18 @@ def _progress(setup: RunSetup, enabled: bool) -> Iterator[Callable[[dict[str, An
 
 
 def supervise(setup: RunSetup, *, progress: bool, timeout_s: float | None, stop_timeout_s: float,
-              interrupt_after_s: float | None) -> Supervision:
+              interrupt_after_s: float | None, starter: NodeStarter | None = None) -> Supervision:
     """The supervise phase (module docstring): start the nodes, follow the sweep to its verdict, stop
-    them, release the domain. A starter of another kind (nodes composed in one process) goes into
-    :data:`STARTERS`: the supervisor only starts, polls, signals and waits for what it returns."""
+    them, release the domain. ``starter``: a fork starter spawned before the prepare phase
+    (:meth:`~.node_processes.NodeStarter.spawn`), given the run here. A starter of another kind goes
+    into :data:`STARTERS`: the supervisor only starts, polls, signals and waits for what it returns."""
     try:
         with _stop_on_signals() as signalled, _progress(setup, progress) as show:
-            starter = STARTERS[setup.start_nodes](setup.node_args, env=setup.env, log_dir=setup.out / "logs",
-                                                  pass_fds=(setup.lease.fd,))
+            kwargs = {"env": setup.env, "log_dir": setup.out / "logs", "pass_fds": (setup.lease.fd,)}
+            if starter is None:
+                starter = STARTERS[setup.start_nodes](setup.node_args, **kwargs)
+            else:
+                starter.setup(setup.node_args, **kwargs)
             # fewer steps than planned when fluid bearings stop the sweep before an unstable step
             sup = Supervisor(starter, NODES, setup.out, last_step=steps_to_run(setup.config) - 1,
                              stall_timeout_s=setup.stall_timeout_s,
@@ -443,6 +443,17 @@ class _ModelWork(threading.Thread):
         return self.result
 
 
+def _process_age_s() -> float | None:
+    """How long this process has run [s] (Linux: its start time in /proc/self/stat against
+    CLOCK_BOOTTIME, to the clock tick), None if unknown."""
+    try:
+        with open("/proc/self/stat", encoding="utf-8") as stat:
+            start_ticks = int(stat.read().rsplit(")", 1)[1].split()[19])
+        return time.clock_gettime(time.CLOCK_BOOTTIME) - start_ticks / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError, AttributeError):
+        return None
+
+
 def _run_stats(setup: RunSetup, run: Supervision) -> dict[str, Any]:
     """The report's ``stats``: the nodes' own, the wall time split at the sweep's first status, the
     exit codes and restarts."""
@@ -455,6 +466,12 @@ def _run_stats(setup: RunSetup, run: Supervision) -> dict[str, Any]:
     first = run.t_first_status
     stats["sweep_wall_s"] = run.t_end - first if first is not None else 0.0
     stats["startup_wall_s"] = (first - run.t_start) if first is not None else wall_s
+    # the node starter's run before the launcher's clock started (its imports, beside the CLI's own and
+    # the prepare phase): in the command's time, not in wall_s
+    stats["starter_head_start_s"] = run.starter_head_start_s
+    # the launcher's process's age as the clock started: run from the CLI, the CLI's time before the launcher
+    age = _process_age_s()
+    stats["process_age_at_start_s"] = None if age is None else age - (time.monotonic() - run.t_start)
     stats["sweep_real_time_factor"] = stats["sim_time_s"] / stats["sweep_wall_s"] if stats["sweep_wall_s"] else 0.0
     stats["exit_codes"] = run.exit_codes
     return stats
@@ -507,7 +524,7 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
             stall_timeout_s: float = 10.0, stop_timeout_s: float = 10.0, rrd: bool = True,
             interrupt_after_s: float | None = None, ros_domain_id: int | None = None,
             respawn: Sequence[str] = (), node_params: Mapping[str, Mapping[str, Any]] | None = None,
-            start_nodes: str = DEFAULT_STARTER) -> RunReport:
+            start_nodes: str = DEFAULT_STARTER, starter: NodeStarter | None = None) -> RunReport:
     """Run the rig graph on ``config_path`` (+ ``overrides``) and leave the results in ``out_dir``.
 
     ``node_params`` adds ROS parameters per node (``{"recorder": {"flush_interval_s": 0.25}}``).
@@ -519,21 +536,32 @@ def run_rig(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     free one, in ``report.json`` under ``stats.ros_domain_id``. ``start_nodes``: ``"fork"`` (the nodes
     forked by one process that has imported them, :mod:`.node_processes`), ``"exec"`` (a ``python -m``
     process per node, each importing rclpy, numpy and the model itself) or ``"composed"`` (all four in
-    one process with one executor, nodes/_composed.py).
+    one process with one executor, nodes/_composed.py). The fork starter is spawned first
+    (``starter``: one the caller spawned earlier still, as the CLI does before its own imports), so its
+    imports overlap the prepare phase; it is ended if the run is refused there.
 
     Raises
     ------
     ConfigError
-        Bad config (before anything is started).
+        Bad config (before any node is started).
     RigError
         A node died, the sweep failed, ``timeout_s`` passed or the run was interrupted; the partial
         report is written first.
     """
-    setup = prepare_run(config_path, out_dir, overrides=overrides, stall_timeout_s=stall_timeout_s,
-                        node_params=node_params, start_nodes=start_nodes, respawn=respawn,
-                        ros_domain_id=ros_domain_id)
+    if starter is None and start_nodes == "fork":
+        starter = NodeStarter.spawn()
+    try:
+        if starter is not None and start_nodes != "fork":
+            raise RigError(f"start_nodes={start_nodes!r}: a spawned node starter is for start_nodes='fork'")
+        setup = prepare_run(config_path, out_dir, overrides=overrides, stall_timeout_s=stall_timeout_s,
+                            node_params=node_params, start_nodes=start_nodes, respawn=respawn,
+                            ros_domain_id=ros_domain_id)
+    except BaseException:
+        if starter is not None:
+            starter.close()
+        raise
     run = supervise(setup, progress=progress, timeout_s=timeout_s, stop_timeout_s=stop_timeout_s,
-                    interrupt_after_s=interrupt_after_s)
+                    interrupt_after_s=interrupt_after_s, starter=starter)
     result = post_run(setup, run, rrd=rrd)
     if not result.ok:
         raise RigError(f"{result.message}; partial report in {setup.out / 'report.md'}")

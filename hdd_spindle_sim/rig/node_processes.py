@@ -7,7 +7,10 @@ N), and ``log``: where the reason of the node's end is). Two starters:
 
 * :class:`NodeStarter` runs ``python -m hdd_spindle_sim.nodes._forkserver`` (its protocol and its fork
   safety are described there) and asks it for each node: one process does the imports, and every
-  node is forked from it (a :class:`ForkedNode`). A node is asked for at once and forked when the
+  node is forked from it (a :class:`ForkedNode`). It can be started before the run is known
+  (:meth:`NodeStarter.spawn`: its imports overlap the launcher's own and the config's checks) and
+  given the run later (:meth:`NodeStarter.setup`: the nodes' arguments, environment, log directory
+  and inherited descriptors). A node is asked for at once and forked when the
   starter has done its imports; a signal sent before then is delivered as it starts. Signals go
   through a pidfd where the kernel has them (Linux 5.3), so one never reaches another process that
   took over a reaped node's pid. If the starter itself dies, a node it had not started yet gets the
@@ -23,19 +26,36 @@ N), and ``log``: where the reason of the node's end is). Two starters:
 
 from __future__ import annotations
 
+import json
 import os
 import select
+import shutil
 import signal
+import socket
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
-from typing import Protocol, Sequence
+from typing import IO, Protocol, Sequence
+
+from ..threads import default_to_single_thread
 
 STATUS_LOST = 255   # the exit status of a node whose starter died before it (no longer knowable)
-STARTER_LOG = "node_starter.log"
+STARTER_LOG = "node_starter.log"   # nodes/_forkserver.py STARTER_LOG
 COMPOSED_LOG = "composed.log"   # the composed process's own output (nodes/_composed.py LOG)
+LAUNCHER_PID_VARIABLE = "HDD_SPINDLE_SIM_LAUNCHER_PID"   # nodes/_main.py: a node stops once this process is gone
+
+
+def node_base_env() -> dict[str, str]:
+    """The part of the nodes' environment that does not depend on the run, which a process needs as it
+    starts: unbuffered output, the launcher's pid (the nodes stop if it dies, nodes/_main.py) and one
+    BLAS thread unless set (four node processes share the cores: a multi-threaded BLAS in each would
+    spin its worker threads against the other nodes; read as numpy loads)."""
+    env = dict(os.environ, PYTHONUNBUFFERED="1", **{LAUNCHER_PID_VARIABLE: str(os.getpid())})
+    default_to_single_thread(env)
+    return env
 
 
 class NodeProcess(Protocol):
@@ -140,36 +160,51 @@ class ForkedNode:
 
 class _LineServer:
     """A process that takes commands, one per line, on its stdin and answers on its stdout, read by a
-    thread (``_read``, the subclass's protocol); its stderr goes to ``log_dir / log_name``. A subclass
-    sets up the state its reader uses before calling this ``__init__``, which starts the reader."""
+    thread (``_read``, the subclass's protocol); its stderr goes to ``stderr``. Its stdin is a pipe, or
+    with ``conn`` (our end of a socket pair whose other end is its stdin) that socket, which can carry
+    descriptors. A subclass sets up the state its reader uses before calling this ``__init__``, which
+    starts the reader."""
 
-    def __init__(self, module: str, log_name: str, thread_name: str, node_args: Sequence[str], *,
-                 env: dict[str, str], log_dir: Path, pass_fds: Sequence[int] = ()) -> None:
-        self.log_dir = Path(log_dir)
+    def __init__(self, argv: Sequence[str], stderr: IO, thread_name: str, *, env: dict[str, str],
+                 pass_fds: Sequence[int] = (), stdin: socket.socket | None = None) -> None:
         self.lock = threading.Lock()
         self.changed = threading.Condition(self.lock)
-        with open(self.log_dir / log_name, "w", encoding="utf-8") as log:
-            self.proc = subprocess.Popen([sys.executable, "-m", module, "--log-dir", str(self.log_dir), "--",
-                                          *node_args], env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                         stderr=log, start_new_session=True, pass_fds=tuple(pass_fds))
+        self._conn: socket.socket | None = None
+        self.proc = subprocess.Popen([sys.executable, *argv], env=env, stdout=subprocess.PIPE, stderr=stderr,
+                                     stdin=subprocess.PIPE if stdin is None else stdin.fileno(),
+                                     start_new_session=True, pass_fds=tuple(pass_fds))
         self._reader = threading.Thread(target=self._read, name=thread_name, daemon=True)
         self._reader.start()
 
-    def command(self, line: str) -> None:
-        """Send one command line; nothing if the process is gone (its reader sees the end)."""
+    def command(self, line: str, fds: Sequence[int] = ()) -> None:
+        """Send one command line (with ``fds``, over a socket stdin); nothing if the process is gone (its
+        reader sees the end)."""
+        data = f"{line}\n".encode()
         try:
-            self.proc.stdin.write(f"{line}\n".encode())
-            self.proc.stdin.flush()
+            if self._conn is None:
+                self.proc.stdin.write(data)
+                self.proc.stdin.flush()
+            elif fds:
+                sent = socket.send_fds(self._conn, [data], list(fds))
+                self._conn.sendall(data[sent:])
+            else:
+                self._conn.sendall(data)
         except (OSError, ValueError):   # gone, or its stdin already closed
+            pass
+
+    def _end_input(self) -> None:
+        try:
+            if self._conn is None:
+                self.proc.stdin.close()
+            else:
+                self._conn.close()
+        except OSError:
             pass
 
     def close(self, timeout_s: float = 5.0) -> None:
         """End the process (after its nodes have stopped): end of its stdin (its cue to exit), then SIGKILL
         after ``timeout_s``; then join the reader and close its stdout."""
-        try:
-            self.proc.stdin.close()
-        except OSError:
-            pass
+        self._end_input()
         try:
             self.proc.wait(timeout_s)
         except subprocess.TimeoutExpired:
@@ -180,18 +215,60 @@ class _LineServer:
 
 
 class NodeStarter(_LineServer):
-    """``python -m hdd_spindle_sim.nodes._forkserver`` with ``node_args`` for every node, logs in ``log_dir``."""
+    """``python -m hdd_spindle_sim.nodes._forkserver`` with ``node_args`` for every node, logs in ``log_dir``,
+    the nodes' environment ``env`` and the descriptors ``pass_fds`` they inherit: :meth:`spawn` and
+    :meth:`setup` at once."""
 
     def __init__(self, node_args: Sequence[str], *, env: dict[str, str], log_dir: Path,
                  pass_fds: Sequence[int] = ()) -> None:
+        self._spawn(env)
+        self.setup(node_args, env=env, log_dir=log_dir, pass_fds=pass_fds)
+
+    @classmethod
+    def spawn(cls, env: dict[str, str] | None = None) -> NodeStarter:
+        """Start the starter before the run is known (its imports begin at once), with ``env`` (default:
+        :func:`node_base_env`); :meth:`setup` gives it the run, :meth:`close` ends it either way."""
+        starter = cls.__new__(cls)
+        starter._spawn(node_base_env() if env is None else env)
+        return starter
+
+    def _spawn(self, env: dict[str, str]) -> None:
         self.gone = False
+        self.log_dir: Path | None = None
+        self.t_spawn = time.monotonic()
         self._waiting: list[ForkedNode] = []   # asked for, not yet forked (the starter answers in order)
         self._running: dict[int, ForkedNode] = {}
-        super().__init__("hdd_spindle_sim.nodes._forkserver", STARTER_LOG, "node-starter", node_args, env=env,
-                         log_dir=log_dir, pass_fds=pass_fds)
+        self._early_log = tempfile.TemporaryFile()   # its stderr until setup names the log directory
+        ours, theirs = socket.socketpair()
+        try:
+            super().__init__(["-m", "hdd_spindle_sim.nodes._forkserver"], self._early_log, "node-starter", env=env,
+                             stdin=theirs)
+        finally:
+            theirs.close()
+        self._conn = ours
+
+    def setup(self, node_args: Sequence[str], *, env: dict[str, str], log_dir: Path,
+              pass_fds: Sequence[int] = ()) -> None:
+        """Give the starter its run: ``node_args`` for every node, their environment, ``log_dir`` (its own
+        log, ``node_starter.log``, and the nodes') and the descriptors they inherit."""
+        with self.lock:
+            self.log_dir = Path(log_dir)
+            if self.gone:   # died before (an import error): its log is what it wrote so far
+                self._save_early_log()
+        setup = {"log_dir": str(self.log_dir), "node_args": list(node_args), "env": dict(env)}
+        self.command(f"setup {json.dumps(setup)}", fds=pass_fds)
+
+    def _save_early_log(self) -> None:   # with the lock held, the starter gone: its stderr -> node_starter.log
+        path = self.log_dir / STARTER_LOG
+        if not path.exists():
+            self._early_log.seek(0)
+            with open(path, "wb") as log:
+                shutil.copyfileobj(self._early_log, log)
 
     def start(self, name: str, mode: str = "w") -> ForkedNode:
-        """Ask for node ``name`` (``mode`` ``a``: append to its log, a restart)."""
+        """Ask for node ``name`` (``mode`` ``a``: append to its log, a restart), once :meth:`setup` is done."""
+        if self.log_dir is None:
+            raise RuntimeError("NodeStarter.start before setup")
         node = ForkedNode(self, name, self.log_dir / f"{name}.log")
         with self.lock:
             if self.gone:
@@ -222,10 +299,20 @@ class NodeStarter(_LineServer):
         code = self.proc.wait()
         with self.lock:
             self.gone = True
+            if self.log_dir is not None:
+                self._save_early_log()
             for node in self._waiting:   # never forked: the starter's log says why (an import error, ...)
                 node._exited(code or STATUS_LOST, self.log_dir / STARTER_LOG)
             self._waiting.clear()
             self.changed.notify_all()
+
+    def close(self, timeout_s: float = 5.0) -> None:
+        """End the starter (module docstring of _LineServer.close); one never given a run is killed at once
+        (it holds nothing, and may still be importing)."""
+        if self.log_dir is None:
+            self.proc.kill()
+        super().close(timeout_s)
+        self._early_log.close()
 
     def cpu_s(self) -> float:
         """The CPU time [s] the starter itself has used (its imports; its nodes count their own), 0 if unknown."""
@@ -340,8 +427,10 @@ class ComposedStarter(_LineServer):
     def __init__(self, node_args: Sequence[str], *, env: dict[str, str], log_dir: Path,
                  pass_fds: Sequence[int] = ()) -> None:
         self._nodes: dict[str, ComposedNode] = {}
-        super().__init__("hdd_spindle_sim.nodes._composed", COMPOSED_LOG, "composed-starter", node_args, env=env,
-                         log_dir=log_dir, pass_fds=pass_fds)
+        self.log_dir = Path(log_dir)
+        with open(self.log_dir / COMPOSED_LOG, "w", encoding="utf-8") as log:
+            super().__init__(["-m", "hdd_spindle_sim.nodes._composed", "--log-dir", str(self.log_dir), "--",
+                              *node_args], log, "composed-starter", env=env, pass_fds=pass_fds)
 
     def start(self, name: str, mode: str = "w") -> ComposedNode:
         """Ask for node ``name`` (``mode`` ``a``: append to its log, a restart)."""
@@ -378,3 +467,7 @@ class ComposedStarter(_LineServer):
     def cpu_s(self) -> float | None:
         """None: the process's CPU is in its nodes' statistics (each writes the whole process's)."""
         return None
+
+
+DEFAULT_STARTER = "fork"   # the README says why
+STARTERS = {"fork": NodeStarter, "exec": ExecStarter, "composed": ComposedStarter}   # run_rig(start_nodes=...)

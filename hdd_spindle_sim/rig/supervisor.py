@@ -54,6 +54,7 @@ class Supervision:
     t_first_status: float | None
     t_end: float
     starter_cpu_s: float | None       # the starter's own CPU (the nodes' imports), None without a starter
+    starter_head_start_s: float = 0.0  # how long the starter ran before t_start (spawned early: its imports)
 
 
 def read_json(path: Path) -> dict[str, Any]:
@@ -249,7 +250,8 @@ class Supervisor:
         """Stop the nodes and the starter; what the run's nodes left, with ``verdict`` (status, message)."""
         codes = stop_nodes(self.nodes, timeout_s) if self.nodes else {}
         cpu_s = self.starter.cpu_s()
+        head_start_s = max(0.0, self.t_start - getattr(self.starter, "t_spawn", self.t_start))
         self.starter.close()
         return Supervision(*verdict, last_status=self.status, exit_codes=codes, restarts=self.restarts,
                            t_start=self.t_start, t_first_status=self.t_first_status, t_end=time.monotonic(),
-                           starter_cpu_s=cpu_s)
+                           starter_cpu_s=cpu_s, starter_head_start_s=head_start_s)

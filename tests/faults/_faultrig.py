@@ -45,9 +45,11 @@ class RigThread(threading.Thread):
 
 
 def node_pid(out: Path, node: str, timeout_s: float = 30.0) -> int:
-    """Pid of node ``node`` (``hdd_spindle_sim.nodes.<node>``) started for ``out`` (its params.yaml on
-    the command line)."""
+    """Pid of node ``node`` (``hdd_spindle_sim.nodes.<node>``) started for ``out``: a forked node by its
+    stdout, ``out/logs/<node>.log`` (its command line is its starter's, which the run reached by its
+    stdin); a node process or the composed process by its params.yaml on the command line."""
     params = str(Path(out) / "params.yaml")
+    log = str(Path(out) / "logs" / f"{node}.log")
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         for pid in os.listdir("/proc"):
@@ -56,11 +58,12 @@ def node_pid(out: Path, node: str, timeout_s: float = 30.0) -> int:
             try:
                 argv = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
                 comm = Path(f"/proc/{pid}/comm").read_text().strip()
+                stdout = os.readlink(f"/proc/{pid}/fd/1")
             except OSError:
                 continue
             composed = b"hdd_spindle_sim.nodes._composed" in argv
-            if params.encode() in argv and (comm == node or f"hdd_spindle_sim.nodes.{node}".encode() in argv
-                                            or composed):
+            if (comm == node and stdout == log) or (params.encode() in argv and (
+                    f"hdd_spindle_sim.nodes.{node}".encode() in argv or composed)):
                 return int(pid)
         time.sleep(0.05)
     raise TimeoutError(f"no {node} process for {out}")

@@ -116,7 +116,8 @@ def test_signals_reach_a_forked_node_as_a_process_of_its_own(tmp_path, node_env,
             node.wait(0.2)
         assert node.poll() is None
         assert Path(f"/proc/{node.pid}/comm").read_text().strip() == "sweep"
-        assert str(PARAMS).encode() in Path(f"/proc/{node.pid}/cmdline").read_bytes().split(b"\0")
+        # its command line is the starter's (the node arguments came on the starter's stdin)
+        assert Path(f"/proc/{node.pid}/cmdline").read_bytes() == Path(f"/proc/{starter.proc.pid}/cmdline").read_bytes()
         assert os.getsid(node.pid) == node.pid and os.getsid(node.pid) != os.getsid(starter.proc.pid)
         node.send_signal(signal.SIGINT)
         assert node.wait(30) == 0
@@ -280,3 +281,52 @@ def test_the_node_modules_leave_scipy_optimize_unimported():
         "    __import__(f'hdd_spindle_sim.nodes.{name}')\n"
         "print(sorted(m for m in ('scipy.optimize', 'scipy.sparse', 'scipy.special') if m in sys.modules))\n")
     assert out.splitlines()[-1] == "[]"
+
+
+def test_a_starter_spawned_before_the_run_forks_its_nodes_with_the_run_given_later(tmp_path, node_env, monkeypatch):
+    """NodeStarter.spawn starts the imports before the run is known; setup gives it the run: a node forked
+    after it runs with the setup's environment (found in the leased domain, which the spawn's had not),
+    holds the descriptors passed with it (the lease), and the starter's stderr of before the setup is
+    at the head of node_starter.log."""
+    env, fd = node_env
+    spawn_env = {k: v for k, v in env.items() if k not in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")}
+    starter = NodeStarter.spawn(dict(spawn_env, PYTHONWARNINGS="bogus"))   # a warning line as Python starts
+    try:
+        starter.setup(["--ros-args", "--params-file", str(PARAMS)], env=env, log_dir=tmp_path, pass_fds=(fd,))
+        node = starter.start("sweep")
+        _wait_for_node("sweep", env, monkeypatch)
+        lease_file = os.readlink(f"/proc/self/fd/{fd}")
+        held = [os.readlink(f"/proc/{node.pid}/fd/{n}") for n in os.listdir(f"/proc/{node.pid}/fd")]
+        assert lease_file in held
+        node.send_signal(signal.SIGINT)
+        assert node.wait(30) == 0
+    finally:
+        starter.close()
+    assert starter.proc.returncode == 0
+    assert (tmp_path / STARTER_LOG).read_text().startswith("Invalid -W option ignored: invalid action: 'bogus'")
+
+
+def test_a_spawned_starter_whose_run_is_refused_is_ended_at_once(tmp_path):
+    """close() before setup (the prepare phase refused the run) kills the starter mid-import: nothing
+    waits for its imports, and nothing is written."""
+    starter = NodeStarter.spawn()
+    t0 = time.monotonic()
+    starter.close()
+    assert time.monotonic() - t0 < 2.0 and starter.proc.returncode == -signal.SIGKILL
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_spawned_starter_that_died_before_its_run_leaves_its_error_in_its_log(tmp_path, node_env):
+    """A starter that could not even start (here: a Python home that does not exist) has died by the
+    time it is given the run: its stderr is copied into node_starter.log, and a node asked for fails
+    with that log as the reason."""
+    env, fd = node_env
+    starter = NodeStarter.spawn(dict(env, PYTHONHOME=str(tmp_path / "no-python-home")))
+    try:
+        starter.proc.wait(30)
+        starter.setup(["--ros-args", "--params-file", str(PARAMS)], env=env, log_dir=tmp_path, pass_fds=(fd,))
+        node = starter.start("sweep")
+        assert node.wait(30) != 0 and node.log == tmp_path / STARTER_LOG
+    finally:
+        starter.close()
+    assert "Python" in (tmp_path / STARTER_LOG).read_text()
