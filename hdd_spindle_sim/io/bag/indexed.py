@@ -45,9 +45,10 @@ def _summaries(files: list[Path]) -> list[Any] | None:
             return None
         if summary is None or summary.statistics is None:
             return None
+        stats = summary.statistics
         if any(not ci.message_index_offsets for ci in summary.chunk_indexes) or \
-                (summary.statistics.message_count and not summary.chunk_indexes):
-            return None   # a chunk without message indexes, or messages outside chunks
+                (stats.message_count and not summary.chunk_indexes) or stats.chunk_count != len(summary.chunk_indexes):
+            return None   # a chunk without message indexes or without a chunk index, or messages outside chunks
         out.append(summary)
     return out
 
