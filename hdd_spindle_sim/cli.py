@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import warnings
 from pathlib import Path
@@ -600,7 +601,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130
+    if argv is None and args.func is cmd_run:   # the program itself, its run written and its processes ended
+        _exit_without_teardown(int(status or 0))
     return int(status or 0)
+
+
+def _exit_without_teardown(code: int) -> None:
+    """End the ``run`` program now: its outputs are written and closed, its node processes and export
+    waited for, no thread is left. The interpreter's teardown (the model, scipy, matplotlib) took another
+    0.3 s at the end of every main job."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
 
 
 if __name__ == "__main__":
