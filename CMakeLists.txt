@@ -78,7 +78,7 @@ install(DIRECTORY hdd_spindle_sim/
 
 # Node launchers for `ros2 run hdd_spindle_sim <node>` (looked up in lib/${PROJECT_NAME}), and
 # the rig CLI in bin/ (colcon's setup scripts put <prefix>/bin on PATH). Each one imports the
-# module and calls main(); the modules live in hdd_spindle_sim/nodes/ and hdd_spindle_sim/cli.py.
+# module and calls main(); the modules live in hdd_spindle_sim/nodes/ and hdd_spindle_sim/cli/.
 set(_nodes
   "spindle_sim=hdd_spindle_sim.nodes.simulation"
   "sweep=hdd_spindle_sim.nodes.sweep"

@@ -1,6 +1,7 @@
 """The hdd-spindle-rig CLI: model commands, JSON fields with units, PNGs, and one-line errors."""
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -143,3 +144,31 @@ def test_more_user_errors_are_one_line_and_write_nothing(tmp_path, argv, message
     assert proc.stderr.startswith("hdd-spindle-rig: error: " + message.replace("{t}", str(tmp_path))), proc.stderr
     assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
     assert sorted(p.name for p in tmp_path.rglob("*")) == before
+
+
+def _children() -> list[int]:
+    """This process's child pids (every thread's, /proc/PID/task/*/children)."""
+    tasks = Path(f"/proc/{os.getpid()}/task")
+    return [int(pid) for task in tasks.iterdir() for pid in (task / "children").read_text().split()]
+
+
+@pytest.mark.parametrize("extra", [[], ["--nodes", "exec"], ["--nodes", "threads"]])
+def test_run_refused_before_its_nodes_leaves_no_node_starter(tmp_path, capsys, extra):
+    """``run`` spawns the fork starter before its own imports (the package's main); a run refused on
+    its config (or on --nodes) exits 2 with one line and leaves no starter process and no output."""
+    pytest.importorskip("rclpy", reason="rclpy not installed (run tools/setup.sh; CI has it)")
+    before = set(_children())
+    code = main(["run", EX2, "--set", "sweep.stop_speed_rpm=-5", "--out", str(tmp_path / "out"), *extra])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and err[0].startswith("hdd-spindle-rig: error: "), err
+    assert set(_children()) <= before and not (tmp_path / "out").exists()
+
+
+def test_the_run_guess_ahead_of_the_parser():
+    """Which command lines the package's main spawns the fork starter for, before the parser decides."""
+    from hdd_spindle_sim.cli import _wants_fork_starter
+
+    assert _wants_fork_starter(["run", "c.yaml", "--out", "o"])
+    assert _wants_fork_starter(["run", "c.yaml", "--nodes", "fork"]) and _wants_fork_starter(["run", "--nodes=fork"])
+    assert not any(_wants_fork_starter(a) for a in (["run", "--nodes", "exec"], ["run", "--nodes=composed"],
+                                                     ["run", "--help"], ["modes", "c.yaml"], [], ["run", "--nodes"]))

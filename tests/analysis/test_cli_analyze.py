@@ -84,7 +84,7 @@ def test_n_averages_is_a_deprecated_name_of_impacts_per_step(offline_bag, tmp_pa
 
 def test_analyze_options_are_the_frf_settings(capsys):
     """One option per FrfSettings field, with the setting's choices; the deprecated alias beside it."""
-    from hdd_spindle_sim.cli import build_parser
+    from hdd_spindle_sim.cli.commands import build_parser
     from hdd_spindle_sim.config.frf_settings import SETTING_FIELDS
 
     analyze = build_parser()._subparsers._group_actions[0].choices["analyze"]

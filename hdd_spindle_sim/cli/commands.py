@@ -1,26 +1,5 @@
-"""``hdd-spindle-rig``: the spindle model, the analyses and the virtual rig from the command line.
-
-Commands (each takes a config YAML and ``--set SECTION.KEY=VALUE`` overrides)::
-
-    hdd-spindle-rig modes    CONFIG --rpm R [--fixed-hub] [--json] [--max-frequency-hz F]
-    hdd-spindle-rig campbell CONFIG --rpm START:STOP:STEP [--json] [--png FILE]
-    hdd-spindle-rig frf      CONFIG --rpm R [--json] [--png FILE] [--max-frequency-hz F] [--n-freq N]
-    hdd-spindle-rig bearing  CONFIG --rpm R [--json] [--png FILE]   (fdb: the coefficients at R)
-    hdd-spindle-rig runout   CONFIG --rpm R [--json]   (steady-state RRO orders and NRRO lines, from the model)
-    hdd-spindle-rig run      CONFIG --out DIR        (the whole ROS 2 rig: sweep, bag, .rrd, plots, report)
-    hdd-spindle-rig analyze  BAG --out DIR [--window W] [--record-length-s S] [--impacts-per-step N] ...
-                                                     (offline replay of a bag through the same analysis)
-    hdd-spindle-rig calibrate CONFIG --measured PATH --fit KEY[=LOW:HIGH][,KEY...] --out DIR [--json]
-    hdd-spindle-rig study    STUDY.yaml --out DIR [--workers N | --scheduler ADDRESS] [--json]
-                                                     (tolerance Monte Carlo, Sobol, grid, optimisation on Dask)
-    hdd-spindle-rig play     BAG [--rate R] [--topics T ...] [--loop]   (a bag onto its ROS topics + /clock)
-    hdd-spindle-rig view     BAG --out FILE.rrd [--detail-s S] [--envelope-s S] [--frames-per-impact N]
-                                                     (the Rerun view of a rig bag, as the run writes rig.rrd)
-
-``--json`` prints machine-readable results whose field names carry their units (``frequency_hz``,
-``speed_rpm``, ``damping_ratio``). A user's mistake prints one line, ``hdd-spindle-rig: error: ...``,
-and exits with status 2; no traceback.
-"""
+"""The ``hdd-spindle-rig`` subcommands: argument parsing, one-line errors, exit codes (the package's
+``main`` starts the rig's node starter first for ``run``, then calls :func:`main` here)."""
 
 from __future__ import annotations
 
@@ -33,17 +12,17 @@ import warnings
 from pathlib import Path
 from typing import Any, Sequence
 
-from .threads import default_to_single_thread
+from ..threads import default_to_single_thread
 
 default_to_single_thread()   # before numpy loads OpenBLAS (hdd_spindle_sim.threads)
 
 import numpy as np  # noqa: E402
 
-from . import units
-from .config import MAX_SPEEDS, SpindleConfig, load_config, parse_number, parse_rpm, parse_rpm_range
-from .config.frf_settings import SETTING_FIELDS, FrfSettingsWarning, deprecated_name
-from .errors import ConfigError, SpindleSimError
-from .io.atomic import check_output_dir, check_output_file
+from .. import units
+from ..config import MAX_SPEEDS, SpindleConfig, load_config, parse_number, parse_rpm, parse_rpm_range
+from ..config.frf_settings import SETTING_FIELDS, FrfSettingsWarning, deprecated_name
+from ..errors import ConfigError, SpindleSimError
+from ..io.atomic import check_output_dir, check_output_file
 
 PROG = "hdd-spindle-rig"
 MAX_POINTS = MAX_SPEEDS   # speeds of --rpm START:STOP:STEP, lines of --n-freq: beyond this a run takes minutes
@@ -54,14 +33,14 @@ def _config(args: argparse.Namespace) -> SpindleConfig:
 
 
 def _model(cfg: SpindleConfig, fixed_hub: bool = False):
-    from .model.spindle import assemble_spindle
+    from ..model.spindle import assemble_spindle
 
     model = assemble_spindle(cfg)
     return model.fixed_hub() if fixed_hub else model
 
 
 def _bearing_lines_fn(cfg: SpindleConfig):
-    from .model.bearings import line_frequencies
+    from ..model.bearings import line_frequencies
 
     return lambda speed: line_frequencies(cfg, speed)
 
@@ -75,7 +54,7 @@ def _emit(args: argparse.Namespace, payload: dict, text_lines: list[str]) -> Non
 
 
 def cmd_modes(args: argparse.Namespace) -> None:
-    from .solve.modal import modes
+    from ..solve.modal import modes
 
     cfg = _config(args)
     speed = units.rpm_to_rad_s(args.rpm)
@@ -92,8 +71,8 @@ def cmd_modes(args: argparse.Namespace) -> None:
 
 
 def cmd_campbell(args: argparse.Namespace) -> None:
-    from .io.plots import plot_campbell
-    from .solve.campbell import campbell
+    from ..io.plots import plot_campbell
+    from ..solve.campbell import campbell
 
     cfg = _config(args)
     speeds_rpm = parse_rpm_range(args.rpm, "--rpm")
@@ -132,9 +111,9 @@ def _stability_text(stability: dict | None) -> str:
 
 
 def cmd_frf(args: argparse.Namespace) -> None:
-    from .io.plots import plot_frf
-    from .solve.frf import frf, hammer_point, vibrometer_point
-    from .solve.modal import modes
+    from ..io.plots import plot_frf
+    from ..solve.frf import frf, hammer_point, vibrometer_point
+    from ..solve.modal import modes
 
     cfg = _config(args)
     model = _model(cfg)
@@ -161,8 +140,8 @@ def cmd_frf(args: argparse.Namespace) -> None:
 
 
 def cmd_bearing(args: argparse.Namespace) -> None:
-    from .io.plots import plot_bearing_lines
-    from .model.bearings import defect_frequencies
+    from ..io.plots import plot_bearing_lines
+    from ..model.bearings import defect_frequencies
 
     cfg = _config(args)
     speed = units.rpm_to_rad_s(args.rpm)
@@ -188,7 +167,7 @@ def cmd_bearing(args: argparse.Namespace) -> None:
 def _fluid_bearing(args: argparse.Namespace, cfg: SpindleConfig, speed: float) -> None:
     """``bearing`` with ``bearings.type: fdb``: the journals' and thrust bearing's coefficients at the speed
     (and, with ``--png``, against speed over the table)."""
-    from .io.plots import plot_fluid_bearing_coefficients
+    from ..io.plots import plot_fluid_bearing_coefficients
 
     fluid = _model(cfg).fluid
     tables = fluid.coefficients(speed).as_tables()
@@ -204,7 +183,7 @@ def _fluid_bearing(args: argparse.Namespace, cfg: SpindleConfig, speed: float) -
 
 def _predicted_peak_to_peak(orders, samples_per_revolution: int) -> dict[str, float]:
     """The RRO p-p, with and without 1x, of predicted orders as an angle-locked record shows them."""
-    from .analysis.runout import rro_peak_to_peak
+    from ..analysis.runout import rro_peak_to_peak
 
     c = np.zeros(max(o.order for o in orders), dtype=complex)
     for o in orders:
@@ -214,7 +193,7 @@ def _predicted_peak_to_peak(orders, samples_per_revolution: int) -> dict[str, fl
 
 
 def cmd_runout(args: argparse.Namespace) -> None:
-    from .solve.runout_prediction import predict_runout
+    from ..solve.runout_prediction import predict_runout
 
     cfg = _config(args)
     pred = predict_runout(_model(cfg), units.rpm_to_rad_s(args.rpm))
@@ -246,13 +225,16 @@ def cmd_runout(args: argparse.Namespace) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from .rig.node_processes import NodeStarter
+    from ..rig.node_processes import NodeStarter
 
-    # the fork starter first: its imports (rclpy, the nodes, the model) run beside the launcher's own and
-    # the config's checks, on the other core; run_rig gives it the run, or ends it if the run is refused
-    starter = NodeStarter.spawn() if args.nodes == "fork" else None
+    # the fork starter first (spawned by the package's main before these imports, else now): its imports
+    # (rclpy, the nodes, the model) run beside the launcher's own and the config's checks, on the other
+    # core; run_rig gives it the run, or ends it if the run is refused
+    starter, args.early_starter = getattr(args, "early_starter", None), None
+    if starter is None and args.nodes == "fork":
+        starter = NodeStarter.spawn()
     try:
-        from .rig.launcher import run_rig
+        from ..rig.launcher import run_rig
     except BaseException:
         if starter is not None:
             starter.close()
@@ -284,7 +266,7 @@ def _print_run_summary(out_dir, report: dict) -> None:
 
 
 def _topics(pairs: list[str] | None, extra: tuple[str, ...] = ()) -> dict[str, str] | None:
-    from .analysis.spinup import TOPICS
+    from ..analysis.spinup import TOPICS
 
     if not pairs:
         return None
@@ -339,9 +321,9 @@ def _frf_settings(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def cmd_analyze(args: argparse.Namespace) -> int:
-    from .rig.replay import analyze_bag
-    from .analysis.waterfall import build_waterfall
-    from .io.export import write_frf_csv, write_waterfall_uff
+    from ..rig.replay import analyze_bag
+    from ..analysis.waterfall import build_waterfall
+    from ..io.export import write_frf_csv, write_waterfall_uff
 
     frfs = analyze_bag(args.bag, args.out, topics=_topics(args.topic), settings=_frf_settings(args),
                        runout_uff=args.uff, runout_csv=args.csv)
@@ -351,14 +333,14 @@ def cmd_analyze(args: argparse.Namespace) -> int:
         print(f"{args.bag}: runout of {report['n_steps']} steps ({len(report['runout'])} step-sensor results); "
               f"report in {out}")
         if args.csv:
-            from .io.export import write_runout_csv
+            from ..io.export import write_runout_csv
 
             print(f"  CSV (one line per step and sensor): {write_runout_csv(out / 'runout.csv', report['runout'])}")
-            from .rig.replay import RUNOUT_SPECTRA_CSV
+            from ..rig.replay import RUNOUT_SPECTRA_CSV
 
             print(f"  CSV NRRO spectra (one file per step): {out / RUNOUT_SPECTRA_CSV}")
         if args.uff:
-            from .rig.replay import RUNOUT_UFF
+            from ..rig.replay import RUNOUT_UFF
 
             print(f"  UFF 58 (NRRO spectrum and RRO orders per step and sensor): {out / RUNOUT_UFF}")
     else:
@@ -378,7 +360,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
 
 
 def cmd_view(args: argparse.Namespace) -> int:
-    from .rig.rerun_export import bag_to_rrd
+    from ..rig.rerun_export import bag_to_rrd
 
     options = {k: v for k, v in (("detail_s", args.detail_s), ("envelope_s", args.envelope_s),
                                  ("frames_per_impact", args.frames_per_impact)) if v is not None}
@@ -395,7 +377,7 @@ def cmd_view(args: argparse.Namespace) -> int:
 
     try:
         try:   # rclpy's decoder where ROS is installed (12x faster), else the schema-driven one
-            from .nodes._bag_decode import ros_messages as decoder
+            from ..nodes._bag_decode import ros_messages as decoder
         except ImportError:
             decoder = None
         path = bag_to_rrd(args.bag, args.rrd_out, progress=progress if args.progress else None, decoder=decoder,
@@ -408,14 +390,14 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
-    from .calibrate.calibration import calibrate_command
+    from ..calibrate.calibration import calibrate_command
 
     return calibrate_command(_config(args), args.measured, args.fit, args.out, topics=_topics(args.topic, ("frf",)),
                              residuals=args.residuals, n_starts=args.starts, json_output=args.json)
 
 
 def cmd_study(args: argparse.Namespace) -> int:
-    from .study.run import run_study
+    from ..study.run import run_study
 
     result = run_study(args.study, args.out, workers=args.workers, scheduler=args.scheduler,
                        progress=not args.no_progress)
@@ -426,7 +408,7 @@ def cmd_study(args: argparse.Namespace) -> int:
 
 
 def cmd_play(args: argparse.Namespace) -> int:
-    from .nodes.player import play
+    from ..nodes.player import play
 
     play(args.bag, rate=args.rate, topics=args.topics, loop=args.loop, topic_pairs=args.topic,
          clock_hz=args.clock_hz, ack_topics=args.ack_topic)
@@ -559,7 +541,7 @@ def _normalise(args: argparse.Namespace) -> None:
         args.ros_domain_id = parse_number(args.ros_domain_id, "--ros-domain-id", whole=True, ge=0, le=232,
                                           allowed="a whole number in 0..232")
     if args.command == "run":
-        from .rig.node_processes import DEFAULT_STARTER, STARTERS
+        from ..rig.node_processes import DEFAULT_STARTER, STARTERS
 
         args.nodes = DEFAULT_STARTER if args.nodes is None else args.nodes
         if args.nodes not in STARTERS:
@@ -578,11 +560,26 @@ def _normalise(args: argparse.Namespace) -> None:
         check_output_dir(args.out, "--out")
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``hdd-spindle-rig``; returns the exit status."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+def main(argv: Sequence[str] | None = None, *, early_starter=None, as_program: bool | None = None) -> int:
+    """Run the command line ``argv``; returns the exit status. ``early_starter``: a fork node starter the
+    caller spawned for a ``run`` (the package's main), given to it or, if the command is no run with
+    the fork starter, ended. ``as_program`` (default: ``argv`` is None): this is the program itself,
+    which a run ends without the interpreter's teardown."""
+    as_program = argv is None if as_program is None else as_program
+    args = None
+    try:
+        args = build_parser().parse_args(argv)
+        args.early_starter = None
+        if args.command == "run" and args.nodes in (None, "fork"):
+            args.early_starter, early_starter = early_starter, None   # cmd_run takes it from there
+        return _dispatch(args, as_program)
+    finally:   # not this command line's, refused before cmd_run took it, or argparse's exit: ended
+        for starter in (early_starter, getattr(args, "early_starter", None)):
+            if starter is not None:
+                starter.close()
 
+
+def _dispatch(args: argparse.Namespace, as_program: bool) -> int:
     def one_line_warning(message, category, filename, lineno, file=None, line=None):
         print(f"{PROG}: warning: {message}", file=sys.stderr)
 
@@ -601,7 +598,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130
-    if argv is None and args.func is cmd_run:   # the program itself, its run written and its processes ended
+    if as_program and args.func is cmd_run:   # the program itself, its run written and its processes ended
         _exit_without_teardown(int(status or 0))
     return int(status or 0)
 
