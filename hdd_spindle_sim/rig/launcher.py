@@ -470,6 +470,7 @@ def _run_stats(setup: RunSetup, run: Supervision) -> dict[str, Any]:
     # the prepare phase): in the command's time, not in wall_s
     stats["starter_head_start_s"] = run.starter_head_start_s
     # the launcher's process's age as the clock started: run from the CLI, the CLI's time before the launcher
+    # (a wrapper that execs the CLI, as tools/env.sh does, counts from the wrapper's start: the same process)
     age = _process_age_s()
     stats["process_age_at_start_s"] = None if age is None else age - (time.monotonic() - run.t_start)
     stats["sweep_real_time_factor"] = stats["sim_time_s"] / stats["sweep_wall_s"] if stats["sweep_wall_s"] else 0.0
