@@ -52,7 +52,7 @@ def header_time_ns(cdr: bytes) -> int:
     return max(0, sec * 1_000_000_000 + nanosec)
 
 
-MIRROR_PERIOD_S = 0.1   # frf_file's ldv_end_s: a small JSON rewrite, not one per /ldv block
+MIRROR_PERIOD_S = 0.1   # frf_file: a small JSON rewrite at most this often, not one per /ldv block or step result
 DRAIN_LIMIT_S = 5.0     # at the end, the longest the recorder goes on taking what its subscriptions hold
 SAMPLE_TOPICS = ("/ldv", "/hammer/force")
 COMPRESSIONS = {"zstd": Compression.ZSTD, "lz4": Compression.LZ4, "none": Compression.NONE}
@@ -92,14 +92,18 @@ class FrfFile:
         self.path, self._logger = path, logger
         self.steps: dict[str, list[int]] = {}
         self.ldv_end_s = 0.0
-        self._written_end_s, self._t_written = 0.0, 0.0
+        self._written_end_s, self._t_written, self._steps_due = 0.0, 0.0, False
 
     def note_frf(self, topic: str, step_index: int) -> None:
-        """Add a recorded /frf, /runout or /frf/modes and write the file."""
+        """Add a recorded /frf, /runout or /frf/modes; written at most every ``MIRROR_PERIOD_S`` (the
+        recorder's timer writes what is still due, :meth:`write_if_behind`: the launcher polls the file
+        as often), not twice per step."""
         steps = self.steps.setdefault("modes" if topic == "/frf/modes" else "result", [])
         if int(step_index) not in steps:
             steps.append(int(step_index))
-        self.write()
+            self._steps_due = True
+        if time.monotonic() - self._t_written >= MIRROR_PERIOD_S:
+            self.write()
 
     def note_ldv_end(self, end_s: float) -> None:
         """/ldv is recorded up to sim time ``end_s``; written at most every ``MIRROR_PERIOD_S``. Counted
@@ -111,14 +115,14 @@ class FrfFile:
             self.write()
 
     def write_if_behind(self) -> None:
-        """Write the file if ``ldv_end_s`` has moved since it was last written."""
-        if self.ldv_end_s > self._written_end_s:
+        """Write the file if a step or ``ldv_end_s`` has moved since it was last written."""
+        if self._steps_due or self.ldv_end_s > self._written_end_s:
             self.write()
 
     def write(self) -> None:
         """Write the file (an error is logged: the bag goes on)."""
         tmp = f"{self.path}.tmp"
-        self._written_end_s, self._t_written = self.ldv_end_s, time.monotonic()
+        self._written_end_s, self._t_written, self._steps_due = self.ldv_end_s, time.monotonic(), False
         try:
             with open(tmp, "w", encoding="utf-8") as f:
                 f.write(json.dumps({"result_step_indices": self.steps.get("result", []),
@@ -259,6 +263,8 @@ class RecorderNode(RigNode):
             self.bag.close()
         except SpindleSimError as err:   # e.g. a full disk: the bag stays valid up to its last checkpoint
             self.get_logger().error(f"bag: {err}")
+        if self.frf is not None:   # what the drain recorded
+            self.frf.write_if_behind()
 
     def drain(self) -> None:
         """Record every message waiting in the subscriptions, until a pass over them finds none or

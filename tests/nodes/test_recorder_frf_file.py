@@ -38,6 +38,7 @@ def test_ldv_end_counts_blocks_recorded_before_the_only_step_result(tmp_path):
     frf = FrfFile(str(path), logging.getLogger("test"))
     feed_blocks(frf, 23)   # 23 blocks: sim time 0 to 11.5 s
     frf.note_frf("/frf", 0)
+    frf.write_if_behind()   # the recorder's timer
     recorded = json.loads(path.read_text())
     assert recorded["result_step_indices"] == [0]
     assert recorded["ldv_end_s"] == pytest.approx(11.5, abs=1e-12)
@@ -90,9 +91,38 @@ def test_a_runout_step_is_listed_once_whatever_its_sensors_and_modes_apart(tmp_p
     for step in (0, 1):
         for _sensor in range(3):
             frf.note_frf("/runout", step)
+    frf.write_if_behind()
     recorded = json.loads(path.read_text())
     assert recorded["result_step_indices"] == [0, 1] and recorded["modes_step_indices"] == []
     assert wait_for_recorded_frf(path, 1, 0.0, None, ldv_end_s=LAST_STATUS_S)
     assert not wait_for_recorded_frf(path, 1, 0.0, None, modes=True, ldv_end_s=LAST_STATUS_S)
     frf.note_frf("/frf/modes", 1)
+    frf.write_if_behind()
     assert wait_for_recorded_frf(path, 1, 0.0, None, modes=True, ldv_end_s=LAST_STATUS_S)
+
+
+def test_step_results_are_written_at_most_every_mirror_period(tmp_path, monkeypatch):
+    """A step result noted within ``MIRROR_PERIOD_S`` of the last write waits for the recorder's timer
+    (``write_if_behind``), which writes it (and nothing when nothing is due); one noted later is written
+    at once. The clock is the test's (``time.monotonic`` of the module replaced)."""
+    from hdd_spindle_sim.nodes import recorder
+
+    now = [100.0]
+    monkeypatch.setattr(recorder.time, "monotonic", lambda: now[0])
+    path = tmp_path / "frf.json"
+    frf = FrfFile(str(path), logging.getLogger("test"))
+    frf.note_frf("/frf", 0)                                   # the first: at once
+    assert json.loads(path.read_text())["result_step_indices"] == [0]
+    now[0] += 0.5 * recorder.MIRROR_PERIOD_S
+    frf.note_frf("/frf/modes", 0)
+    frf.note_frf("/frf", 1)
+    assert json.loads(path.read_text())["modes_step_indices"] == []   # within the period: not yet
+    frf.write_if_behind()
+    recorded = json.loads(path.read_text())
+    assert recorded["result_step_indices"] == [0, 1] and recorded["modes_step_indices"] == [0]
+    path.unlink()
+    frf.write_if_behind()                                     # nothing due: nothing written
+    assert not path.exists()
+    now[0] += 2 * recorder.MIRROR_PERIOD_S
+    frf.note_frf("/frf", 2)                                   # a period after the last write: at once
+    assert json.loads(path.read_text())["result_step_indices"] == [0, 1, 2]
