@@ -2,7 +2,9 @@
 
 For each impact, the axial motion ``w = c p`` (eq. 4: hub rigid motion plus the disks' clamped modes)
 on a grid of points of every disk (``RING_FRACTIONS`` x ``N_ANGLES``) is reconstructed from the
-recorded force with the model at the current speed
+recorded force with the model at the speed of the last /spindle/state stamped at or before the onset
+(by stamp, not by arrival: a bag interleaves the state and force topics in whatever order the recorder
+took them, so an impact waits until a state stamped at or after its onset, or the end, has come)
 (:class:`~hdd_spindle_sim.solve.time_response.ExactStepper`, the simulator's exact discretisation,
 from rest ``pre`` samples before the onset) and shown magnified in ``frames_per_impact`` frames
 ``frame_stride`` samples apart from the onset, then at rest. The magnification is fixed by the first
@@ -59,6 +61,8 @@ class StackView:
         self.magnification: float | None = None
         self._force_blocks: list[tuple[int, np.ndarray]] = []
         self._pending_onsets: list[int] = []
+        self._force_end = 0
+        self._speeds: list[tuple[float, float]] = []   # (stamp [s], speed [rad/s]) of the states still needed
         self._stepper: ExactStepper | None = None
         self._points(config)
         z = model.disk_z_m
@@ -98,14 +102,33 @@ class StackView:
                              float(m.disk_z_m[p.disk_index])])
         self.ldv_xyz, self.hammer_xyz = at(ldv), at(hammer)
 
-    def force_block(self, first_index: int, values: np.ndarray, onsets: list[int], speed_rad_s: float) -> None:
+    def force_block(self, first_index: int, values: np.ndarray, onsets: list[int]) -> None:
         """Take a block of force samples [N] and the impact onsets found in it; log the frames of every
-        impact whose frames the force now covers, at the spindle speed ``speed_rad_s`` [rad/s]."""
+        impact that is ready (module docstring)."""
         self._force_blocks.append((first_index, values))
-        end = first_index + values.size
+        self._force_end = end = max(self._force_end, first_index + values.size)
         self._force_blocks = [(i, v) for i, v in self._force_blocks if i + v.size > end - FORCE_KEPT]
         self._pending_onsets += onsets
-        self._impact_frames(end, speed_rad_s)
+        self._impact_frames()
+
+    def speed(self, t_s: float, speed_rad_s: float) -> None:
+        """Take a /spindle/state: the speed [rad/s] stamped at sim time ``t_s`` [s]; log the impacts it makes
+        ready."""
+        self._speeds.append((float(t_s), float(speed_rad_s)))
+        self._impact_frames()
+
+    def close(self) -> None:
+        """The end of the run: log the impacts the force covers at the last speed stamped before each."""
+        self._impact_frames(final=True)
+
+    def _speed_at(self, onset: int, final: bool) -> float | None:
+        """The speed of the last state stamped at or before ``onset`` (the first state's if none is; 0 with
+        none at all), once a state stamped at or after it has come or with ``final``; else None."""
+        t = float(self.time_of(onset)) + 0.5 / self.fs   # half a sample: stamps and indices round apart
+        if not final and not any(ts >= t - 1.0 / self.fs for ts, _ in self._speeds):
+            return None
+        before = [v for ts, v in self._speeds if ts <= t]
+        return before[-1] if before else (self._speeds[0][1] if self._speeds else 0.0)
 
     def _force_samples(self, a: int, b: int) -> np.ndarray | None:
         out = np.zeros(b - a)
@@ -117,13 +140,17 @@ class StackView:
                 have[lo - a:hi - a] = True
         return out if have.all() else None
 
-    def _impact_frames(self, force_end: int, speed_rad_s: float) -> None:
+    def _impact_frames(self, final: bool = False) -> None:
         if self.frames_per_impact == 0:
             self._pending_onsets.clear()
+            self._speeds = self._speeds[-1:]
             return
         span = self.frames_per_impact * self.frame_stride
         for onset in list(self._pending_onsets):
-            if onset + span > force_end:
+            if onset + span > self._force_end:
+                continue
+            speed_rad_s = self._speed_at(onset, final)
+            if speed_rad_s is None:
                 continue
             self._pending_onsets.remove(onset)
             a = onset - self.pre
@@ -140,6 +167,9 @@ class StackView:
             ks = self.pre + self.frame_stride * np.arange(self.frames_per_impact)
             w = x[ks - 1] @ self.c_out.T        # (frames, n_vertices + 1)
             self._log_frames(onset, a, ks, w)
+        needed = float(self.time_of(min(self._pending_onsets, default=self._force_end))) + 0.5 / self.fs
+        first = sum(ts <= needed for ts, _ in self._speeds) - 1   # the last state at or before what is needed
+        self._speeds = self._speeds[max(first, 0):]
 
     def _log_frames(self, onset: int, a: int, ks: np.ndarray, w: np.ndarray) -> None:
         """Log the frames ``w`` (axial motion at the vertices and the LDV spot) at samples ``a + ks``, then

@@ -94,7 +94,6 @@ class RigView:
                                      detail=(max(1, round(force_detail_s * fs)), max(1, round(detail_s * fs))),
                                      envelope=max(2, round(envelope_s * fs)))
         self.t_offset_s: float | None = None
-        self.speed_rad_s = 0.0
         self.speed_history: list[tuple[float, float]] = []
         self.last_time_s = 0.0
         self.frfs: dict[int, tuple[float, np.ndarray, np.ndarray]] = {}   # step -> (speed_rad_s, f_hz, |H|)
@@ -156,7 +155,7 @@ class RigView:
         ch = 0 if channel == "force" else 1
         onsets = self.reducer.add(ch, first_index, values)
         if ch == 0:
-            self.stack.force_block(first_index, values, onsets, self.speed_rad_s)
+            self.stack.force_block(first_index, values, onsets)
         self._send(ch)
         self.last_time_s = max(self.last_time_s, float(t0_s) + values.size / self.fs)
 
@@ -177,7 +176,7 @@ class RigView:
 
     def speed(self, t_s: float, speed_rad_s: float) -> None:
         """Log the spindle speed [rad/s] at ``t_s`` (shown in rpm)."""
-        self.speed_rad_s = float(speed_rad_s)
+        self.stack.speed(t_s, speed_rad_s)
         rpm = float(rad_s_to_rpm(speed_rad_s))
         self.speed_history.append((float(t_s), rpm))
         rrec.log_scalar(self.rec, SPEED_PATH, t_s, rpm)
@@ -242,6 +241,7 @@ class RigView:
         """Flush the sample streams; log the waterfall, the Campbell diagram, the crossings and the safe window."""
         for ch in (0, 1):
             self._send(ch, final=True)
+        self.stack.close()
         if self.runout is not None:
             self.runout.close()
         log_waterfall(self.rec, self.frames.waterfall, self.config, [self.frfs[k] for k in sorted(self.frfs)],

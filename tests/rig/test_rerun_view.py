@@ -253,3 +253,71 @@ def test_waterfall_panel_shows_the_frfs_fed_in(rig_rrd):
     assert_allclose(rpm, expect_rpm, atol=1e-2)
     assert levels.shape == expect.shape and np.abs(levels - expect).max() <= 2.0
     assert np.ptp(levels) > 100                            # resonances and valleys, not a flat image
+
+
+# --------------------------------------------------------------------------- the 3D frames' speed, by stamp
+
+def _stack_frames(tmp_path, cfg, model, blocks, order):
+    """``(sim_time, z)`` of the ``/stack/ldv_spot`` points a RigView logs for ``blocks`` (simulator blocks).
+    Each block's /spindle/state, stamped at the block's end as the simulation node stamps it, is fed before
+    the block's force (``order="state_first"``), after it (``"force_first"``) or one block late
+    (``"state_late"``); ``"stamped_early"`` stamps it at the block's start instead (a wrong stamp)."""
+    from hdd_spindle_sim.rig.rerun_view import RigView
+
+    path = tmp_path / f"{order}.rrd"
+    rec = rrec.open_recording(path, recording_id=order, handle_sigterm=False)
+    view = RigView(rec, cfg, model=model)
+    late = None
+    for b in blocks:
+        end_s = b.t0_s + b.force_n.size / b.sample_rate_hz
+        state = (b.t0_s if order == "stamped_early" else end_s, b.speed_rad_s[-1])
+        if order in ("state_first", "stamped_early"):
+            view.speed(*state)
+        view.samples("force", b.first_sample_index, b.t0_s, b.force_n)
+        if order == "force_first":
+            view.speed(*state)
+        if order == "state_late":
+            if late is not None:
+                view.speed(*late)
+            late = state
+    if late is not None:
+        view.speed(*late)
+    view.close()
+    rrec.close_recording(rec)
+    batches = [b for b in _read(path)["/stack/ldv_spot"] if "sim_time" in b.schema.names]
+    t = np.concatenate([b.column("sim_time").cast("int64").to_numpy() for b in batches])
+    z = np.concatenate([np.array([p[0][2] for p in b.column("Points3D:positions").to_pylist()]) for b in batches])
+    return t, z
+
+
+def test_stack_frames_take_the_speed_by_stamp_whatever_the_topics_interleaving(tmp_path):
+    """Reference: an invariant. A bag interleaves /spindle/state and /hammer/force in whatever order the
+    recorder took them. The 3D frames of an impact during a ramp (about 100 rpm between consecutive
+    states) must come out the same for any order: the speed is the last state's stamped at or before
+    the onset. Stamping the states a block early picks the next state's speed, and the frames move: the
+    comparison can tell the speeds apart."""
+    from hdd_spindle_sim.config import load_config
+    from hdd_spindle_sim.rig.simulator import SpindleSimulator
+    from hdd_spindle_sim.units import rpm_to_rad_s
+
+    cfg = load_config(REPO / "config" / "paper_example2.yaml", ["waviness.enabled=false",
+                                                                 "vibrometer.noise_floor_m=0"])
+    sim = SpindleSimulator(cfg)
+    blocks = [sim.advance(1024) for _ in range(2)]
+    sim.command_speed(sim.speed_rad_s + float(rpm_to_rad_s(3000.0)), float(rpm_to_rad_s(1600.0)))
+    blocks += [sim.advance(1024) for _ in range(2)]
+    sim.trigger_impact()
+    blocks += [sim.advance(1024) for _ in range(3)]
+    speeds = np.array([b.speed_rad_s[-1] for b in blocks])
+    assert np.min(np.diff(speeds[2:])) > float(rpm_to_rad_s(90.0))   # ramping: ~100 rpm per block
+    frames = {order: _stack_frames(tmp_path, cfg, sim.model, blocks, order)
+              for order in ("state_first", "force_first", "state_late", "stamped_early")}
+    t0, z0 = frames["state_first"]
+    assert t0.size == 1 + 8 + 1   # the rest frame at 0; the impact's 8 frames (the default), then at rest
+    for order in ("force_first", "state_late"):
+        t, z = frames[order]
+        np.testing.assert_array_equal(t, t0, err_msg=order)
+        np.testing.assert_array_equal(z, z0, err_msg=order)
+    t, z = frames["stamped_early"]
+    np.testing.assert_array_equal(t, t0)
+    assert not np.array_equal(z, z0)
