@@ -36,7 +36,8 @@
   <!-- rosdep's key for the pip package mcap-ros2-support, which brings the pip package mcap with it -->
   <exec_depend>mcap-ros2-support</exec_depend>
   <!-- No rosdep key exists for these; install them with pip (versions as in setup.py):
-       mcap (pip: mcap, comes with mcap-ros2-support), rerun (pip: rerun-sdk), pyuff (pip: pyuff) -->
+       mcap (pip: mcap, comes with mcap-ros2-support), rerun (pip: rerun-sdk), pyuff (pip: pyuff),
+       zstandard and lz4 (pip: zstandard, lz4; both come with mcap) -->
   <!-- design studies (study/): dask, distributed, SALib, pyarrow from pip (tools/setup.sh PY_DEPS);
        no rosdep key is relied on for them -->
 

@@ -24,8 +24,10 @@ setup(
     extras_require={
         # Pinned to the tested versions (tools/setup.sh pins the same; tests/test_packaging.py fails on
         # another): mcap-ros2-support because io/_mcap_ros2_private.py uses its private CDR code, rerun-sdk
-        # for the .rrd layout, mcap for Writer.flush() and its record classes.
-        "io": ["mcap>=1.6,<2", "mcap-ros2-support==0.6.*", "rerun-sdk==0.41.*", "tqdm>=4", "pyuff>=2.4"],
+        # for the .rrd layout, mcap for Writer.flush() and its record classes. zstandard and lz4 (mcap's own
+        # requirements) decompress a closed bag's chunks in io/bag/indexed.py.
+        "io": ["mcap>=1.6,<2", "mcap-ros2-support==0.6.*", "rerun-sdk==0.41.*", "tqdm>=4", "pyuff>=2.4",
+               "zstandard>=0.21", "lz4>=4"],
         "study": ["dask>=2024.1", "distributed>=2024.1", "SALib>=1.4.7", "pyarrow>=14", "tqdm>=4"],
         "test": ["pytest>=7", "pytest-timeout>=2", "hypothesis>=6", "rosbags>=0.10", "pyuff>=2.4", "pyFRF>=1.5"],
     },

@@ -28,7 +28,7 @@ RUNTIME = {
     "mcap_ros2": ("mcap-ros2-support", "mcap-ros2-support"), "mcap": ("mcap", None),
     "rerun": ("rerun-sdk", None), "pyuff": ("pyuff", None),
     "dask": ("dask", None), "distributed": ("distributed", None), "SALib": ("SALib", None),
-    "pyarrow": ("pyarrow", None),
+    "pyarrow": ("pyarrow", None), "zstandard": ("zstandard", None), "lz4": ("lz4", None),
 }
 ROS = {"rclpy", "rcl_interfaces", "rosgraph_msgs", "std_msgs", "builtin_interfaces", "ament_index_python",
        "diagnostic_msgs", "launch", "launch_ros"}
