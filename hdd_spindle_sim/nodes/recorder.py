@@ -38,6 +38,7 @@ from ..config import config_to_dict
 from ..errors import ConfigError, SpindleSimError
 from ..io.bag import BagWriter, Compression
 from ._main import NodeSpec
+from ._malloc import fix_mmap_threshold
 from ._params import WALL, BusyClock, RigNode, declare, declare_config, declare_stats_file
 from ._ack import BlockAcknowledger
 from ._backlog import backlog
@@ -301,6 +302,7 @@ SPEC = NodeSpec("recorder", RecorderNode, errors=(SpindleSimError,), on_error=Re
 
 
 def main(args=None) -> None:
+    fix_mmap_threshold()   # the recorder's own process only (a composed process is not its alone)
     SPEC.run(args)
 
 
