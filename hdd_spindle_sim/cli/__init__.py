@@ -24,8 +24,9 @@ and exits with status 2; no traceback.
 
 from __future__ import annotations
 
+import contextlib
 import sys
-from typing import Sequence
+from typing import Iterator, Sequence
 
 
 def _wants_fork_starter(argv: Sequence[str]) -> bool:
@@ -41,6 +42,18 @@ def _wants_fork_starter(argv: Sequence[str]) -> bool:
     return True
 
 
+@contextlib.contextmanager
+def starter_ended_on_error(starter) -> Iterator[None]:
+    """End the fork node ``starter`` (None: none) if the block raises, e.g. an import that fails before
+    the run could take the starter over."""
+    try:
+        yield
+    except BaseException:
+        if starter is not None:
+            starter.close()
+        raise
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``hdd-spindle-rig``; returns the exit status. For ``run`` the rig's fork starter is
     spawned before anything else is imported (its imports, the longest part of the rig's start-up,
@@ -52,10 +65,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         from ..rig.node_processes import NodeStarter
 
         starter = NodeStarter.spawn()
-    try:
+    with starter_ended_on_error(starter):
         from .commands import main as run_command
-    except BaseException:
-        if starter is not None:
-            starter.close()
-        raise
     return run_command(argv, early_starter=starter, as_program=as_program)

@@ -5,7 +5,7 @@ config section that holds its YAML key (``sweep.record_length_s``, ``frf.window`
 analyzer parameter's description, the ``analyze`` option's help), its deprecated aliases and its
 wire sentinel. From it follow the FRF fields of the config's ``sweep`` and ``frf`` sections
 (:func:`setting_field`), the analyzer's parameters (``nodes/_params.declare_frf_settings``), the
-options of ``hdd-spindle-rig analyze`` (``cli/commands.py``) and the ``FrfSettings`` message the analyzer
+options of ``hdd-spindle-rig analyze`` (``cli/offline_commands.py``) and the ``FrfSettings`` message the analyzer
 publishes once on ``/frf/settings`` (:mod:`hdd_spindle_sim.io.msg_codec`).
 
 **Wire form.** Parameters, options and messages have no None: ``force_window_s`` is None
