@@ -7,7 +7,10 @@ runs offline, and acknowledges consumed LDV samples on /analyzer/ldv_ack (the si
 The FRF settings are parameters (read-only), one per field of :class:`~hdd_spindle_sim.config.FrfSettings`
 (its names, ranges and choices; ``n_averages`` is a deprecated name of ``impacts_per_step``), whose
 defaults are the config's ``frf`` and ``sweep`` sections; the analyzer publishes the settings once,
-latched, on /frf/settings, so a bag holds them once and the replay repeats them. With
+latched, on /frf/settings, so a bag holds them once and the replay repeats them. Every time it writes
+is a stamp it read (the newest sim time heard; 0 for the settings, published before any message), not
+its node clock: it needs no /clock, and a node started without sim time writes no wall time into a
+sim-time bag. With
 ``modal_fit`` each step's FRF is fitted (:func:`~hdd_spindle_sim.analysis.step_modes.identify_step_modes`)
 and the result published on /frf/modes (StepModes).
 
@@ -60,8 +63,8 @@ class AnalyzerNode(RigNode):
         self.pub_frf = self.create_publisher(Frf, "/frf", RESULTS)
         self.pub_modes = self.create_publisher(StepModes, "/frf/modes", RESULTS)
         self.pub_settings = self.create_publisher(FrfSettingsMsg, SETTINGS_TOPIC, LATCHED)
-        started_s = self.get_clock().now().nanoseconds / 1e9
-        self.pub_settings.publish(encode_frf_settings(self.settings, FrfSettingsMsg(), started_s))
+        self.watch, self.t_last_s = StreamWatch(), 0.0   # the newest sim time heard (no node clock: module notes)
+        self.pub_settings.publish(encode_frf_settings(self.settings, FrfSettingsMsg(), self.t_last_s))
         self.sub_ldv = self.create_subscription(LdvBlock, "/ldv", lambda m: self.on_block("ldv", m), SAMPLES)
         self.acks = BlockAcknowledger(self, ACK_TOPICS["analyzer"], self.sub_ldv,
                                       block_size=self.config.vibrometer.block_size)
@@ -73,7 +76,6 @@ class AnalyzerNode(RigNode):
             self.runout = RunoutStepAnalyzer(self.config)
             self.pub_runout = self.create_publisher(Runout, "/runout", RESULTS)
             self.create_subscription(RadialProbeBlock, "/probe/radial", lambda m: self.feed_runout("probe", m), SAMPLES)
-        self.watch, self.t_last_s = StreamWatch(), 0.0
         self.diagnostics = Diagnostics(self, self.health, lambda: self.t_last_s)
 
     def health(self) -> list[Health]:

@@ -111,15 +111,15 @@ def _params(config_path: str, overrides: Sequence[str], out: Path, stall_timeout
         "spindle_sim": {"ros__parameters": {"use_sim_time": False, "stats_file": stats["simulation"],
                                             "wait_for_command": True, "command_lead_blocks": COMMAND_LEAD_BLOCKS,
                                             "ack_topics": list(ACK_TOPICS.values())}},
-        # the sweep and the recorder take every time from the messages' stamps and time their timers by the
-        # wall clock: without a node clock on sim time they have no /clock subscription, a callback per block
-        # each (the analyzer's stamps its /frf/settings, at sim time 0)
+        # the sweep, the analyzer and the recorder take every time from the messages' stamps and time their
+        # timers by the wall clock: without a node clock on sim time they have no /clock subscription, a
+        # callback per block each
         "sweep": {"ros__parameters": {"use_sim_time": False, "stats_file": stats["sweep"],
                                       "status_file": str(out / "logs" / "status.json"),
                                       "stall_timeout_s": float(stall_timeout_s),
                                       "wait_for_last_frf_s": float(stall_timeout_s),
                                       "wait_for_subscribers": 2, "wait_for_status_subscribers": 3}},
-        "analyzer": {"ros__parameters": {"stats_file": stats["analyzer"]}},
+        "analyzer": {"ros__parameters": {"use_sim_time": False, "stats_file": stats["analyzer"]}},
         "recorder": {"ros__parameters": {"use_sim_time": False, "stats_file": stats["recorder"],
                                          "bag_path": str(out / "bag"),
                                          "frf_file": str(out / "logs" / "frf.json")}},
