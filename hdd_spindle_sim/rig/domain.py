@@ -25,6 +25,7 @@ from pathlib import Path
 from ..errors import RigError
 
 DOMAIN_IDS = range(1, 102)
+DOMAIN_FILE = "ros_domain_id"   # <out>/logs/<this>: the run's id, written when it is leased (for ROS tools)
 
 
 def _lock_path(domain_id: int) -> Path:

@@ -49,7 +49,7 @@ from ..io.msg_codec import decode_frf
 from ..config import load_config
 from ..errors import BagError, OutputError, RigError, SpindleSimError
 from ..model.spindle import assemble_spindle
-from .domain import DomainLease, lease_domain
+from .domain import DOMAIN_FILE, DomainLease, lease_domain
 from .fastdds import PROFILE_FILE, fastdds_profile, use_profile
 from .node_processes import DEFAULT_STARTER, STARTERS, NodeStarter, node_base_env
 from .simulator import refuse_above_critical_speed
@@ -209,6 +209,11 @@ def prepare_run(config_path: str | os.PathLike[str], out_dir: str | os.PathLike[
     except OSError as err:
         raise RigError(f"out_dir={str(out)!r}: cannot write {PROFILE_FILE}: {err.strerror}") from None
     lease = lease_domain(ros_domain_id)
+    try:   # for ROS tools (and tests) that join the running graph: the nodes' environ is their starter's
+        (out / "logs" / DOMAIN_FILE).write_text(f"{lease.domain_id}\n", encoding="utf-8")
+    except OSError as err:
+        lease.release()
+        raise RigError(f"out_dir={str(out)!r}: cannot write logs/{DOMAIN_FILE}: {err.strerror}") from None
     return RunSetup(config=config, out=out, node_args=["--ros-args", "--params-file", str(params)],
                     env=_node_env(out, lease), lease=lease, start_nodes=start_nodes, respawn=tuple(respawn),
                     stall_timeout_s=stall_timeout_s)

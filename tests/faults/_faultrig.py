@@ -70,15 +70,17 @@ def node_pid(out: Path, node: str, timeout_s: float = 30.0) -> int:
 
 
 def run_domain_id(out: Path, timeout_s: float = 5.0) -> str:
-    """The ROS_DOMAIN_ID the launcher gave the run in ``out`` (from its sweep process's environment)."""
+    """The ROS_DOMAIN_ID the launcher leased for the run in ``out`` (its ``logs/ros_domain_id``; a forked
+    node's /proc environ is its starter's, spawned before the lease)."""
+    from hdd_spindle_sim.rig.domain import DOMAIN_FILE
+
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
-        env = Path(f"/proc/{node_pid(out, 'sweep')}/environ").read_bytes().split(b"\0")
-        domain = next((e.split(b"=", 1)[1].decode() for e in env if e.startswith(b"ROS_DOMAIN_ID=")), "")
-        if domain:
-            return domain
-        time.sleep(0.05)
-    raise TimeoutError(f"no ROS_DOMAIN_ID in the environment of the sweep of {out}")
+        try:
+            return str(int((Path(out) / "logs" / DOMAIN_FILE).read_text()))
+        except (OSError, ValueError):
+            time.sleep(0.05)
+    raise TimeoutError(f"no logs/{DOMAIN_FILE} in {out}")
 
 
 # a sweep of 21 steps with the simulator paced by the wall clock (real_time): ~12 s of wall time however

@@ -42,6 +42,8 @@ def two_runs(tmp_path_factory):
 def test_concurrent_runs_on_one_host_get_their_own_domain_and_hear_only_themselves(two_runs):
     ids = [r.report["stats"]["ros_domain_id"] for r in two_runs]
     assert ids[0] != ids[1] and all(1 <= d <= 101 for d in ids)
+    # what ROS tools that join a running run read: the same id, in the run's logs/ros_domain_id
+    assert [int((r.out_dir / "logs" / "ros_domain_id").read_text()) for r in two_runs] == ids
     for r in two_runs:
         for consumer in ("analyzer", "recorder"):
             faults = r.report["stats"][f"stream_faults_{consumer}"]
