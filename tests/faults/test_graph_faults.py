@@ -27,7 +27,8 @@ STALL_S = 3.0
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGSTOP])
 def test_dead_or_stalled_simulation_fails_the_sweep_at_its_step(tmp_path, sig):
     """The sweep reports "failed" with step_index=K within stall_timeout_s (+0.5 s for polling);
-    run_rig raises RigError; report.json/.md hold the steps before K (all, or all but K-1 whose FRF may be in flight)."""
+    run_rig raises RigError; report.json/.md hold the steps before K (all, or all but K-1 whose FRF may be in
+    flight, or K's too if its FRF was out before the sweep left it)."""
     # real_time: the sweep lasts its ~6 s of sim time in wall time, so the fault lands mid-sweep on any machine
     rig = RigThread(tmp_path, stall_timeout_s=STALL_S, stop_timeout_s=1.0, node_params={"spindle_sim": {"real_time": True}})
     rig.start()
@@ -49,7 +50,9 @@ def test_dead_or_stalled_simulation_fails_the_sweep_at_its_step(tmp_path, sig):
     report = json.loads((tmp_path / "report.json").read_text())
     assert report["exit_status"] == "failed"
     steps = [s["step_index"] for s in report["steps"]]
-    assert steps in (list(range(k)), list(range(k - 1)))   # step k-1's FRF may still be in flight
+    # step k-1's FRF may still be in flight; step k's may be out already: the analyzer can finish it from the
+    # blocks of its record before the sweep, which leaves the step on the same blocks, has moved on
+    assert steps in (list(range(k - 1)), list(range(k)), list(range(k + 1))), (steps, k)
     assert f"step_index={k}" in (tmp_path / "report.md").read_text()
     print(f"\n{signal.Signals(sig).name}: sweep failed at step {k} after {t_noticed:.2f} s "
           f"(stall_timeout_s={STALL_S}); report has steps {list(range(k))}")
