@@ -23,6 +23,7 @@ Run: tools/env.sh python bench/bench_post_run.py RUN [--repeats 3]
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import resource
 import shutil
@@ -79,16 +80,16 @@ def run_variant(name: str, run_dir: Path, out: Path) -> dict[str, float]:
                       exit_codes={node: 0 for node in launcher.NODES}, restarts={}, t_start=0.0, t_first_status=1.0,
                       t_end=2.0, starter_cpu_s=None)
     times: dict[str, float] = {}
-    finish, start, collect = launcher._finish_rrd_export, launcher._start_rrd_export, launcher.collect_results
+    finish, start, collect = launcher.finish_rrd_export, launcher.start_rrd_export, launcher.collect_results
     t0 = time.monotonic()
 
     def timed_finish(proc, where, *, kill=False):
         times["own_path_s"] = time.monotonic() - t0
         finish(proc, where, kill=kill)
 
-    launcher._finish_rrd_export = timed_finish
+    launcher.finish_rrd_export = timed_finish
     if name == "before":
-        launcher._start_rrd_export = _before_export
+        launcher.start_rrd_export = _before_export
         launcher.collect_results = lambda *a, **k: collect(*a, **{**k, "closed": False})
     try:
         t0 = time.monotonic()
@@ -100,7 +101,7 @@ def run_variant(name: str, run_dir: Path, out: Path) -> dict[str, float]:
         child = resource.getrusage(resource.RUSAGE_CHILDREN)   # the export process, waited for by post_run
         times["export_cpu_s"] = child.ru_utime + child.ru_stime - child0.ru_utime - child0.ru_stime
     finally:
-        launcher._finish_rrd_export, launcher._start_rrd_export, launcher.collect_results = finish, start, collect
+        launcher.finish_rrd_export, launcher.start_rrd_export, launcher.collect_results = finish, start, collect
     assert result.exit_status == "ok" and (out / "rig.rrd").is_file(), (name, result.message)
     times["export_wait_s"] = times["wall_s"] - times["own_path_s"]
     return times
@@ -115,7 +116,13 @@ def load_average() -> str:
 
 def same_outputs(a: Path, b: Path) -> str:
     """'' if the two outputs are the same, else what differs."""
-    diff = [f for f in FILES if (a / f).read_bytes() != (b / f).read_bytes()]
+    diff = [f for f in FILES if f != "report.json" and (a / f).read_bytes() != (b / f).read_bytes()]
+    # report.json's stats.process_age_at_start_s is this bench process's age against a made-up clock start
+    # (the Supervision here starts at 0): it differs from call to call; everything else must not
+    reports = [json.loads((d / "report.json").read_text()) for d in (a, b)]
+    for r in reports:
+        r["stats"].pop("process_age_at_start_s", None)
+    diff += [] if reports[0] == reports[1] else ["report.json"]
     cli = shutil.which("rerun", path=str(Path(sys.executable).parent) + os.pathsep + os.environ.get("PATH", ""))
     if cli is not None:
         same = subprocess.run([cli, "rrd", "compare", "--unordered", str(a / "rig.rrd"), str(b / "rig.rrd")],

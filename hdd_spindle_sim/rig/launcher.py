@@ -19,8 +19,8 @@
 3. **Post-run** (:func:`post_run`): the run's statistics, the report with its model work and plots,
    and the Rerun view of the bag (:mod:`.rerun_export`, decoded by rclpy in a process of its own,
    started when the nodes have stopped, while the report's model work and plots are done; it gets the
-   model part of its view from that model work; a failure there is a warning and leaves no
-   ``rig.rrd``). A bag the recorder closed is read through its indexes (:mod:`..io.bag.indexed`).
+   model part of its view from that model work, :mod:`.post_run_jobs`; a failure there is a warning
+   and leaves no ``rig.rrd``). A bag the recorder closed is read through its indexes (:mod:`..io.bag.indexed`).
 
 It leaves in ``out_dir``: ``bag/``, ``rig.rrd``, ``waterfall.png``, ``campbell.png``, ``report.json``,
 ``report.md``, ``params.yaml``, ``fastdds_profile.xml`` and ``logs/``. Every run ends the same way:
@@ -32,7 +32,6 @@ from __future__ import annotations
 import os
 import shutil
 import signal
-import subprocess
 import sys
 import threading
 import time
@@ -47,13 +46,14 @@ from .replay import live_results, live_runout
 from ..analysis.spinup import StepFrf
 from ..io.msg_codec import decode_frf
 from ..config import load_config
-from ..errors import BagError, OutputError, RigError, SpindleSimError
+from ..errors import BagError, OutputError, RigError
 from ..model.spindle import assemble_spindle
 from .domain import DOMAIN_FILE, DomainLease, lease_domain
 from .fastdds import PROFILE_FILE, fastdds_profile, use_profile
 from .node_processes import DEFAULT_STARTER, STARTERS, NodeStarter, node_base_env
 from .simulator import refuse_above_critical_speed
 from .pacing import ACK_TOPICS
+from .post_run_jobs import ModelWork, finish_rrd_export, start_rrd_export
 from ..analysis.step_stability import steps_to_run
 from .report import build_report, run_status, write_plots, write_report
 from .runout_report import write_runout_plots
@@ -367,87 +367,6 @@ def _stats(out: Path, wall_s: float, starter_cpu_s: float | None = None, *,
             "stream_faults_recorder": stats["recorder"].get("stream_faults", {})}
 
 
-def _start_rrd_export(out: Path, *, closed: bool = False) -> subprocess.Popen | None:
-    """Start building ``out/rig.rrd`` from ``out/bag`` in a process of its own (it runs beside the
-    report's model work and plots: two cores, two jobs); None if there is no bag. ``closed``: the
-    recorder closed the bag (rerun_export.start_export). The model part of its view (Campbell branches,
-    safe window) comes from the launcher's model work on its stdin (:class:`_ModelWork`): computed once."""
-    if not (out / "bag").is_dir():
-        return None
-    from .rerun_export import start_export
-
-    log = open(out / "logs" / "rerun_export.log", "w", encoding="utf-8")
-    try:
-        return start_export(out / "bag", out / "rig.rrd", stdout=log, closed=closed, model_plots_stdin=True)
-    finally:
-        log.close()
-
-
-def _finish_rrd_export(proc: subprocess.Popen | None, out: Path, *, kill: bool = False) -> None:
-    """Wait for the .rrd export (or stop it); its failure is one warning line, and no rig.rrd."""
-    import warnings
-
-    if proc is None:
-        return
-    if proc.stdin is not None and not proc.stdin.closed:   # the model work did not get to send its plots
-        try:
-            proc.stdin.close()
-        except OSError:
-            pass
-    try:
-        if kill:
-            proc.terminate()
-        code = proc.wait()
-    except KeyboardInterrupt:
-        proc.terminate()
-        proc.wait()
-        raise
-    if code != 0 and not kill:
-        lines = (out / "logs" / "rerun_export.log").read_text(encoding="utf-8", errors="replace").splitlines()
-        why = next((ln for ln in reversed(lines) if "error" in ln), lines[-1] if lines else f"exit code {code}")
-        warnings.warn(f"rig.rrd not written: {why}", UserWarning, stacklevel=3)
-
-
-class _ModelWork(threading.Thread):
-    """The report's model-only parts (the model, its safe window, ``campbell.png`` into ``campbell_png``),
-    computed on a thread while the launcher reads the bag's results; the .rrd ``export`` process (if
-    any) is sent the model part of its view (rerun_export.send_model_plots) before the Campbell plot."""
-
-    def __init__(self, config: Any, campbell_png: Path, export: subprocess.Popen | None = None) -> None:
-        super().__init__(name="report-model", daemon=True)
-        self.config = config
-        self.campbell_png = campbell_png
-        self.export = export
-        self.result: tuple[Any, dict[str, Any]] | None = None
-        self.error: BaseException | None = None
-
-    def run(self) -> None:
-        try:
-            from .report import safe_window_section, write_campbell_plot
-
-            model = assemble_spindle(self.config)
-            self.result = (model, safe_window_section(self.config, model))
-        except BaseException as err:  # noqa: BLE001 - raised where the result is used
-            self.error = err
-            return
-        finally:
-            if self.export is not None and self.export.stdin is not None:
-                from .rerun_export import send_model_plots
-
-                send_model_plots(self.export, self.config, *(self.result or (None, None)))
-        try:
-            write_campbell_plot(self.campbell_png, self.config, *self.result)
-        except (OSError, SpindleSimError):   # e.g. a full disk: write_plots tries again and reports it
-            self.campbell_png.unlink(missing_ok=True)
-
-    def products(self) -> tuple[Any, dict[str, Any]]:
-        self.join()
-        if self.error is not None:
-            raise self.error
-        assert self.result is not None
-        return self.result
-
-
 def _process_age_s() -> float | None:
     """How long this process has run [s] (Linux: its start time in /proc/self/stat against
     CLOCK_BOOTTIME, to the clock tick), None if unknown."""
@@ -490,8 +409,8 @@ def post_run(setup: RunSetup, run: Supervision, *, rrd: bool) -> RunReport:
     # After the nodes, not beside them: on two cores these jobs slowed the rig by as much as they saved
     # (BENCHMARKS.md, the rig's timing design). The export, the longest, first.
     closed = run.exit_codes.get("recorder") == 0   # the recorder closed the bag: its indexes are complete
-    export = _start_rrd_export(out, closed=closed) if rrd else None
-    model_work = _ModelWork(config, out / "logs" / "campbell.png", export)
+    export = start_rrd_export(out, closed=closed) if rrd else None
+    model_work = ModelWork(config, out / "logs" / "campbell.png", export)
     model_work.start()
     try:
         frfs, step_modes, status, message = collect_results(out / "bag", config, run.status, run.message,
@@ -517,11 +436,11 @@ def post_run(setup: RunSetup, run: Supervision, *, rrd: bool) -> RunReport:
             raise RigError(f"{message + '; ' if message else ''}out_dir={str(out)!r}: cannot write the report: "
                            f"{why}") from None
     except BaseException:
-        _finish_rrd_export(export, out, kill=True)   # no export left running behind an error
+        finish_rrd_export(export, out, kill=True)   # no export left running behind an error
         raise
     finally:
         model_work.campbell_png.unlink(missing_ok=True)   # not moved into place: no FRFs, or an error
-    _finish_rrd_export(export, out)
+    finish_rrd_export(export, out)
     return RunReport(out_dir=out, exit_status=status, message=message, report=report, frfs=frfs)
 
 
