@@ -87,9 +87,18 @@ def _vander(x: np.ndarray, degree: int) -> np.ndarray:
     return np.vander(x, degree + 1, increasing=True)
 
 
+def _monic_roots(low: np.ndarray) -> np.ndarray:
+    """Roots of ``x^m + sum_j low[j] x^j``: ``np.roots`` of its coefficients; for ``m = 1`` the one root
+    ``np.roots`` finds (the element of its 1 x 1 companion matrix, ``-low[0] / 1``) without the eigensolver."""
+    p = np.concatenate([[1.0], low[::-1]])
+    if len(low) == 1 and np.isfinite(p[1]) and p[1] != 0:
+        return -p[1:] / p[0]
+    return np.roots(p)
+
+
 def _solve_ls(a: np.ndarray, b: np.ndarray, weight: np.ndarray) -> np.ndarray:
     aw = a * weight[:, None]
-    scale = np.linalg.norm(aw, axis=0)
+    scale = np.sqrt(np.add.reduce((aw.conj() * aw).real, axis=0))   # np.linalg.norm(aw, axis=0), without its overhead
     scale[scale == 0] = 1.0
     sol, *_ = np.linalg.lstsq(aw / scale, b * weight, rcond=None)
     return sol / scale
@@ -147,7 +156,7 @@ def fit_poles(frequency_hz: npt.ArrayLike, H: npt.ArrayLike, *, band_hz: tuple[f
     x = (w - wc) / wh
     m = int(n_modes)
     vn = _vander(x, m + 1)                      # N: degree m + 1
-    vd = _vander(x, m - 1)                      # D: monic degree m -> unknown low coefficients
+    vd = np.ascontiguousarray(vn[:, :m])        # D: monic degree m -> unknown low coefficients (x^0 .. x^(m-1))
     d_prev = np.ones(n_lines, dtype=complex)
     d_coef = np.zeros(m, dtype=complex)
     # N(x) - H (x^m + sum d_j x^j) = 0  ->  [vn, -H vd] [n; d] = H x^m; only the weights change per pass
@@ -158,11 +167,11 @@ def fit_poles(frequency_hz: npt.ArrayLike, H: npt.ArrayLike, *, band_hz: tuple[f
         sol = _solve_ls(a, rhs, wt / np.abs(d_prev))
         new = sol[m + 2:]
         d_prev = x_m + vd @ new
-        if np.all(np.abs(new - d_coef) <= 1e-12 + 1e-10 * np.abs(d_coef)):   # np.allclose, without its overhead
+        if (np.abs(new - d_coef) <= 1e-12 + 1e-10 * np.abs(d_coef)).all():   # np.allclose, without its overhead
             d_coef = new
             break
         d_coef = new
-    roots_x = np.roots(np.concatenate([[1.0], d_coef[::-1]]))
+    roots_x = _monic_roots(d_coef)
     lam = 1j * (wc + wh * roots_x)
     keep = (lam.real < 0) & (lam.imag >= w[0]) & (lam.imag <= w[-1])
     lam = lam[keep]

@@ -37,8 +37,8 @@ from hdd_spindle_sim.analysis.waterfall import Waterfall
 from hdd_spindle_sim.errors import ConfigError
 from hdd_spindle_sim.model.spindle import SpindleModel
 from hdd_spindle_sim.solve.frf import hammer_point, vibrometer_point
-from hdd_spindle_sim.solve.modal import Modes, kept_modes, modes_of_eigensystem
-from hdd_spindle_sim.units import magnitude_db
+from hdd_spindle_sim.solve.modal import Modes, damping_ratio, kept_modes, labels_of, modes_of_eigensystem
+from hdd_spindle_sim.units import TWO_PI, magnitude_db
 
 __all__ = ["ModalProjection", "modal_projection", "eigenvalue_clusters", "VisibleModes", "visible_modes",
            "Peaks", "pick_peaks", "ModeTrack", "track_modes"]
@@ -69,14 +69,28 @@ class ModalProjection:
 
     def modal_force(self, forces: npt.ArrayLike) -> np.ndarray:
         """``w_k^H [0; M^-1 f]`` of generalised forces ``forces`` ``(n_dof, n_in)``: ``(n_modes, n_in)``."""
-        n = self.m_inv.shape[0]
-        return self.left[:, n:] @ (self.m_inv @ np.asarray(forces, dtype=float).reshape(n, -1))
+        return _modal_force(self.left, self.m_inv, forces)
 
     def residues(self, forces: npt.ArrayLike, outputs: npt.ArrayLike) -> np.ndarray:
         """Residues ``(c v_k)(w_k^H [0; M^-1 b])`` [m/(N s)], ``(n_modes, n_out, n_in)``."""
-        n = self.m_inv.shape[0]
-        c = np.atleast_2d(np.asarray(outputs, dtype=float))
-        return np.einsum("ok,ki->koi", c @ self.right[:n], self.modal_force(forces))
+        return _residues(self.right, self.modal_force(forces), outputs)
+
+
+def _modal_force(left: np.ndarray, m_inv: np.ndarray, forces: npt.ArrayLike) -> np.ndarray:
+    n = m_inv.shape[0]
+    return left[:, n:] @ (m_inv @ np.asarray(forces, dtype=float).reshape(n, -1))
+
+
+def _residues(right: np.ndarray, modal_force: np.ndarray, outputs: npt.ArrayLike) -> np.ndarray:
+    c = np.atleast_2d(np.asarray(outputs, dtype=float))
+    return np.einsum("ok,ki->koi", c @ right[: right.shape[0] // 2], modal_force)
+
+
+def _eigensystem(model: SpindleModel, speed_rad_s: float, max_frequency_hz: float | None):
+    """``(lambda, V, kept, M^-1)``: the state matrix's eigenpairs and the indices of the modes kept."""
+    a, m_inv = model.state_space(speed_rad_s)
+    lam, vec = scipy.linalg.eig(a)
+    return lam, vec, kept_modes(lam, max_frequency_hz), m_inv
 
 
 def modal_projection(model: SpindleModel, speed_rad_s: float, *,
@@ -86,9 +100,7 @@ def modal_projection(model: SpindleModel, speed_rad_s: float, *,
     The state matrix ``A`` of ``x' = A x + [0; M^-1] f`` (eq. 31 in first-order form) is
     diagonalised as ``A = V diag(lambda) V^-1``; left eigenvectors are the rows of ``V^-1``.
     """
-    a, m_inv = model.state_space(speed_rad_s)
-    lam, vec = scipy.linalg.eig(a)
-    idx = kept_modes(lam, max_frequency_hz)
+    lam, vec, idx, m_inv = _eigensystem(model, speed_rad_s, max_frequency_hz)
     md = modes_of_eigensystem(model, speed_rad_s, lam, vec, max_frequency_hz=max_frequency_hz)
     return ModalProjection(modes=md, right=vec[:, idx], left=np.linalg.inv(vec)[idx], m_inv=m_inv)
 
@@ -159,18 +171,21 @@ def visible_modes(model: SpindleModel, speed_rad_s: float, *, max_frequency_hz: 
     if outputs is None:
         vp = vibrometer_point(model)
         outputs = model.point_vector(vp.disk_index, vp.radius_m, vp.angle_rad)[0]
-    proj = modal_projection(model, speed_rad_s, max_frequency_hz=max_frequency_hz)
-    md = proj.modes
-    res = proj.residues(forces, outputs)
-    clusters = eigenvalue_clusters(md.eigenvalues)
-    peak = np.array([np.linalg.norm(res[c].sum(axis=0)) / abs(md.eigenvalues[c[0]].real) for c in clusters])
+    # modal_projection's modes, but only the visible ones labelled (labels_of: a label needs the mode
+    # and its degenerate cluster only)
+    lam, vec, idx, m_inv = _eigensystem(model, speed_rad_s, max_frequency_hz)
+    eig = lam[idx]
+    res = _residues(vec[:, idx], _modal_force(np.linalg.inv(vec)[idx], m_inv, forces), outputs)
+    clusters = eigenvalue_clusters(eig)
+    peak = np.array([np.linalg.norm(res[c].sum(axis=0)) / abs(eig[c[0]].real) for c in clusters])
     if len(peak) == 0:
         keep = np.zeros(0, dtype=bool)
     else:
         keep = peak >= relative_threshold * np.max(peak)
     first = np.array([c[0] for c in clusters], dtype=np.int64)[keep]
-    return VisibleModes(speed_rad_s=float(speed_rad_s), frequency_hz=md.frequency_hz[first],
-                        damping_ratio=md.damping_ratio[first], labels=tuple(md.labels[i] for i in first),
+    return VisibleModes(speed_rad_s=float(speed_rad_s), frequency_hz=np.imag(eig[first]) / TWO_PI,
+                        damping_ratio=damping_ratio(eig[first]),
+                        labels=labels_of(model, speed_rad_s, eig, vec[: model.n_dof, idx], first),
                         peak_receptance_m_per_n=peak[keep])
 
 

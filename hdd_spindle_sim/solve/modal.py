@@ -150,9 +150,22 @@ def label_modes(model: SpindleModel, shapes: np.ndarray, omegas: np.ndarray,
     return out
 
 
-def _undirect_degenerate(info: list[tuple], eigenvalues: np.ndarray, rtol: float = 1e-9) -> list[tuple]:
-    """Drop the direction of modes in a degenerate cluster (equal eigenvalues, ascending in frequency)
-    whose members disagree on it.
+def _degenerate_runs(eigenvalues: np.ndarray, rtol: float = 1e-9) -> list[range]:
+    """Runs of modes (ascending in frequency) whose eigenvalues are within ``rtol`` of the run's first."""
+    lam = np.asarray(eigenvalues)
+    runs, k = [], 0
+    while k < len(lam):
+        j = k
+        while j + 1 < len(lam) and abs(lam[j + 1] - lam[k]) <= rtol * abs(lam[k]):
+            j += 1
+        runs.append(range(k, j + 1))
+        k = j + 1
+    return runs
+
+
+def _undirect_degenerate(info: list[tuple], runs: list[range]) -> list[tuple]:
+    """Drop the direction of modes in a degenerate cluster (``runs``: :func:`_degenerate_runs`, positions
+    in ``info``) whose members disagree on it.
 
     A forward and a backward whirl with one eigenvalue (e.g. the lateral pair of a centred stack on ball
     bearings, which no gyroscopic term splits) can mix into any combination, so no direction is
@@ -160,13 +173,7 @@ def _undirect_degenerate(info: list[tuple], eigenvalues: np.ndarray, rtol: float
     frequency but different damping: distinct eigenvalues, each with its direction.
     """
     info = list(info)
-    lam = np.asarray(eigenvalues)
-    k = 0
-    while k < len(info):
-        j = k
-        while j + 1 < len(info) and abs(lam[j + 1] - lam[k]) <= rtol * abs(lam[k]):
-            j += 1
-        cluster = range(k, j + 1)
+    for cluster in runs:
         by_family: dict[str, set] = {}
         for i in cluster:
             by_family.setdefault(info[i][1], set()).add(info[i][3])
@@ -174,7 +181,6 @@ def _undirect_degenerate(info: list[tuple], eigenvalues: np.ndarray, rtol: float
             label, family, group, direction, hub = info[i]
             if len(by_family[family]) > 1:
                 info[i] = (" ".join(x for x in (family, group) if x), family, group, "", hub)
-        k = j + 1
     return info
 
 
@@ -209,17 +215,39 @@ def kept_modes(eigenvalues: npt.ArrayLike, max_frequency_hz: float | None = None
     return idx[np.argsort(np.imag(lam[idx]), kind="stable")]
 
 
+def _unit_shapes(model: SpindleModel, vec: np.ndarray) -> np.ndarray:
+    """The displacement parts ``vec`` (columns) scaled to unit ``M``-norm."""
+    return vec / np.sqrt(np.real(np.einsum("ik,ij,jk->k", np.conj(vec), model.M, vec)))
+
+
 def modes_of_eigensystem(model: SpindleModel, speed_rad_s: float, eigenvalues: npt.ArrayLike,
                          eigenvectors: npt.ArrayLike, *, max_frequency_hz: float | None = None) -> Modes:
     """:func:`modes` from the eigenvalues and (state-space) eigenvectors of ``model.state_space(speed_rad_s)``
     already computed (a caller that also needs the left eigenvectors solves the eigenproblem once)."""
     idx = kept_modes(eigenvalues, max_frequency_hz)
-    lam, vec = np.asarray(eigenvalues)[idx], np.asarray(eigenvectors)[: model.n_dof, idx]
-    norms = np.sqrt(np.real(np.einsum("ik,ij,jk->k", np.conj(vec), model.M, vec)))
-    vec = vec / norms
-    info = _undirect_degenerate(label_modes(model, vec, np.imag(lam), speed_rad_s), lam)
+    lam = np.asarray(eigenvalues)[idx]
+    vec = _unit_shapes(model, np.asarray(eigenvectors)[: model.n_dof, idx])
+    info = _undirect_degenerate(label_modes(model, vec, np.imag(lam), speed_rad_s), _degenerate_runs(lam))
     return Modes(
         speed_rad_s=float(speed_rad_s), eigenvalues=lam, frequency_hz=np.imag(lam) / TWO_PI,
         damping_ratio=damping_ratio(lam), log_decrement=log_decrement(lam), shapes=vec,
         labels=tuple(i[0] for i in info), family=tuple(i[1] for i in info), group=tuple(i[2] for i in info),
         direction=tuple(i[3] for i in info), hub_energy_fraction=np.array([i[4] for i in info]))
+
+
+def labels_of(model: SpindleModel, speed_rad_s: float, eigenvalues: npt.ArrayLike, shapes: npt.ArrayLike,
+              which: npt.ArrayLike) -> tuple[str, ...]:
+    """The :class:`Modes` labels of the modes ``which`` only, out of the kept modes (``eigenvalues``
+    ascending, ``shapes`` their displacement parts, any scale) that :func:`modes_of_eigensystem` labels
+    all: each mode is labelled from its own shape, and a degenerate cluster's rule from the cluster
+    alone, so only the clusters holding ``which`` are labelled (a caller that needs a few labels)."""
+    lam = np.asarray(eigenvalues)
+    runs = [r for r in _degenerate_runs(lam) if any(i in r for i in np.asarray(which).tolist())]
+    cols = [i for r in runs for i in r]
+    if not cols:
+        return ()
+    vec = _unit_shapes(model, np.asarray(shapes)[:, cols])
+    info = label_modes(model, vec, np.imag(lam[cols]), speed_rad_s)
+    pos = {c: k for k, c in enumerate(cols)}
+    info = _undirect_degenerate(info, [range(pos[r.start], pos[r.start] + len(r)) for r in runs])
+    return tuple(info[pos[int(i)]][0] for i in np.asarray(which))

@@ -63,3 +63,38 @@ def test_no_whirl_direction_at_rest():
     assert len(rigid) == 5 and all(lab in ("lateral", "rocking", "axial") for lab in rigid)
     assert all(lab.split()[0] not in ("lateral", "rocking") or len(lab.split()) == 2
                for lab in modes(model, rpm_to_rad_s(3000.0)).labels)
+
+
+
+@pytest.mark.parametrize("speed_rpm", [0.0, 6000.0])
+def test_labels_of_a_subset_equal_the_full_labelling(model, speed_rpm):
+    """labels_of (a few modes' labels only) against modes_of_eigensystem's labels of all modes, for single
+    modes, every other mode, one mode of each degenerate cluster and all. The degenerate-cluster rule
+    (members that disagree on a direction lose it) does not act on the paper's models, so it is made to:
+    a (0,2) forward mode is given the eigenvalue of the four-fold (0,2) backward cluster, and all five
+    must come out "(0,2)"."""
+    import scipy.linalg
+
+    from hdd_spindle_sim.solve.modal import kept_modes, labels_of, modes_of_eigensystem
+
+    speed = rpm_to_rad_s(speed_rpm)
+    lam, vec = scipy.linalg.eig(model.state_space(speed)[0])
+    cases = [lam]
+    if speed_rpm > 0:
+        idx = kept_modes(lam)
+        labels = modes_of_eigensystem(model, speed, lam, vec).labels
+        merged = lam.copy()
+        merged[idx[labels.index("(0,2) forward")]] = lam[idx[labels.index("(0,2) backward")]]
+        cases.append(merged)
+    for lam_case in cases:
+        idx = kept_modes(lam_case)
+        full = modes_of_eigensystem(model, speed, lam_case, vec).labels
+        shapes = vec[: model.n_dof, idx] * 3.7   # any scale: labels_of normalises
+        eig = lam_case[idx]
+        n = len(idx)
+        firsts = [k for k in range(n) if k == 0 or abs(eig[k] - eig[k - 1]) > 1e-9 * abs(eig[k])]
+        for which in ([0], [n - 1], list(range(0, n, 2)), list(range(1, n, 2)), firsts, list(range(n))):
+            assert labels_of(model, speed, eig, shapes, np.array(which)) == tuple(full[k] for k in which)
+        assert labels_of(model, speed, eig, shapes, np.array([], dtype=int)) == ()
+    if speed_rpm > 0:
+        assert Counter(full)["(0,2)"] == 5   # the rule acted: the four-fold backward cluster and the forward mode
