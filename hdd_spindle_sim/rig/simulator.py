@@ -284,9 +284,8 @@ class SpindleSimulator:
 
     def _runs(self, speeds: FloatArray, fine: np.ndarray) -> list[tuple[int, int, float, bool]]:
         """Split a block into runs ``(k0, k1, held speed, contact)`` of one held speed and one stepping kind."""
-        held = np.round(speeds / self._quantum) * self._quantum
-        for k0 in range(0, len(speeds), self._update):   # the speed is held over each sub-block
-            held[k0:k0 + self._update] = held[k0]
+        held = np.round(speeds[::self._update] / self._quantum) * self._quantum   # held over each sub-block
+        held = np.repeat(held, self._update)[:len(speeds)]
         edges = np.flatnonzero((np.diff(held) != 0) | (np.diff(fine.astype(np.int8)) != 0)) + 1
         bounds = np.concatenate([[0], edges, [len(speeds)]])
         return [(int(a), int(b), float(held[a]), bool(fine[a])) for a, b in zip(bounds[:-1], bounds[1:])]

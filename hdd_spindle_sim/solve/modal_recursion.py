@@ -53,6 +53,7 @@ DECAY_BLOCK = 32         # steps per row of the free-decay table (decay_table)
 _SHORT_SPAN = 32         # fewer steps: the plain recursion, one vector update per step
 _SCALED_RANGE = 100.0    # largest growth exponent of e^(-i exponent) inside one chunk of the scaled sum
 _MAX_CHUNK = 1024
+_REAL_POWER_ROWS = 16    # blocks of real_powers formed at a time (16 x 64 x 24 complex: 393 kB)
 
 
 @dataclass(frozen=True)
@@ -161,14 +162,39 @@ def foh_gains(eigenvalues: ComplexArray, dt: float) -> tuple[ComplexArray, Compl
     return np.exp(s), dt * (phi1 - phi2), dt * phi2
 
 
+def _power_factors(exponent: ComplexArray, n: int) -> tuple[ComplexArray, ComplexArray]:
+    """``(P[r], P[B q])`` for ``r < B = min(64, n)`` and the ``q`` of ``k = 0..n-1``: the factors of :func:`powers`."""
+    block = max(1, min(64, n))
+    fine = np.exp(np.arange(block)[:, None] * exponent[None, :])
+    coarse = np.exp(block * np.arange(-(-n // block))[:, None] * exponent[None, :])
+    return fine, coarse
+
+
 def powers(exponent: ComplexArray, n: int) -> ComplexArray:
     """``P[k] = exp(k exponent)`` for ``k = 0..n-1``: ``(n, len(exponent))``, built as
     ``P[64 q + r] = P[64 q] P[r]`` (2 x 64 exponentials per column instead of ``n``; none beyond ``n``)."""
     exponent = np.asarray(exponent)
-    block = max(1, min(64, n))
-    fine = np.exp(np.arange(block)[:, None] * exponent[None, :])
-    coarse = np.exp(block * np.arange(-(-n // block))[:, None] * exponent[None, :])
+    fine, coarse = _power_factors(exponent, n)
     return (coarse[:, None, :] * fine[None, :, :]).reshape(-1, len(exponent))[:n]
+
+
+def real_powers(exponent: ComplexArray, n: int) -> FloatArray:
+    """``[Re P, -Im P]`` of ``P = powers(exponent, n)`` (the same numbers): ``(n, 2 len(exponent))``, the real
+    table a real product ``Re(P a) = [Re P, -Im P] @ [Re a; Im a]`` takes. Built ``_REAL_POWER_ROWS`` blocks of
+    ``P`` at a time in a buffer that stays in cache, not through a complex table of ``n`` rows (7x faster at
+    8192 x 24)."""
+    exponent = np.asarray(exponent)
+    k = len(exponent)
+    fine, coarse = _power_factors(exponent, n)
+    block, n_coarse = len(fine), len(coarse)
+    out = np.empty((n_coarse, block, 2 * k))
+    buffer = np.empty((min(_REAL_POWER_ROWS, n_coarse), block, k), dtype=complex)
+    for q in range(0, n_coarse, len(buffer)):
+        part = buffer[:min(len(buffer), n_coarse - q)]
+        np.multiply(coarse[q:q + len(part), None, :], fine[None, :, :], out=part)
+        out[q:q + len(part), :, :k] = part.real
+        np.negative(part.imag, out=out[q:q + len(part), :, k:])
+    return out.reshape(n_coarse * block, 2 * k)[:n]
 
 
 def decay_table(exponent: ComplexArray, cv: ComplexArray) -> FloatArray:

@@ -25,8 +25,8 @@ import numpy.typing as npt
 import scipy.linalg
 
 from ..model.spindle import SpindleModel
-from .modal_recursion import (ModalBasis, active_span, decay_table, foh_gains, modal_basis, modal_outputs, powers,
-                              scaled_sum_tables)
+from .modal_recursion import (ModalBasis, active_span, decay_table, foh_gains, modal_basis, modal_outputs,
+                              real_powers, scaled_sum_tables)
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -256,22 +256,27 @@ class ExactStepper:
         # real): one table of those powers per speed, one real product per block
         out_forced = cv @ forced
         w = out_forced[:, :len(rates)] + np.conj(out_forced[:, len(rates):])
-        amplitudes = np.vstack([free[:, None] * cv.T, w.T])
-        y = self._power_table(n, exponent, rates) @ np.vstack([amplitudes.real, amplitudes.imag])
+        free_out = free[:, None] * cv.T
+        # modes whose outputs are exactly zero (C V = 0: a subsystem the outputs do not see; or at rest) are left
+        # out of the product: the sums lose only exact zeros
+        used = np.flatnonzero(np.any(free_out != 0.0, axis=1))
+        amplitudes = np.vstack([free_out[used], w.T])
+        table = self._power_table(n, np.concatenate([exponent[used], 1j * rates]))
+        y = table @ np.vstack([amplitudes.real, amplitudes.imag])
         last = np.exp(1j * (n - 1) * r)
         self.x = basis.state(np.exp((n - 1) * exponent) * free + forced @ last)
         self.u_last = np.real(c.T @ last)
         return y
 
-    def _power_table(self, n: int, exponent: npt.NDArray[np.complex128], rates_rad: FloatArray) -> FloatArray:
-        """``[Re P, -Im P]`` of ``P[k] = (lambda_d^k, exp(1j rates k))``, ``k = 0..n-1``, at the current speed
-        (kept for the last speed and rates, at the longest ``n`` asked for)."""
-        key = (self.speed_rad_s, rates_rad.tobytes())
+    def _power_table(self, n: int, columns: npt.NDArray[np.complex128]) -> FloatArray:
+        """``[Re P, -Im P]`` of ``P[k] = exp(k columns)``, ``k = 0..n-1`` (:func:`.modal_recursion.real_powers`;
+        ``columns``: the modes' ``lambda dt`` and the lines' ``1j rates``), kept for the last ``columns`` at the
+        longest ``n`` asked for: a speed's table serves every block at that speed."""
+        key = columns.tobytes()
         entry = self._powers_entry
         if entry is None or entry[0] != key or len(entry[1]) < n:
             length = max(n, len(entry[1]) if entry is not None else 0)
-            table = powers(np.concatenate([exponent, 1j * rates_rad]), length)
-            self._powers_entry = entry = (key, np.hstack([table.real, -table.imag]))
+            self._powers_entry = entry = (key, real_powers(columns, length))
         return entry[1][:n]
 
 

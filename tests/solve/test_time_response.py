@@ -15,7 +15,8 @@ from hdd_spindle_sim.model.bearings import waviness_directions
 from hdd_spindle_sim.model.spindle import assemble_spindle
 from hdd_spindle_sim.solve.frf import hammer_point
 from hdd_spindle_sim.solve.modal import modes
-from hdd_spindle_sim.solve.modal_recursion import decoupled_blocks, filter_modes, foh_gains, modal_basis
+from hdd_spindle_sim.solve.modal_recursion import (decoupled_blocks, filter_modes, foh_gains, modal_basis, powers,
+                                                   real_powers)
 from hdd_spindle_sim.solve.time_response import (ExactStepper, foh_discretization, half_sine_pulse, input_matrix,
                                                  simulate_bdf, simulate_exact)
 from hdd_spindle_sim.units import rpm_to_rad_s
@@ -279,6 +280,43 @@ def test_sinusoid_closed_form_equals_the_dense_recursion(model):
                     atol=1e-10 * np.abs(free).max())
 
 
+def test_sinusoid_closed_form_follows_the_modes_the_outputs_see(model):
+    """The closed form leaves out the modes whose outputs are exactly zero (a subsystem at rest, one the
+    outputs do not see) and keeps one table of powers per set of modes and lines: waviness lines into the
+    bearing force directions (which move only the hub-coupled modes) with the outputs at the hammer point,
+    then an impact there (the disk's n >= 2 modes start to move), then the same lines at the same speed
+    again, another speed and back. Every output equals the dense recursion (the definition of the exact
+    first-order hold) to 1e-10: a table kept from before the impact, or from the other speed, would not."""
+    b = _hammer(model)
+    n = model.n_dof
+    directions = np.column_stack([b, waviness_directions(model)])
+    c_out = np.zeros((2, 2 * n))
+    c_out[0, :n], c_out[1, n:] = b, b
+    rng = np.random.default_rng(12)
+    phasors = np.zeros((2, 4), dtype=complex)
+    phasors[:, 1:] = (rng.normal(size=(2, 3)) + 1j * rng.normal(size=(2, 3))) * 1e-3
+    rates = np.array([0.05, 0.13])
+    dense = DenseRecursion(model, directions)
+    closed = ExactStepper(model, directions, FS, output_matrix=c_out)
+    pulse = np.zeros((64, 4))
+    pulse[:, 0] = half_sine_pulse(0.1, 2.5e-4, FS, 64, start_s=1e-3)
+    ref, got, k0 = [], [], 0
+    for kind, n_samples, w in (("lines", 700, 700.0), ("impact", 64, 700.0), ("lines", 900, 700.0),
+                               ("lines", 300, 800.0), ("lines", 500, 700.0)):
+        closed.set_speed(w)
+        start = phasors * np.exp(1j * rates * k0)[:, None]
+        u = np.real(np.exp(1j * np.outer(np.arange(n_samples), rates)) @ start)
+        if kind == "impact":
+            u = u + pulse
+            got.append(closed.step(u))
+        else:
+            got.append(closed.step_sinusoids(n_samples, start, rates))
+        ref.append(dense.step(w, u) @ c_out.T)
+        k0 += n_samples
+    ref, got = np.vstack(ref), np.vstack(got)
+    assert np.all(np.max(np.abs(got - ref), axis=0) < 1e-10 * np.abs(ref).max(axis=0))
+
+
 @pytest.mark.parametrize("speed_rpm", [0.0, 7200.0])
 def test_example1_hammer_record_equals_scipy_lsim(speed_rpm):
     """Example 1 (config/paper_example1.yaml), one 0.5 s hammer record at the LDV rate: every state of
@@ -351,6 +389,21 @@ def test_modal_hold_gains_equal_the_block_matrix_exponential(s):
     e = scipy.linalg.expm(np.array([[s, h, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 0.0]], dtype=complex))
     lam_d, gain_a, gain_b = foh_gains(np.array([s / h]), h)
     assert_allclose([lam_d[0], gain_a[0], gain_b[0]], [e[0, 0], e[0, 1] - e[0, 2], e[0, 2]], rtol=1e-13)
+
+
+def test_power_tables_are_the_powers():
+    """powers (P[64 q + r] = P[64 q] P[r]) equals exp(k exponent) computed directly, to 1e-12 relative, and
+    real_powers is exactly [Re P, -Im P] of it (the same numbers, formed a few blocks at a time), for lengths
+    below, at and above the 64-step block and a block count that is not a whole number of its buffers; and
+    with no exponent at all, an empty table of n rows."""
+    exponent = np.array([-1e-4 + 0.2j, 0.3j, -0.02, 1j * 1.7, 2e-5 - 0.9j])
+    for n in (1, 63, 64, 65, 1000, 64 * 16 * 3 + 70):
+        p = powers(exponent, n)
+        direct = np.exp(np.arange(n)[:, None] * exponent[None, :])
+        assert p.shape == (n, len(exponent))
+        assert np.max(np.abs(p - direct)) < 1e-12 * np.abs(direct).max()
+        assert np.array_equal(real_powers(exponent, n), np.hstack([p.real, -p.imag]))
+    assert real_powers(np.zeros(0, dtype=complex), 100).shape == (100, 0)   # no mode moves, no line
 
 
 def test_scaled_running_sum_equals_the_plain_recursion():
