@@ -18,6 +18,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
                                 SetParametersResult)
 
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
 
@@ -72,6 +73,12 @@ class RigNode(RefusalTextNode):
     parameter services and in-process ``set_parameters`` alike. Once the node runs
     (``log_refusals``, set by nodes/_main.run_node) each refusal is also logged; a start-up value is
     not, its refusal is the node's one error line.
+
+    Publishers and subscriptions get no QoS-event handlers unless given some: rclpy's default gives each
+    two (warnings of an incompatible QoS or type), and every executor wait adds and checks each handler
+    in Python. The simulation node's 24 of them doubled the CPU of each ``spin_once`` (244 against 122 us
+    on the rig's machine, BENCHMARKS.md); the other side of a mismatch (``ros2 topic echo``, a user's
+    node with rclpy's defaults) still warns of it.
     """
 
     log_refusals = False
@@ -81,12 +88,19 @@ class RigNode(RefusalTextNode):
         super().__init__(*args, **kwargs)
 
     def create_publisher(self, *args, **kwargs):
-        """rclpy's ``create_publisher``, returning a :class:`CountingPublisher` (:attr:`published_counts`)."""
+        """rclpy's ``create_publisher``, returning a :class:`CountingPublisher` (:attr:`published_counts`),
+        without QoS-event handlers by default (class docstring)."""
         kwargs.setdefault("publisher_class", CountingPublisher)
+        kwargs.setdefault("event_callbacks", PublisherEventCallbacks(use_default_callbacks=False))
         publisher = super().create_publisher(*args, **kwargs)
         if isinstance(publisher, CountingPublisher):
             self._counting.append(publisher)
         return publisher
+
+    def create_subscription(self, *args, **kwargs):
+        """rclpy's ``create_subscription``, without QoS-event handlers by default (class docstring)."""
+        kwargs.setdefault("event_callbacks", SubscriptionEventCallbacks(use_default_callbacks=False))
+        return super().create_subscription(*args, **kwargs)
 
     @property
     def published_counts(self) -> dict[str, int]:
