@@ -76,8 +76,8 @@ class RigNode(RefusalTextNode):
 
     Publishers and subscriptions get no QoS-event handlers unless given some: rclpy's default gives each
     two (warnings of an incompatible QoS or type), and every executor wait adds and checks each handler
-    in Python. The simulation node's 24 of them doubled the CPU of each ``spin_once`` (244 against 122 us
-    on the rig's machine, BENCHMARKS.md); the other side of a mismatch (``ros2 topic echo``, a user's
+    in Python: with the simulation node's 24 of them a wait cost 2.2-3.2x the CPU it costs without
+    (bench/bench_spin.py, BENCHMARKS.md). The other side of a mismatch (``ros2 topic echo``, a user's
     node with rclpy's defaults) still warns of it.
     """
 
