@@ -48,11 +48,14 @@ class SummaryBuilder:
         self.channels.append(self._channel_cls(id=channel_id, topic=topic, message_encoding=message_encoding,
                                                schema_id=schema_id, metadata=dict(metadata)))
 
-    def scan(self, data: bytes, offset: int) -> None:
+    def scan(self, data: bytes | memoryview, offset: int) -> None:
         """Index the Chunk/MessageIndex records of ``data``, the complete records written at ``offset``."""
+        with memoryview(data) as view:   # released on return, so the buffer under ``data`` can grow again
+            self._scan(view, offset)
+
+    def _scan(self, view: memoryview, offset: int) -> None:
         from mcap.records import ChunkIndex
 
-        view = memoryview(data)
         # a failed checkpoint's bytes come again with the next one: index them once
         pos = max(len(MCAP_MAGIC) if offset == 0 else 0, self._scanned - offset)
         while pos + 9 <= len(view):
@@ -126,9 +129,10 @@ class CheckpointStream:
         """Bytes written since the last checkpoint."""
         return len(self._pending)
 
-    def pending(self) -> tuple[int, bytes]:
-        """The file offset of the bytes not yet on disk, and those bytes."""
-        return self._committed, bytes(self._pending)
+    def pending(self) -> tuple[int, memoryview]:
+        """The file offset of the bytes not yet on disk, and a read-only view of them (not a copy: a
+        checkpoint's megabytes are scanned in place; release the view before the next write)."""
+        return self._committed, memoryview(self._pending).toreadonly()
 
     def checkpoint(self, trailer: bytes = b"") -> None:
         """Write the pending bytes + ``trailer`` and fsync; on failure (full disk) restore the last checkpoint.
@@ -136,10 +140,11 @@ class CheckpointStream:
         The file is then cut back to the committed data and the (small) trailer is written again, so it
         stays a valid MCAP file up to the last checkpoint; the OSError is re-raised.
         """
-        data = bytes(self._pending) + trailer
+        n_data = len(self._pending)
+        self._pending += trailer   # one pwrite of data and trailer from the buffer itself, not from a copy
         try:
-            self._pwrite_all(data, self._committed)
-            os.ftruncate(self._fd, self._committed + len(data))
+            self._pwrite_all(self._pending, self._committed)
+            os.ftruncate(self._fd, self._committed + len(self._pending))
             os.fsync(self._fd)
         except OSError:
             try:
@@ -148,13 +153,15 @@ class CheckpointStream:
                 os.fsync(self._fd)
             except OSError:
                 pass
+            del self._pending[n_data:]   # the trailer is not data: the next checkpoint writes these bytes again
             raise
-        self._committed += len(self._pending)
+        self._committed += n_data
         self._pending.clear()
         self._last_trailer = trailer
 
-    def _pwrite_all(self, data: bytes, offset: int) -> None:
-        view = memoryview(data)
-        while view:
-            n = os.pwrite(self._fd, view, offset)
-            view, offset = view[n:], offset + n
+    def _pwrite_all(self, data: bytes | bytearray, offset: int) -> None:
+        with memoryview(data) as whole:   # released on return: the buffer can grow again
+            done = 0
+            while done < len(whole):
+                with whole[done:] as rest:
+                    done += os.pwrite(self._fd, rest, offset + done)

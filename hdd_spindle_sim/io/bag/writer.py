@@ -331,7 +331,9 @@ class BagWriter:
 
     def _checkpoint(self) -> None:
         self._writer.flush()  # closes the open chunk and its message indexes: only complete records pending
-        self._summary.scan(*reversed(self._stream.pending()))
+        offset, pending = self._stream.pending()
+        with pending:   # released before the stream is written to again
+            self._summary.scan(pending, offset)
         current = self._files[-1]   # each file of a split bag has its own summary
         trailer = self._summary.trailer(self._stream.tell(), current.channel_counts, current.start_ns, current.end_ns)
         try:
