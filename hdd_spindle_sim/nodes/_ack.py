@@ -1,9 +1,15 @@
 """Acknowledgements of consumed sample blocks: the simulator's pacing (see nodes/simulation.py).
 
 A consumer reports the first LDV sample index it has not yet consumed (the minimum over the LDV and
-force streams). It sends at most one acknowledgement per two blocks of progress, plus a
-periodic one from a timer, so that pacing costs one small message per few blocks instead of two
-per block.
+force streams). It sends at most one acknowledgement per two blocks of progress, plus one from a
+timer (``period_s``) when there is something the simulator has not heard: progress of less than two
+blocks, or a simulator (a publisher of the sample topic) matched since the last acknowledgement,
+and in any case every ``RESEND_S``, so that a simulator restarted between two looks at the
+publisher count still hears where this consumer stands. So pacing costs one small message per few
+blocks instead of two per block, and an idle consumer does not wake the simulator ten times a
+second with what it already knows. Until its first acknowledgement has gone out the timer looks
+every ``FIRST_PERIOD_S``: the simulator computes nothing before every consumer has acknowledged
+once, so the first one is on the rig's start-up path.
 
 A consumer that starts (or restarts) in the middle of a run has consumed nothing, and an
 acknowledgement of 0 would hold the simulator forever: it would wait for a consumer that gets no
@@ -30,6 +36,8 @@ block, never run past what the sample history holds.)
 
 from __future__ import annotations
 
+import time
+
 from std_msgs.msg import UInt64
 
 from ..rig.pacing import PACING_WINDOW_BLOCKS
@@ -37,8 +45,12 @@ from ._params import WALL
 from ._qos import ACKS, SAMPLE_DEPTH
 
 
+RESEND_S = 1.0          # the timer repeats an unchanged acknowledgement at least this often
+FIRST_PERIOD_S = 0.01   # the timer's period until the first acknowledgement has gone out
+
+
 class BlockAcknowledger:
-    """Publish ``UInt64(min consumed end)`` on ``topic`` when it has advanced by two blocks."""
+    """Publish ``UInt64(min consumed end)`` on ``topic`` when it has advanced by two blocks (module docstring)."""
 
     def __init__(self, node, topic: str, source_subscription, *, block_size: int, streams=("ldv", "force"),
                  period_s: float = 0.1) -> None:
@@ -51,7 +63,9 @@ class BlockAcknowledger:
         self._got_block = False
         self._history = SAMPLE_DEPTH * int(block_size)
         self._join_start: int | None = None
-        node.create_timer(period_s, self.send, clock=WALL)
+        self._period_ns = int(period_s * 1e9)
+        self._publishers_at_send, self._t_sent = 0, -RESEND_S
+        self._timer = node.create_timer(min(period_s, FIRST_PERIOD_S), self.on_timer, clock=WALL)
 
     def joined(self, sample_index: int) -> None:
         """A spindle state says the run is at ``sample_index``; acted on only by a consumer that joined late."""
@@ -73,7 +87,19 @@ class BlockAcknowledger:
         if min(self.ends.values()) - self._sent >= self._every:
             self.send()
 
-    def send(self) -> None:
-        if self._source.get_publisher_count() > 0:
-            self._sent = min(self.ends.values())
+    def on_timer(self) -> None:
+        """Send what the simulator has not heard (module docstring): progress since the last
+        acknowledgement, a publisher matched since, or ``RESEND_S`` passed."""
+        publishers = self._source.get_publisher_count()
+        if publishers and (min(self.ends.values()) != self._sent or publishers != self._publishers_at_send
+                           or time.monotonic() - self._t_sent >= RESEND_S):
+            self.send(publishers)
+
+    def send(self, publishers: int | None = None) -> None:
+        publishers = self._source.get_publisher_count() if publishers is None else publishers
+        if publishers > 0:
+            first = self._sent < 0
+            self._sent, self._publishers_at_send, self._t_sent = min(self.ends.values()), publishers, time.monotonic()
             self._pub.publish(UInt64(data=self._sent))
+            if first:   # the start-up's acknowledgement is out: from now on the timer's own period
+                self._timer.timer_period_ns = self._period_ns

@@ -46,6 +46,9 @@ from ._msg import stamp, stamp_s
 
 FEEDBACK_PERIOD_S = 0.5   # wall seconds between feedback messages that report only a new speed
 STATUS_FILE_PERIOD_S = 0.1   # wall seconds between status_file writes, but for a status that ends the sweep
+TICK_S = 0.1          # wall seconds between the planner's wall-clock rules (stall, FRF waits)
+START_TICK_S = 0.01   # the same until the node's first sweep has started: a pending sweep starts on a tick
+                      # once its subscribers are matched, and that start is on the rig's start-up path
 
 
 def planned_speeds(config) -> tuple[list[float], str]:
@@ -114,7 +117,7 @@ class SweepNode(RigNode):
         self.t_status_file_wall, self.status_due = -STATUS_FILE_PERIOD_S, None   # the newest status not yet written
         self.action_server = ActionServer(self, Sweep, "/sweep", execute_callback=self.execute_goal,
                                           goal_callback=self.on_goal, cancel_callback=lambda _: CancelResponse.ACCEPT)
-        self.create_timer(0.1, self.on_tick, clock=WALL)
+        self.fast_tick, self.tick_timer = True, self.create_timer(START_TICK_S, self.on_tick, clock=WALL)
         self.diagnostics = Diagnostics(self, self.health, lambda: self.planner.t_now)
 
     def subscribers_ready(self) -> bool:
@@ -183,9 +186,12 @@ class SweepNode(RigNode):
             self.emit(self.planner.on_state(reading, wall_s=time.monotonic(), cancel=self.canceling))
 
     def on_tick(self) -> None:
-        """The planner's wall-clock rules, and a status_file write still due."""
+        """The planner's wall-clock rules, and a status_file write still due; the tick slows to ``TICK_S``
+        once no sweep is pending."""
         self.emit(self.planner.tick(wall_s=time.monotonic(), cancel=self.canceling))
         self.write_status_due()
+        if self.fast_tick and self.planner.phase != "pending":
+            self.fast_tick, self.tick_timer.timer_period_ns = False, int(TICK_S * 1e9)
 
     def on_frf(self, msg) -> None:
         self.emit(self.planner.on_frf(int(msg.step_index), stamp_s(msg), wall_s=time.monotonic()))
