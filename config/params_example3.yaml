@@ -29,7 +29,7 @@ recorder:
     rrd_path: rig_example3/rig.rrd  # the Rerun view, built from the bag when the recorder stops ('' = none)
     flush_interval_s: 1.0
     chunk_size_bytes: 1048576
-    compression: zstd               # MCAP chunk compression: zstd, lz4 or none
+    compression: lz4                # MCAP chunk compression: zstd, lz4 or none
     max_bag_size_bytes: 0           # split into a new file at this size, as ros2 bag record --max-bag-size (0 = never)
     max_bag_duration_s: 0.0         # split after this much sim time per file, as --max-bag-duration (0 = never)
     min_free_disk_bytes: 104857600  # /diagnostics: error below this free disk at the bag, warning below 10x

@@ -4,8 +4,8 @@ Raw subscriptions (``raw=True``) with the reliability and durability each topic 
 history (nodes/_qos.recording_qos: nothing is dropped before it is taken); log time = publish time = the
 message's header stamp (sim time; /clock: its value), read from the CDR bytes; /diagnostics, which
 every node stamps with the sim time it last saw, at the newest stamp recorded so far. The bag is
-checkpointed every ``flush_interval_s`` (MCAP chunks of ``chunk_size_bytes``, ``compression`` zstd by
-default) and split as rosbag2 splits (``max_bag_size_bytes``, ``max_bag_duration_s``; every file is
+checkpointed every ``flush_interval_s`` (MCAP chunks of ``chunk_size_bytes``, ``compression`` lz4 by
+default: a fifth of zstd's CPU on the rig's sample blocks for a file 7 % larger, BENCHMARKS.md) and split as rosbag2 splits (``max_bag_size_bytes``, ``max_bag_duration_s``; every file is
 listed in the bag's metadata.yaml). SIGINT/SIGTERM: the recorder takes every message still waiting in its
 subscriptions, then closes the bag properly before the process exits; the launcher stops it last, once
 the publishing nodes have exited, so the bag holds every message they published (their stats files'
@@ -143,7 +143,7 @@ class RecorderNode(RigNode):
                                         low=0.0, high=60.0, read_only=True)
         self.chunk_size_bytes = declare(self, "chunk_size_bytes", 1 << 20, "MCAP chunk size [bytes] (a chunk "
                                         "is also closed at each checkpoint)", low=4096, high=1 << 30, read_only=True)
-        compression = declare(self, "compression", "zstd", "MCAP chunk compression: zstd, lz4 or none",
+        compression = declare(self, "compression", "lz4", "MCAP chunk compression: zstd, lz4 or none",
                               read_only=True)
         max_size = declare(self, "max_bag_size_bytes", 0, "start a new bag file once the current one has "
                            "this size (rosbag2 --max-bag-size; 0 = no split)", low=0, high=1 << 62, read_only=True)
