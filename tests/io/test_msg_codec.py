@@ -184,3 +184,17 @@ def test_settings_of_an_frf_from_before_the_settings_topic():
         visible_mode_threshold=0.05)
     assert frf_settings_of_frf(_old_frf(), base) == FrfSettings(estimator="H2", modal_fit=False,
                                                                  visible_mode_threshold=0.05)
+
+
+def test_float_array_holds_the_values_of_any_float_array():
+    """float_array (the typed array rclpy copies in one go) gives back the float64 values it was given, bit for
+    bit: contiguous, strided (a column of a block), 2-D (flattened in C order), float32, a list, empty."""
+    from hdd_spindle_sim.io.msg_codec import float_array
+
+    rng = np.random.default_rng(4)
+    block = rng.normal(size=(8192, 3))
+    for x in (block[:, 0], np.ascontiguousarray(block[:, 1]), block, block.astype(np.float32), [0.5, -2.0],
+              np.zeros(0)):
+        out = float_array(x)
+        assert out.typecode == "d"
+        assert np.array_equal(np.frombuffer(out, dtype=np.float64), np.asarray(x, dtype=np.float64).ravel())
