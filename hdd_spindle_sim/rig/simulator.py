@@ -138,6 +138,8 @@ class SpindleSimulator:
         self.waviness_on = config.waviness.enabled
         # line frequencies (eq. 22-28) scale with speed, eq. 30 amplitudes with speed^2: keep them at 1 rad/s
         self._unit_lines = waviness_lines(self.model, 1.0)
+        self._unit_frequencies_hz = np.array([line.frequency_hz for line in self._unit_lines[0]])
+        self._unit_phasors = waviness_phasors(*self._unit_lines, config.bearings.contact_angle_rad)
         self._line_phases = waviness_start_phases(config.waviness, len(self._unit_lines[0]))
         self._impacts: list[tuple[int, float, float]] = []   # (start sample, peak N, duration s)
         self.n_impacts_started = 0
@@ -235,15 +237,13 @@ class SpindleSimulator:
 
     def _line_rates(self, speeds: FloatArray) -> FloatArray:
         """Phase advance per sample [rad] of each waviness line at each speed, ``(n, n_lines)`` (eq. 22-28)."""
-        f_unit = np.array([line.frequency_hz for line in self._unit_lines[0]])
-        return TWO_PI * np.outer(speeds, f_unit) * self.dt
+        return TWO_PI * np.outer(speeds, self._unit_frequencies_hz) * self.dt
 
     def _line_phasors(self, speed: float, phases: FloatArray) -> npt.NDArray[np.complex128]:
         """Input phasors ``(n_lines, 4)`` (hammer channel 0) of the lines at ``phases``, at a constant ``speed``."""
-        lines, amp_unit = self._unit_lines
         # eq. 30 amplitudes scale with the speed squared: the components are linear in them
-        comps = waviness_phasors(lines, amp_unit, self.config.bearings.contact_angle_rad) * speed ** 2
-        out = np.zeros((len(lines), self._n_inputs), dtype=complex)
+        comps = self._unit_phasors * speed ** 2
+        out = np.zeros((len(comps), self._n_inputs), dtype=complex)
         out[:, 1:4] = comps * np.exp(1j * phases)[:, None]
         return out
 
@@ -282,10 +282,13 @@ class SpindleSimulator:
             phasors, rates = np.vstack([phasors, line]), np.append(rates, speed * self.dt)
         return self._stepper.step_sinusoids(n, phasors, rates)
 
+    def _quantised(self, speeds: FloatArray) -> FloatArray:
+        """``speeds`` rounded to the discretisations' resolution ``speed_quantum_rad_s`` (their cache key)."""
+        return np.round(speeds / self._quantum) * self._quantum
+
     def _runs(self, speeds: FloatArray, fine: np.ndarray) -> list[tuple[int, int, float, bool]]:
         """Split a block into runs ``(k0, k1, held speed, contact)`` of one held speed and one stepping kind."""
-        held = np.round(speeds[::self._update] / self._quantum) * self._quantum   # held over each sub-block
-        held = np.repeat(held, self._update)[:len(speeds)]
+        held = np.repeat(self._quantised(speeds[::self._update]), self._update)[:len(speeds)]   # over each sub-block
         edges = np.flatnonzero((np.diff(held) != 0) | (np.diff(fine.astype(np.int8)) != 0)) + 1
         bounds = np.concatenate([[0], edges, [len(speeds)]])
         return [(int(a), int(b), float(held[a]), bool(fine[a])) for a, b in zip(bounds[:-1], bounds[1:])]
@@ -349,7 +352,7 @@ class SpindleSimulator:
             phases = self._line_phases if self.waviness_on else None
             if phases is not None:
                 self._line_phases = np.mod(phases + n * self._line_rates(speeds[:1])[0], TWO_PI)
-            self._stepper.set_speed(self._runs(speeds[:1], fine[:1])[0][2])
+            self._stepper.set_speed(float(self._quantised(speeds[:1])[0]))
             out[:] = self._step_lines(n, float(speeds[0]), phases, 0.0 if phi is None else float(phi[0]))
         else:
             phases, held_sq = self._waviness_phases(speeds)

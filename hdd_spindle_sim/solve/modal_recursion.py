@@ -32,6 +32,7 @@ full set of eigenvectors (the balanced modes of identical disks) diagonalise wel
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -91,15 +92,27 @@ def decoupled_blocks(a: FloatArray) -> list[npt.NDArray[np.int64]]:
     """The state indices of the independent subsystems of ``x' = A x``: the connected components of ``A``'s
     nonzero pattern. For the spindle (eq. 21): the hub's axial motion with the n = 0 modes, its rocking with
     the n = 1 modes, and each disk's n >= 2 cos/sin pair (at rest, without gyroscopic coupling, the rocking
-    planes and the cos and sin modes separate too)."""
-    reach = ((a != 0.0) | (a.T != 0.0) | np.eye(len(a), dtype=bool)).astype(float)
+    planes and the cos and sin modes separate too). Kept per pattern (read-only arrays): every speed of a
+    spinning model has the same one."""
+    pattern = (a != 0.0) | (a.T != 0.0)
+    return list(_pattern_blocks(pattern.tobytes(), len(a)))
+
+
+@functools.lru_cache(maxsize=8)
+def _pattern_blocks(pattern_bytes: bytes, n: int) -> tuple[npt.NDArray[np.int64], ...]:
+    """:func:`decoupled_blocks` of the symmetric nonzero pattern ``pattern_bytes`` (``n x n`` booleans)."""
+    pattern = np.frombuffer(pattern_bytes, dtype=bool).reshape(n, n)
+    reach = (pattern | np.eye(n, dtype=bool)).astype(float)
     while True:                      # transitive closure by squaring: log2(n) products at most
         wider = (reach @ reach > 0.0).astype(float)
         if np.array_equal(wider, reach):
             break
         reach = wider
     label = np.argmax(reach, axis=1)          # the lowest state index of each state's block
-    return [np.flatnonzero(label == k) for k in np.unique(label)]
+    blocks = tuple(np.flatnonzero(label == k) for k in np.unique(label))
+    for idx in blocks:
+        idx.setflags(write=False)
+    return blocks
 
 
 def modal_basis(a: FloatArray, *, max_condition: float = MAX_CONDITION) -> ModalBasis | None:
