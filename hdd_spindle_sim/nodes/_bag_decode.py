@@ -16,7 +16,7 @@ from rclpy.serialization import deserialize_message
 
 from ..errors import BagError, SpindleSimError
 from ..io.bag import read_bag_raw
-from ..rig.rerun_export import MODEL_PLOTS_STDIN, bag_to_rrd, model_plots_from
+from ..rig.rerun_export import MODEL_PLOTS_STDIN, LauncherProducts, bag_to_rrd
 from ._qos import message_class
 
 
@@ -56,7 +56,8 @@ def main(argv: list[str] | None = None) -> int:
     """``BAG RRD [--error-log FILE] [--closed] [--model-plots-stdin]``: write the Rerun view of BAG to RRD
     (the export process of the launcher and of the recorder's ``rrd_path``); an error is one line, on
     stderr or in FILE. ``--closed``: the recorder has closed the bag (``bag_to_rrd(bag_closed=True)``);
-    ``--model-plots-stdin``: the view's model plots come on stdin (rig.rerun_export.send_model_plots)."""
+    ``--model-plots-stdin``: the view's model plots come on stdin (rig.rerun_export.send_model_plots), and
+    with them each step's model modes and FRF peaks (send_step_models)."""
     args = list(sys.argv[1:] if argv is None else argv)
     closed = "--closed" in args
     if closed:
@@ -64,7 +65,8 @@ def main(argv: list[str] | None = None) -> int:
     view_options = {}
     if MODEL_PLOTS_STDIN in args:   # the launcher sends the view's model plots (rig.rerun_export.send_model_plots)
         args.remove(MODEL_PLOTS_STDIN)
-        view_options["model_plots_from"] = model_plots_from(sys.stdin.buffer)
+        sent = LauncherProducts(sys.stdin.buffer)
+        view_options.update(model_plots_from=sent.model_plots, step_models_from=sent.step_models)
     error_log = None
     if len(args) == 4 and args[2] == "--error-log":
         error_log = args.pop(3)

@@ -53,9 +53,9 @@ from .fastdds import PROFILE_FILE, fastdds_profile, use_profile
 from .node_processes import DEFAULT_STARTER, STARTERS, NodeStarter, node_base_env
 from .simulator import refuse_above_critical_speed
 from .pacing import ACK_TOPICS
-from .post_run_jobs import ModelWork, finish_rrd_export, start_rrd_export
+from .post_run_jobs import ModelWork, finish_rrd_export, send_step_models, start_rrd_export
 from ..analysis.step_stability import steps_to_run
-from .report import build_report, run_status, write_plots, write_report
+from .report import build_report, run_status, step_models, write_plots, write_report
 from .runout_report import write_runout_plots
 from .supervisor import MIN_FREE_BYTES, Supervision, Supervisor, read_json
 from .sweep_planner import planner_for
@@ -420,8 +420,10 @@ def post_run(setup: RunSetup, run: Supervision, *, rrd: bool) -> RunReport:
         if config.sweep.mode == "runout":   # no FRFs: the run is judged by its runout results
             runout, status, message = collect_runout(out / "bag", config, run.status, run.message)
         model, safe_window = model_work.products()
+        models = step_models(model, frfs)   # for the report's rows and the export's FRF panels: solved once
+        send_step_models(export, config, models)
         report = build_report(config, model, frfs, stats=stats, exit_status=status, message=message,
-                              step_modes=step_modes, safe_window=safe_window, runout=runout)
+                              step_modes=step_modes, safe_window=safe_window, runout=runout, models=models)
         try:
             if frfs:
                 write_plots(out, config, model, frfs, step_modes=step_modes, safe_window=report["safe_window"],

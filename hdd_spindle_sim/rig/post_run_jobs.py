@@ -61,7 +61,8 @@ def finish_rrd_export(proc: subprocess.Popen | None, out: Path, *, kill: bool = 
 class ModelWork(threading.Thread):
     """The report's model-only parts (the model, its safe window, ``campbell.png`` into ``campbell_png``),
     computed on a thread while the launcher reads the bag's results; the .rrd ``export`` process (if
-    any) is sent the model part of its view (rerun_export.send_model_plots) before the Campbell plot."""
+    any) is sent the model part of its view (rerun_export.send_model_plots) before the Campbell plot; the
+    launcher sends it the steps' model modes and peaks next (:func:`send_step_models`)."""
 
     def __init__(self, config: Any, campbell_png: Path, export: subprocess.Popen | None = None) -> None:
         super().__init__(name="report-model", daemon=True)
@@ -84,7 +85,8 @@ class ModelWork(threading.Thread):
             if self.export is not None and self.export.stdin is not None:
                 from .rerun_export import send_model_plots
 
-                send_model_plots(self.export, self.config, *(self.result or (None, None)))
+                # its stdin stays open for the step models the launcher sends after them (send_step_models)
+                send_model_plots(self.export, self.config, *(self.result or (None, None)), more=True)
         try:
             write_campbell_plot(self.campbell_png, self.config, *self.result)
         except (OSError, SpindleSimError):   # e.g. a full disk: write_plots tries again and reports it
@@ -96,3 +98,13 @@ class ModelWork(threading.Thread):
             raise self.error
         assert self.result is not None
         return self.result
+
+
+def send_step_models(export: subprocess.Popen | None, config: Any, models: Any) -> None:
+    """Send the .rrd ``export`` (if any) the steps' model modes and FRF peaks the report computed
+    (report.step_models), after the model work's plots: its FRF panels take them instead of solving
+    each step's eigenproblem again; this closes its stdin."""
+    if export is not None and export.stdin is not None and not export.stdin.closed:
+        from .rerun_export import send_step_models as send
+
+        send(export, config, models)

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import os
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -42,13 +43,37 @@ DISK_FAMILIES = ("(0,0)", "(0,1)", "(0,2)", "(0,3)")
 
 
 def frf_peaks(frequency_hz: npt.ArrayLike, H: npt.ArrayLike, *, max_frequency_hz: float,
-              min_prominence_db: float = 6.0) -> np.ndarray:
+              min_prominence_db: float = 6.0, indices: npt.ArrayLike | None = None) -> np.ndarray:
     """Frequencies [Hz] of the resonance peaks of ``|H|`` (1-D) below ``max_frequency_hz``: those of
     ``scipy.signal.find_peaks`` on ``20 log10 |H|`` with ``prominence=min_prominence_db``
-    (:mod:`hdd_spindle_sim.analysis.peak_finding`, without scipy.signal's 1.9 s of imports)."""
+    (:mod:`hdd_spindle_sim.analysis.peak_finding`, without scipy.signal's 1.9 s of imports);
+    ``indices``: :func:`peak_indices` of ``H`` at this prominence, if computed already."""
     f = np.asarray(frequency_hz, dtype=float)
-    idx = prominent_peaks(magnitude_db(H), min_prominence_db)
+    idx = np.asarray(indices) if indices is not None else peak_indices(H, min_prominence_db)
     return f[idx[(f[idx] > 0.0) & (f[idx] <= max_frequency_hz)]]
+
+
+def peak_indices(H: npt.ArrayLike, min_prominence_db: float = 6.0) -> np.ndarray:
+    """Indices of all the resonance peaks of ``|H|`` (1-D), at any frequency (:func:`frf_peaks` cuts them)."""
+    return prominent_peaks(magnitude_db(H), min_prominence_db)
+
+
+@dataclass(frozen=True)
+class StepModel:
+    """A step's model modes at its measured speed and its FRF's peaks at any frequency: what the
+    report's row (:func:`step_rows`) and the ``.rrd`` view's FRF panel of the step both need, computed
+    once (the launcher sends them to its export process, rig/rerun_export.send_step_models)."""
+
+    step_index: int
+    speed_rad_s: float
+    modes: Any               # solve.modal.modes(model, speed_rad_s)
+    peak_indices: np.ndarray
+
+
+def step_models(model: SpindleModel, frfs: Sequence[StepFrf]) -> list[StepModel]:
+    """:class:`StepModel` of each step of ``frfs``, in their order (one eigenproblem per step)."""
+    return [StepModel(frf.step_index, frf.speed_rad_s, modes(model, frf.speed_rad_s),
+                      peak_indices(frf.estimate.H[0, 0])) for frf in frfs]
 
 
 def disk_mode_limit_hz(model: SpindleModel, speed_rad_s: float, margin: float = 1.15, *,
@@ -60,17 +85,19 @@ def disk_mode_limit_hz(model: SpindleModel, speed_rad_s: float, margin: float = 
     return margin * max(disk) if disk else float(m.frequency_hz.max())
 
 
-def step_rows(model: SpindleModel, frfs: Sequence[StepFrf]) -> list[dict[str, Any]]:
-    """One row per step: speed, averages and each FRF peak with its nearest model mode."""
+def step_rows(model: SpindleModel, frfs: Sequence[StepFrf],
+              models: Sequence[StepModel] | None = None) -> list[dict[str, Any]]:
+    """One row per step: speed, averages and each FRF peak with its nearest model mode; ``models``:
+    :func:`step_models` of ``frfs``, if computed already."""
     rows = []
-    for frf in frfs:
+    for frf, sm in zip(frfs, models if models is not None else step_models(model, frfs)):
         est = frf.estimate
         f = est.frequency_hz
         df = float(f[1] - f[0]) if f.size > 1 else float("nan")
-        m = modes(model, frf.speed_rad_s)
+        m = sm.modes
         peaks = []
         limit_hz = disk_mode_limit_hz(model, frf.speed_rad_s, model_modes=m)   # one eigenproblem per step
-        for fp in frf_peaks(f, est.H[0, 0], max_frequency_hz=limit_hz):
+        for fp in frf_peaks(f, est.H[0, 0], max_frequency_hz=limit_hz, indices=sm.peak_indices):
             j = int(np.argmin(np.abs(m.frequency_hz - fp)))
             peaks.append({"frequency_hz": float(fp), "mode_frequency_hz": float(m.frequency_hz[j]),
                           "mode_label": m.labels[j], "error_bins": float(abs(fp - m.frequency_hz[j]) / df)})
@@ -277,12 +304,14 @@ def frf_settings_section(config: SpindleConfig, frfs: Sequence[StepFrf]) -> dict
 def build_report(config: SpindleConfig, model: SpindleModel, frfs: Sequence[StepFrf], *,
                  stats: dict[str, Any] | None = None, exit_status: str = "ok",
                  message: str = "", step_modes: Sequence[Any] | None = None,
-                 safe_window: dict[str, Any] | None = None, runout: Sequence[Any] | None = None) -> dict[str, Any]:
+                 safe_window: dict[str, Any] | None = None, runout: Sequence[Any] | None = None,
+                 models: Sequence[StepModel] | None = None) -> dict[str, Any]:
     """Assemble the report dictionary (what ``report.json`` holds); ``safe_window``: the model's
     :func:`safe_window_section`, if computed already; ``runout``: a runout sweep's steps
     (:class:`~hdd_spindle_sim.analysis.runout_steps.StepRunout`), keys ``runout_settings``, ``runout``
-    and ``runout_predicted`` (:func:`~hdd_spindle_sim.rig.runout_report.runout_sections`; none without)."""
-    rows = step_rows(model, frfs)
+    and ``runout_predicted`` (:func:`~hdd_spindle_sim.rig.runout_report.runout_sections`; none without);
+    ``models``: :func:`step_models` of ``frfs``, if computed already."""
+    rows = step_rows(model, frfs, models)
     extra = {} if runout is None else {"n_steps": len(runout), **runout_sections(config, model, runout)}
     return {"config_name": config.name, "seed": config.seed,
             "n_steps_planned": len(config.sweep.speeds_rad_s()), "n_steps": len(frfs),

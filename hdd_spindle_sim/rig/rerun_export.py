@@ -22,8 +22,11 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import threading
 from pathlib import Path
 from typing import Any, Callable, Iterator
+
+import numpy as np
 
 from ..errors import BagError, OutputError, SpindleSimError
 from ..threads import SINGLE_THREAD_ENV
@@ -56,14 +59,16 @@ def start_export(bag_path: str | os.PathLike[str], rrd_path: str | os.PathLike[s
                             env={**os.environ, **SINGLE_THREAD_ENV})
 
 
-def send_model_plots(proc: subprocess.Popen, config: Any, model: Any, window: dict[str, Any] | None) -> None:
+def send_model_plots(proc: subprocess.Popen, config: Any, model: Any, window: dict[str, Any] | None, *,
+                     more: bool = False) -> None:
     """Send an export process started with ``model_plots_stdin`` the model part of its view (the
     Campbell branches and bearing lines at its view's range; ``window``: the safe window computed
-    already), then close its stdin; ``model`` None: close it only (the process computes them). A
-    process that has gone (its stdin broken) is left to its exit code."""
+    already), then close its stdin, or with ``more`` leave it open for :func:`send_step_models`;
+    ``model`` None: none (the process computes them). A process that has gone (its stdin broken) is
+    left to its exit code."""
     import pickle
 
-    data = b""
+    products = None
     if model is not None:
         try:
             from .rerun_layout import view_frames
@@ -71,33 +76,67 @@ def send_model_plots(proc: subprocess.Popen, config: Any, model: Any, window: di
 
             frames = view_frames(config, model)
             products = model_plot_products(config, model, frames.rpm_range, frames.f_max_hz, window=window)
-            data = pickle.dumps(products, protocol=pickle.HIGHEST_PROTOCOL)
         except Exception:  # noqa: BLE001 - the export process computes them itself and reports a failure
-            data = b""
+            products = None
+    _send(proc, pickle.dumps(products, protocol=pickle.HIGHEST_PROTOCOL) if products is not None or more else b"",
+          close=not more)
+
+
+def send_step_models(proc: subprocess.Popen, config: Any, models: Any) -> None:
+    """After :func:`send_model_plots` with ``more``: send the export process each step's model modes and
+    FRF peak indices (:func:`~.report.step_models`, computed for the report), for the view's FRF panels,
+    then close its stdin."""
+    import pickle
+
+    steps = [(m.step_index, m.speed_rad_s, np.asarray(m.modes.frequency_hz), tuple(m.modes.labels),
+              np.asarray(m.peak_indices)) for m in models]
+    _send(proc, pickle.dumps((config, steps), protocol=pickle.HIGHEST_PROTOCOL), close=True)
+
+
+def _send(proc: subprocess.Popen, data: bytes, *, close: bool) -> None:
     try:
         if data:
             proc.stdin.write(data)
+            proc.stdin.flush()
     except (OSError, ValueError):   # the export has ended (its log says why), or was stopped and its pipe closed
-        pass
-    finally:
+        close = True
+    if close:
         try:
             proc.stdin.close()
         except (OSError, ValueError):
             pass
 
 
-def model_plots_from(stream: Any) -> Callable[[], Any]:
-    """The export process's side of :func:`send_model_plots`: a function that reads the products from
-    ``stream`` (binary), once; None if it closes without them."""
-    import pickle
+class LauncherProducts:
+    """The export process's side of :func:`send_model_plots` and :func:`send_step_models`: read from
+    ``stream`` (binary) in that order by a thread of its own as they come (so the launcher's writes never
+    wait for the pipe), each returned once it is there; None for what the stream closed without."""
 
-    def read() -> Any:
-        try:
-            return pickle.load(stream)
-        except (EOFError, pickle.UnpicklingError, OSError):
-            return None
+    def __init__(self, stream: Any) -> None:
+        self.stream = stream
+        self._got: list[Any] = []
+        self._ready = [threading.Event(), threading.Event()]
+        threading.Thread(target=self._read, name="launcher-products", daemon=True).start()
 
-    return read
+    def _read(self) -> None:
+        import pickle
+
+        for ready in self._ready:
+            try:
+                self._got.append(pickle.load(self.stream))
+            except (EOFError, pickle.UnpicklingError, OSError):
+                self._got.append(None)
+            ready.set()
+
+    def model_plots(self) -> Any:
+        """:func:`~.rerun_model_plots.model_plot_products` as sent, or None."""
+        self._ready[0].wait()
+        return self._got[0]
+
+    def step_models(self) -> Any:
+        """``(config, [(step_index, speed_rad_s, frequency_hz, labels, peak_indices), ...])`` as sent, or None."""
+        self._ready[1].wait()
+        return self._got[1]
 
 
 def _summary(bag_path: str | os.PathLike[str], *, complete: bool = False) -> Any:

@@ -70,6 +70,12 @@ class RigView:
     model_plots_from : callable, optional
         Returns the model's Campbell branches and safe window computed elsewhere
         (:class:`~.rerun_model_plots.ModelPlots` ``given``); by default computed here.
+    step_models_from : callable, optional
+        Returns ``(config, [(step_index, speed_rad_s, frequency_hz, labels, peak_indices), ...])``: each
+        step's model modes at its speed and its FRF's peaks at any frequency, computed elsewhere for
+        this config (the launcher's report, :func:`~.report.step_models`); called once, at
+        :meth:`close`, where the FRF panels are then logged (at their times, as without it). A step it
+        lacks, or at another speed, is computed here.
     """
 
     TOPICS = ("/ldv", "/hammer/force", "/spindle/state", "/sweep/status", "/frf", "/frf/modes", *RunoutView.TOPICS)
@@ -77,7 +83,8 @@ class RigView:
     def __init__(self, rec: Any, config: SpindleConfig, *, model: SpindleModel | None = None,
                  detail_s: float | None = None, force_detail_s: float = 0.004, envelope_s: float = 0.002,
                  frames_per_impact: int = 8, frame_interval_s: float = 5e-4,
-                 model_plots_from: Callable[[], Any] | None = None) -> None:
+                 model_plots_from: Callable[[], Any] | None = None,
+                 step_models_from: Callable[[], Any] | None = None) -> None:
         if detail_s is None:
             detail_s = min(config.sweep.record_length_s, DETAIL_S)
         for name, value, low in (("detail_s", detail_s, 0.0), ("force_detail_s", force_detail_s, 0.0),
@@ -102,6 +109,8 @@ class RigView:
         self.status_seen: set[tuple[int, str]] = set()
         self._unsent: tuple[list, list] = ([], [])
         self._n_unsent = [0, 0]
+        self._step_models_from = step_models_from
+        self._deferred: list[tuple] = []   # the FRF panels waiting for step_models_from
         self.frames = view_frames(config, self.model)
         self.f_max_hz = self.frames.f_max_hz
         self._log_static()
@@ -201,19 +210,39 @@ class RigView:
         coherence = np.asarray(coherence, dtype=float)
         if H.shape != f.shape or coherence.shape != f.shape or f.ndim != 1:
             raise SpindleSimError(f"H.shape={H.shape}, coherence.shape={coherence.shape}: expected {f.shape}")
+        self.frfs[int(step_index)] = (float(speed_rad_s), f, np.abs(H))
+        panel = (t_s, step_index, speed_rad_s, f, H, coherence, n_averages, n_rejected, rejection_reasons)
+        if self._step_models_from is not None:
+            self._deferred.append(panel)
+        else:
+            self._frf_panel(*panel)
+
+    def _frf_panel(self, t_s: float, step_index: int, speed_rad_s: float, f: np.ndarray, H: np.ndarray,
+                   coherence: np.ndarray, n_averages: int, n_rejected: int | None, rejection_reasons: str,
+                   given: tuple | None = None) -> None:
+        """Log one step's FRF panel (:meth:`frf`); ``given``: the step's ``(speed_rad_s, frequency_hz,
+        labels, peak_indices)`` of ``step_models_from``, taken at that speed."""
         rec, fr, band = self.rec, self.frames, f <= self.f_max_hz
         rpm = float(rad_s_to_rpm(speed_rad_s))
-        m = modes(self.model, speed_rad_s, max_frequency_hz=self.f_max_hz)
+        if given is not None and given[0] == speed_rad_s:
+            # all the modes at the speed, cut as modes(max_frequency_hz=...) cuts them: each label is its
+            # mode's own (a degenerate cluster, the one rule that looks at neighbours, shares a frequency)
+            keep = np.asarray(given[1]) <= self.f_max_hz
+            mode_hz, mode_labels = np.asarray(given[1])[keep], [lab for lab, k in zip(given[2], keep) if k]
+            peaks = frf_peaks(f, H, max_frequency_hz=self.f_max_hz, indices=given[3])
+        else:
+            m = modes(self.model, speed_rad_s, max_frequency_hz=self.f_max_hz)
+            mode_hz, mode_labels = m.frequency_hz, list(m.labels)
+            peaks = frf_peaks(f, H, max_frequency_hz=self.f_max_hz)
         rrec.log_at(rec, t_s)
         rp.log_curve(rec, f"{FRF_PATH}/measured", fr.frf, f[band], magnitude_db(H[band]))
-        rp.log_vertical_marks(rec, f"{FRF_PATH}/model_modes", fr.frf, m.frequency_hz,
-                              [f"{lab} {fr_hz:.0f} Hz" for lab, fr_hz in zip(m.labels, m.frequency_hz)],
-                              [family_colour(lab) + (150,) for lab in m.labels])
+        rp.log_vertical_marks(rec, f"{FRF_PATH}/model_modes", fr.frf, mode_hz,
+                              [f"{lab} {fr_hz:.0f} Hz" for lab, fr_hz in zip(mode_labels, mode_hz)],
+                              [family_colour(lab) + (150,) for lab in mode_labels])
         rp.log_text_marks(rec, f"{FRF_PATH}/title", fr.frf, [0.5 * self.f_max_hz], [fr.frf.y_range[1] - 4.0],
                           [f"step {step_index + 1}: {rpm:.0f} rpm, model modes as vertical lines"],
                           colour=rp.BLACK, radius=0.1)
         rp.log_curve(rec, f"{COHERENCE_PATH}/measured", fr.coherence, f[band], coherence[band], colour=(44, 160, 44))
-        peaks = frf_peaks(f, H, max_frequency_hz=self.f_max_hz)
         self.peaks += [(rpm, float(p)) for p in peaks]
         rp.log_vertical_marks(rec, f"{CAMPBELL_PATH}/cursor", fr.campbell, [rpm], [f"step {step_index + 1}"],
                               [(0, 0, 0, 120)])
@@ -226,7 +255,6 @@ class RigView:
         level = "WARN" if n_rejected else "INFO"
         rrec.log_text(rec, LOG_PATH, t_s, f"step {step_index + 1}  {rpm:.1f} rpm  FRF: {n_averages} average(s)"
                       f"{rejected}, {peaks.size} peak(s) <= {self.f_max_hz:.0f} Hz", level)
-        self.frfs[int(step_index)] = (float(speed_rad_s), f, np.abs(H))
 
     def step_modes(self, speed_rad_s: float, frequency_hz: Any, labels: list[str]) -> None:
         """Take the modes identified in one step's FRF (the analyzer's per-step fit; NaN: not identified): shown as
@@ -239,6 +267,13 @@ class RigView:
 
     def close(self) -> None:
         """Flush the sample streams; log the waterfall, the Campbell diagram, the crossings and the safe window."""
+        if self._deferred:
+            self._model_plots.result()   # the model plots come first on the source of the step models
+            sent = self._step_models_from()
+            given = {int(step[0]): step[1:] for step in sent[1]} if sent and sent[0] == self.config else {}
+            for panel in self._deferred:
+                self._frf_panel(*panel, given=given.get(int(panel[1])))
+            self._deferred.clear()
         for ch in (0, 1):
             self._send(ch, final=True)
         self.stack.close()

@@ -221,3 +221,73 @@ def test_sending_model_plots_to_an_export_that_has_gone_is_quiet(bag):
         proc.wait(timeout=60)
         send_model_plots(proc, config, model, None)
         assert proc.stdin.closed
+
+
+def _sent_step_models(path, config, rename=None):
+    """What the launcher sends after its report (send_step_models): each step of the bag's /frf with its
+    model modes and FRF peaks (report.step_models); ``rename``: step index whose first label is renamed."""
+    import dataclasses
+
+    from hdd_spindle_sim.io.msg_codec import decode_frf
+    from hdd_spindle_sim.model.spindle import assemble_spindle
+    from hdd_spindle_sim.rig.report import step_models
+
+    frfs = [decode_frf(m) for _, _, m in read_bag(path, ["/frf"])]
+    models = step_models(assemble_spindle(config), frfs)
+    if rename is not None:
+        m = models[rename]
+        labels = ("sent_by_launcher",) + tuple(m.modes.labels[1:])
+        models[rename] = dataclasses.replace(m, modes=dataclasses.replace(m.modes, labels=labels))
+    return models
+
+
+def _rows(batches, column):
+    """``[(sim_time [ns], value), ...]`` of ``column`` in an entity's record batches, sorted by time."""
+    out = []
+    for b in batches:
+        if column in b.schema.names and "sim_time" in b.schema.names:
+            out += zip(b.column("sim_time").cast("int64").to_pylist(), b.column(column).to_pylist())
+    return sorted(out, key=lambda row: row[0])
+
+
+FRF_PANEL = {"/frf/magnitude/model_modes": ("LineStrips2D:labels", "LineStrips2D:strips", "LineStrips2D:colors"),
+             "/frf/magnitude/measured": ("LineStrips2D:strips",), "/frf/coherence/measured": ("LineStrips2D:strips",),
+             "/campbell/cursor_peaks": ("Points2D:positions",), "/log/steps": ("TextLog:text",)}
+
+
+def test_step_models_from_the_report_give_the_same_frf_panels(bag, tmp_path):
+    """Reference: the view that solves each step's modes and finds its FRF peaks itself. Taking the
+    report's (report.step_models: every mode at the step's speed, the peaks at any frequency, both cut
+    here at the view's band) gives the same FRF panels, row for row: mode lines, labels, colours, the
+    curves, the Campbell cursor's peaks and the log lines."""
+    path, config = bag
+    own = _read(bag_to_rrd(path, tmp_path / "own.rrd"))
+    models = _sent_step_models(path, config)
+    sent = _read(bag_to_rrd(path, tmp_path / "sent.rrd", step_models_from=lambda: (config, [
+        (m.step_index, m.speed_rad_s, m.modes.frequency_hz, m.modes.labels, m.peak_indices) for m in models])))
+    for entity, columns in FRF_PANEL.items():
+        for column in columns:
+            rows = _rows(own[entity], column)
+            assert rows and _rows(sent[entity], column) == rows, (entity, column)
+
+
+def test_export_process_takes_the_step_models_sent_on_its_stdin(bag, tmp_path):
+    """The launcher's export process takes the step models sent after the model plots
+    (send_model_plots(more=True), then send_step_models): a label renamed in the first step's shows
+    in that step's FRF panel only; the reader thread takes the pickles as they come, so a send larger
+    than the pipe's buffer does not wait for the export."""
+    from hdd_spindle_sim.model.spindle import assemble_spindle
+    from hdd_spindle_sim.rig.rerun_export import send_model_plots, send_step_models, start_export
+
+    path, config = bag
+    models = _sent_step_models(path, config, rename=0)
+    out = tmp_path / "rig.rrd"
+    proc = start_export(path, out, closed=True, model_plots_stdin=True)
+    send_model_plots(proc, config, assemble_spindle(config), None, more=True)
+    assert not proc.stdin.closed
+    send_step_models(proc, config, models)
+    assert proc.stdin.closed and proc.wait(timeout=300) == 0
+    labels = [row[1] for row in _rows(_read(out)["/frf/magnitude/model_modes"], "LineStrips2D:labels")]
+    assert len(labels) == len(models) >= 2
+    assert labels[0][0].startswith("sent_by_launcher ")
+    assert all("sent_by_launcher" not in label for step in labels[1:] for label in step)
