@@ -242,21 +242,26 @@ def _free_outputs(exponent: ComplexArray, z_first: ComplexArray, table: FloatArr
     np.matmul(coarse.view(float), table, out=out[:DECAY_BLOCK * n_blocks].reshape(n_blocks, table.shape[1]))
 
 
-def scaled_sum_tables(exponent: ComplexArray) -> tuple[ComplexArray, ComplexArray]:
-    """``(e^(j exponent), e^(-j exponent))`` for ``j = 1..L``: the chunk of :func:`filter_modes`, with ``L`` such
-    that ``e^(L |Re exponent|)`` stays below ``e^100`` (no overflow), at most 1024."""
+def scaled_chunk(exponent: ComplexArray) -> int:
+    """The chunk ``L`` of :func:`filter_modes`: ``e^(L |Re exponent|)`` stays below ``e^100`` (no overflow), at most 1024."""
     decay = float(np.max(np.abs(exponent.real)))
-    chunk = int(min(_MAX_CHUNK, max(1.0, _SCALED_RANGE / decay))) if decay > 0.0 else _MAX_CHUNK
-    return powers(exponent, chunk + 1)[1:], powers(-exponent, chunk + 1)[1:]
+    return int(min(_MAX_CHUNK, max(1.0, _SCALED_RANGE / decay))) if decay > 0.0 else _MAX_CHUNK
+
+
+def scaled_sum_tables(exponent: ComplexArray, n_steps: int | None = None) -> tuple[ComplexArray, ComplexArray]:
+    """``(e^(j exponent), e^(-j exponent))`` for ``j = 1..L``, ``L`` the :func:`scaled_chunk` (no more than
+    ``n_steps`` when given: a drive of ``n_steps`` is one chunk of that length, the same numbers)."""
+    length = scaled_chunk(exponent) if n_steps is None else min(scaled_chunk(exponent), max(1, n_steps))
+    return powers(exponent, length + 1)[1:], powers(-exponent, length + 1)[1:]
 
 
 def filter_modes(exponent: ComplexArray, drive: ComplexArray, z0: ComplexArray,
-                 tables: Callable[[], tuple[ComplexArray, ComplexArray]] | None = None) -> ComplexArray:
+                 tables: Callable[[int], tuple[ComplexArray, ComplexArray]] | None = None) -> ComplexArray:
     """``z_k = e^exponent z_(k-1) + drive[k - 1]`` for ``k = 1..len(drive)`` from ``z0``: ``(len(drive), n_modes)``.
 
     All modes at once, as a scaled running sum: over a chunk of ``L`` steps from ``z_c``,
     ``z_(c+j) = e^(j exponent) (z_c + sum_(i=1..j) e^(-i exponent) d_(c+i))``, one cumulative sum per chunk
-    (``tables`` gives :func:`scaled_sum_tables` of ``exponent``, e.g. from a cache). The round-off stays that
+    (``tables(n)`` gives :func:`scaled_sum_tables` of ``exponent`` for ``n`` steps, e.g. from a cache). The round-off stays that
     of the plain recursion, a few ulps of the response per step; a few steps take the plain recursion.
     """
     n = len(drive)
@@ -267,7 +272,7 @@ def filter_modes(exponent: ComplexArray, drive: ComplexArray, z0: ComplexArray,
             z = lam_d * z + drive[k]
             out[k] = z
         return out
-    up, down = scaled_sum_tables(exponent) if tables is None else tables()
+    up, down = scaled_sum_tables(exponent, n) if tables is None else tables(n)
     chunk = len(up)
     z = z0
     for c0 in range(0, n, chunk):
@@ -282,7 +287,7 @@ def filter_modes(exponent: ComplexArray, drive: ComplexArray, z0: ComplexArray,
 
 def modal_outputs(exponent: ComplexArray, z0: ComplexArray, n: int, drive: ComplexArray, start: int,
                   cv: ComplexArray, table: FloatArray, stride: int = 1,
-                  tables: Callable[[], tuple[ComplexArray, ComplexArray]] | None = None
+                  tables: Callable[[int], tuple[ComplexArray, ComplexArray]] | None = None
                   ) -> tuple[FloatArray, ComplexArray]:
     """Outputs ``y_k = Re(cv z_k)`` at ``k = 0, stride, 2 stride, .., n`` of the modal recursion
     ``z_k = e^exponent z_(k-1) + d_k`` from ``z0``, and ``z_n``.

@@ -26,7 +26,7 @@ import scipy.linalg
 
 from ..model.spindle import SpindleModel
 from .modal_recursion import (ModalBasis, active_span, decay_table, foh_gains, modal_basis, modal_outputs,
-                              real_powers, scaled_sum_tables)
+                              real_powers, scaled_chunk, scaled_sum_tables)
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -217,12 +217,21 @@ class ExactStepper:
         key = moving.tobytes()
         table = self._cached(("decay", self.speed_rad_s, key),
                              lambda: decay_table(basis.eigenvalues[moving] * self.dt, cv[:, moving]))
-        tables = lambda: self._cached(("scaled", self.speed_rad_s, substeps, key),  # noqa: E731
-                                      lambda: scaled_sum_tables(exponent[moving]))
+        tables = lambda n_steps: self._scaled_tables(exponent[moving], (substeps, key), n_steps)  # noqa: E731
         y, z_moving = modal_outputs(exponent[moving], z0[moving], len(u), drive[:, moving], start, cv[:, moving],
                                     table, substeps, tables)
         self.x = basis.state(z_moving[None, :], moving)[0]
         return y
+
+    def _scaled_tables(self, exponent: npt.NDArray[np.complex128], key: tuple, n_steps: int):
+        """:func:`.modal_recursion.scaled_sum_tables` of ``exponent`` at the current speed for a drive of ``n_steps``
+        (``key``: the sub-step count and the moving modes), kept as long as the longest drive asked for: a
+        contact's drive is a few dozen sub-steps, the full chunk 1024."""
+        cache_key = ("scaled", self.speed_rad_s, *key)
+        entry = self._cached(cache_key, lambda: scaled_sum_tables(exponent, n_steps))
+        if len(entry[0]) < n_steps and len(entry[0]) < scaled_chunk(exponent):
+            entry = self._scaled_cache[cache_key] = scaled_sum_tables(exponent, n_steps)
+        return entry
 
     def step_sinusoids(self, n: int, phasors: npt.NDArray[np.complex128], rates_rad: FloatArray) -> FloatArray:
         """Advance by ``n`` samples of the input ``u_k = Re(sum_l phasors[l] exp(1j rates_rad[l] k))``

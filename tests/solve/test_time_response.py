@@ -467,6 +467,29 @@ def test_a_ramp_keeps_few_dense_discretisations_and_steps_as_the_dense_recursion
     assert np.max(np.abs(got - ref)) < 1e-10 * np.abs(ref).max()
 
 
+def test_scaled_sum_tables_grow_with_the_longest_drive(model):
+    """The filter's running-sum tables are built as long as the drive asked for (a contact's few dozen
+    sub-steps, not the 1024-step chunk) and rebuilt longer when a longer drive comes at the same speed:
+    after an 80-sample drive, a 3000-sample one from the same state gives bit for bit what a stepper that
+    saw only it gives (a table kept at 80 steps would chunk the sum differently), and both equal the dense
+    recursion (the definition of the exact first-order hold) to 1e-10."""
+    rng = np.random.default_rng(13)
+    b = _hammer(model)
+    x0 = rng.normal(size=2 * model.n_dof) * 1e-9
+    u_short, u_long = rng.normal(size=(80, 1)) * 0.01, rng.normal(size=(3000, 1)) * 0.01
+    seen_short = ExactStepper(model, b[:, None], FS, x0=x0)   # every mode moving: one set of tables
+    seen_short.set_speed(700.0)
+    seen_short.step(u_short)
+    assert len(seen_short._scaled_cache) == 1 and len(next(iter(seen_short._scaled_cache.values()))[0]) == 80
+    seen_short.x, seen_short.u_last = x0.copy(), np.zeros(1)
+    fresh = ExactStepper(model, b[:, None], FS, x0=x0)
+    fresh.set_speed(700.0)
+    got = seen_short.step(u_long)
+    assert np.array_equal(got, fresh.step(u_long))
+    ref = DenseRecursion(model, b[:, None], x0=x0).step(700.0, u_long)
+    assert np.max(np.abs(got - ref)) < 1e-10 * np.abs(ref).max()
+
+
 def test_contact_substep_tables_stay_few_and_step_as_the_dense_recursion(model):
     """Dwells at 7 speeds, each a 96-sample block (its eigenbasis) and a 64-sample block on a 16x finer
     grid (the filter's scaled running-sum tables, 0.5-0.7 MB each), then back at the first two speeds:
