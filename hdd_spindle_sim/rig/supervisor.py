@@ -101,9 +101,7 @@ def stop_nodes(nodes: dict[str, NodeProcess], timeout_s: float) -> dict[str, int
                         other.wait(max(0.0, deadline - time.monotonic()))
                     except subprocess.TimeoutExpired:
                         pass
-            node.send_signal(signal.SIGINT)
-            if name != "recorder":
-                time.sleep(0.05)
+            node.send_signal(signal.SIGINT)   # the others at once, one after the other: they end side by side
     for sig, wait_s in ((signal.SIGTERM, timeout_s), (signal.SIGKILL, timeout_s / 2)):
         deadline = time.monotonic() + wait_s
         for node in nodes.values():
