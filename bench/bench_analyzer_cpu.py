@@ -13,7 +13,7 @@ is not counted), the node's ``busy_s`` categories: ``analysis`` (the feed), ``mo
 ``encode``.
 
 With ``--before-tree DIR`` (a checkout holding another ``hdd_spindle_sim``, put first on PYTHONPATH)
-each repeat runs the before tree and this one, one process each, alternating; the ratios of the
+each repeat runs the before tree and this one (or ``--after-tree DIR``), one process each, alternating; the ratios of the
 medians are printed, and the two trees' /frf and /frf/modes payloads are compared bit for bit.
 """
 
@@ -132,13 +132,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("bag", help="a main-job run's bag directory")
     parser.add_argument("--before-tree", metavar="DIR", help="directory holding the other hdd_spindle_sim")
+    parser.add_argument("--after-tree", metavar="DIR", help="directory holding the 'after' hdd_spindle_sim "
+                        "(default: this tree)")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:
         worker(args.bag, args.worker)
         return
-    variants = {"before": args.before_tree, "after": None} if args.before_tree else {"now": None}
+    variants = {"before": args.before_tree, "after": args.after_tree} if args.before_tree else {"now": None}
     results: dict[str, list[dict]] = {name: [] for name in variants}
     print(f"{'variant':<7} " + " ".join(f"{k + ' [s]':>14}" for k in (*KEYS, "total")) + "   load before / after")
     for _ in range(args.repeats):
