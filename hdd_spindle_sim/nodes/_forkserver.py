@@ -274,4 +274,9 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    status = main()
+    # its nodes have exited and been reaped, its answers written: the interpreter's teardown (rclpy, numpy,
+    # the model's modules) is skipped, as the launcher waits for this process's exit at the end of every run
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(status)
