@@ -291,3 +291,51 @@ def test_a_step_program_is_abstract_and_an_incomplete_one_is_refused_at_construc
     assert ImpactSteps.__abstractmethods__ == frozenset() and RunoutSteps.__abstractmethods__ == frozenset()
     SweepPlanner(SWEEP, ImpactSteps(SWEEP, HammerConfig()))
     SweepPlanner(SWEEP, RunoutSteps(SWEEP))
+
+
+def test_only_the_last_status_of_an_answer_for_a_step_goes_on_the_wire():
+    """superseded_statuses on the planner's answers: step 0 settles and starts impacting on one state
+    (settle_time_s 0.03 s, states 0.25 s apart: 1.5 s), steps 1 and 2, planned ahead, pass from ramping
+    through settling to impacting on one state (2.5 s, 3.25 s); those answers keep only their last status,
+    every other answer keeps its one status. What the wire still says (the
+    reference: the analysis's rule, analysis/spinup.py, that the status in force at a stamp is the last one
+    at it, and the heartbeat rule): one status per state and step, the same step and state in force at
+    every stamp as with every status sent, every "done" kept, and the commands of an answer before its
+    kept status."""
+    from hdd_spindle_sim.rig.sweep_planner import superseded_statuses
+
+    rig, planner = KinematicRig(), _planner()
+    answers = []
+    for i in range(40):
+        state = rig.state()
+        out = planner.on_state(state, wall_s=0.01 * i)
+        rig.take(out)
+        answers.append((state.t_s, out))
+        if planner.phase == "done":
+            break
+    full, wire, collapsed = [], [], {}
+    for t, out in answers:
+        skip = superseded_statuses(out)
+        statuses = [o for o in out if isinstance(o, StatusUpdate)]
+        kept = [o for i, o in enumerate(out) if isinstance(o, StatusUpdate) and i not in skip]
+        full += statuses
+        wire += kept
+        assert kept and len({(o.stamp_s, o.step_index) for o in kept}) == len(kept)   # one per state and step
+        assert kept[-1] is statuses[-1]
+        commands = [i for i, o in enumerate(out) if isinstance(o, (SpeedSetpoint, ImpactSeries))]
+        assert all(i < out.index(kept[-1]) for i in commands)
+        if len(statuses) > 1:
+            collapsed[t] = ([o.state for o in statuses], [o.state for o in kept])
+    assert collapsed == {1.5: (["settling", "impacting"], ["impacting"]),
+                         2.5: (["ramping", "settling", "impacting"], ["impacting"]),
+                         3.25: (["ramping", "settling", "impacting"], ["impacting"])}
+
+    def in_force(statuses):
+        last = {}
+        for o in statuses:
+            last[o.stamp_s] = (o.step_index, o.state)
+        return last
+
+    assert in_force(wire) == in_force(full)
+    assert [o for o in full if o.state == "done"] == [o for o in wire if o.state == "done"]
+    assert len(full) - len(wire) == 5
