@@ -14,9 +14,9 @@ or range of speeds in rpm and the impacts per step; feedback at every change of 
 twice a second during ramps; the result gives the status and the number of FRFs). A cancel ends
 the sweep with a "canceled" status. ``status_file`` mirrors /sweep/status into a JSON file for a
 launcher without ROS: a status that ends the sweep at once, the others at most every
-``STATUS_FILE_PERIOD_S`` (the newest one; the wall-clock timer writes one still due), as often as a
-launcher that polls the file can see them (rig/supervisor.py, ``POLL_S``): each write replaces the
-file whole, which costs a file system round trip per status.
+``STATUS_FILE_PERIOD_S`` (the newest one; the wall-clock timer writes one still due), often enough for
+the launcher's progress (rig/supervisor.py polls it every ``POLL_S``, for the first status and the end
+sooner): each write replaces the file whole, which costs a file system round trip per status.
 """
 
 from __future__ import annotations

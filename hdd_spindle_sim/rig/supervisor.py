@@ -37,7 +37,7 @@ from .node_processes import NodeProcess
 STOP_ORDER = ("sweep", "simulation", "analyzer", "recorder")
 MAX_RESTARTS = 3
 DEATH_GRACE_S = 2.0   # beyond stall_timeout_s: time for the sweep to report the step a dead node stalled
-POLL_S = 0.1
+POLL_S = 0.02   # status.json: the sweep's first status and its "done" are seen within this (a read of a small file)
 MIN_FREE_BYTES = 1 << 20   # below a quarter of this, a node's death is put down to a full out_dir
 
 
@@ -89,8 +89,9 @@ def death(node: NodeProcess, out_dir: Path) -> str:
 
 
 def stop_nodes(nodes: dict[str, NodeProcess], timeout_s: float) -> dict[str, int]:
-    """SIGINT every node (in STOP_ORDER; the recorder once the others have exited or ``timeout_s`` has
-    passed, so that it records everything they published), then SIGTERM, then SIGKILL; return the exit codes."""
+    """SIGINT every node (in STOP_ORDER, without waiting between them; the recorder once the others have
+    exited or ``timeout_s`` has passed, so that it records everything they published), then SIGTERM, then
+    SIGKILL; return the exit codes."""
     deadline = time.monotonic() + timeout_s
     for name in STOP_ORDER:
         node = nodes.get(name)
