@@ -54,6 +54,7 @@ def header_time_ns(cdr: bytes) -> int:
 
 
 MIRROR_PERIOD_S = 0.1   # frf_file: a small JSON rewrite at most this often, not one per /ldv block or step result
+ENDING_STATES = ("analyzing", "done", "failed", "canceled")   # /sweep/status at the sweep's end: frf_file at once
 DRAIN_LIMIT_S = 5.0     # at the end, the longest the recorder goes on taking what its subscriptions hold
 SAMPLE_TOPICS = ("/ldv", "/hammer/force")
 COMPRESSIONS = {"zstd": Compression.ZSTD, "lz4": Compression.LZ4, "none": Compression.NONE}
@@ -94,6 +95,15 @@ class FrfFile:
         self.steps: dict[str, list[int]] = {}
         self.ldv_end_s = 0.0
         self._written_end_s, self._t_written, self._steps_due = 0.0, 0.0, False
+        self.prompt = False   # the sweep is at its end (ENDING_STATES): every change written at once
+
+    def note_status(self, state: str) -> None:
+        """A /sweep/status of ``state`` was recorded: in one of :data:`ENDING_STATES` the launcher waits on
+        this file to stop the run, so from then on each change is written at once (few come: the sweep
+        answers no state then), not within ``MIRROR_PERIOD_S``; a running state ends that."""
+        self.prompt = state in ENDING_STATES
+        if self.prompt:
+            self.write_if_behind()
 
     def note_frf(self, topic: str, step_index: int) -> None:
         """Add a recorded /frf, /runout or /frf/modes; written at most every ``MIRROR_PERIOD_S`` (the
@@ -103,7 +113,7 @@ class FrfFile:
         if int(step_index) not in steps:
             steps.append(int(step_index))
             self._steps_due = True
-        if time.monotonic() - self._t_written >= MIRROR_PERIOD_S:
+        if self.prompt or time.monotonic() - self._t_written >= MIRROR_PERIOD_S:
             self.write()
 
     def note_ldv_end(self, end_s: float) -> None:
@@ -112,7 +122,8 @@ class FrfFile:
         after its last /ldv block (a one-step runout sweep: /runout follows the record) would otherwise
         list ``ldv_end_s`` 0 and hold the launcher for the whole wait of ``wait_for_recorded_frf``."""
         self.ldv_end_s = max(self.ldv_end_s, end_s)
-        if time.monotonic() - self._t_written >= MIRROR_PERIOD_S:
+        due = self.prompt and self.ldv_end_s > self._written_end_s
+        if due or time.monotonic() - self._t_written >= MIRROR_PERIOD_S:
             self.write()
 
     def write_if_behind(self) -> None:
@@ -218,6 +229,8 @@ class RecorderNode(RigNode):
             self.acks.joined(round(t_ns * self.config.vibrometer.sample_rate_hz / 1e9))
         if topic in ("/frf", "/frf/modes", "/runout") and self.frf is not None:
             self.frf.note_frf(topic, deserialize_message(raw, self.types[topic]).step_index)
+        if topic == "/sweep/status" and self.frf is not None:
+            self.frf.note_status(deserialize_message(raw, self.types[topic]).state)
         if topic in SAMPLE_TOPICS:
             msg = deserialize_message(raw, self.types[topic])
             values = msg.displacement_m if topic == "/ldv" else msg.force_n

@@ -126,3 +126,32 @@ def test_step_results_are_written_at_most_every_mirror_period(tmp_path, monkeypa
     now[0] += 2 * recorder.MIRROR_PERIOD_S
     frf.note_frf("/frf", 2)                                   # a period after the last write: at once
     assert json.loads(path.read_text())["result_step_indices"] == [0, 1, 2]
+
+
+def test_at_the_sweeps_end_each_change_is_written_at_once(tmp_path, monkeypatch):
+    """Within MIRROR_PERIOD_S of the last write a new step result waits for the recorder's timer while the
+    sweep runs; once a status says the sweep is ending ("analyzing": it waits for the last FRF, which the
+    launcher waits on this file for), the file is written at each change, and a running state ends that.
+    The recorder's clock stands still here (its module's ``time``), so "within the period" holds exactly."""
+    from types import SimpleNamespace
+
+    import hdd_spindle_sim.nodes.recorder as recorder
+
+    monkeypatch.setattr(recorder, "time", SimpleNamespace(monotonic=lambda: 1000.0))
+    path = tmp_path / "frf.json"
+    frf = FrfFile(str(path), logging.getLogger("test"))
+    frf.note_frf("/frf", 0)                  # the first write: the period has passed since none
+    frf.note_status("impacting")
+    frf.note_frf("/frf", 1)
+    feed_blocks(frf, 3)
+    assert json.loads(path.read_text()) == {"result_step_indices": [0], "modes_step_indices": [], "ldv_end_s": 0.0}
+    frf.note_status("analyzing")             # what is due goes out now
+    assert json.loads(path.read_text())["result_step_indices"] == [0, 1]
+    assert json.loads(path.read_text())["ldv_end_s"] == pytest.approx(block_end_s(2), abs=1e-12)
+    frf.note_frf("/frf/modes", 1)
+    feed_blocks(frf, 4)
+    recorded = json.loads(path.read_text())
+    assert recorded["modes_step_indices"] == [1] and recorded["ldv_end_s"] == pytest.approx(block_end_s(3), abs=1e-12)
+    frf.note_status("ramping")               # a new sweep runs: back to the period
+    frf.note_frf("/frf", 2)
+    assert json.loads(path.read_text())["result_step_indices"] == [0, 1]
