@@ -12,7 +12,7 @@ checks the config meanwhile. Its stdin is a Unix socket; the first line on it is
 inherit attached (the ROS domain's lease, rig/domain.py): the nodes' environment replaces this
 process's own (it started with the part read at start-up: the BLAS threads, unbuffered output), its
 stderr, until then a temporary file of the launcher's, goes on in ``DIR/node_starter.log`` with what
-it holds. Then it reads commands on stdin and answers on stdout, one line each:
+it holds, and it loads the run's config once for all the nodes (:func:`preload_run_config`). Then it reads commands on stdin and answers on stdout, one line each:
 
 - ``start NAME MODE`` -> ``started NAME PID``: fork node ``NAME`` (a module of this package: ``sweep``,
   ``simulation``, ...) with ``sys.argv = [NAME, *NODE_ARGS]``, in a session of its own, stdin from
@@ -207,6 +207,26 @@ def log_stderr_to(path: str) -> None:
     os.close(log)
 
 
+def preload_run_config(node_args: list[str]) -> bool:
+    """Load the run's config once here for every node forked (nodes/_params.preload_config): the
+    ``config_file`` and ``overrides`` of the ``/**`` section of the ``--params-file`` in ``node_args``,
+    as the launcher writes it (rig/launcher.py). Anything else (no such file, another layout) preloads
+    nothing: each node then loads its config itself. True if the config was kept."""
+    import yaml
+
+    from ._params import preload_config
+
+    if "--params-file" not in node_args[:-1]:
+        return False
+    try:
+        with open(node_args[node_args.index("--params-file") + 1], encoding="utf-8") as f:
+            common = yaml.load(f, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))["/**"]["ros__parameters"]
+        path, overrides = common["config_file"], [text for text in common.get("overrides", []) if text]
+    except (OSError, yaml.YAMLError, KeyError, TypeError):
+        return False
+    return isinstance(path, str) and bool(path) and preload_config(path, overrides)
+
+
 def serve() -> int:
     mains = {name: importlib.import_module(f"{__package__}.{name}").main for name in NODE_MODULES}
     load_type_support()
@@ -221,6 +241,7 @@ def serve() -> int:
     for fd in inherited_fds:   # kept open: every node forked from here holds them as it would as a child
         os.set_inheritable(fd, True)
     log_stderr_to(os.path.join(log_dir, STARTER_LOG))
+    preload_run_config(node_args)
     lttng = _LttngFork()
     gc.freeze()   # the imports' objects: never scanned by a node's collector (which would copy their pages)
     out = os.fdopen(os.dup(1), "w", buffering=1, encoding="utf-8")

@@ -9,7 +9,9 @@ reused as ``SetParametersResult.reason``.
 from __future__ import annotations
 
 import json
+import os
 import time
+import warnings
 from pathlib import Path
 from contextlib import contextmanager
 from typing import Any, Callable, Iterator
@@ -24,7 +26,7 @@ from rclpy.publisher import Publisher
 
 from ..config import FrfSettings, SpindleConfig, load_config
 from ..config.frf_settings import SETTING_FIELDS, allowed_text, deprecated_name, wire_range
-from ..errors import ConfigError
+from ..errors import ConfigError, SpindleSimError
 from ._rclpy_private import RefusalTextNode
 
 WALL = Clock(clock_type=ClockType.STEADY_TIME)   # timers that must run while sim time stands still
@@ -169,12 +171,45 @@ def installed_path(path: str) -> str:
 
 def declare_config(node) -> SpindleConfig:
     """Declare ``config_file`` and ``overrides`` (both read-only) and load the config they name
-    (a relative path: from the working directory, else from the installed package, :func:`installed_path`)."""
+    (a relative path: from the working directory, else from the installed package, :func:`installed_path`),
+    or take it as :func:`preload_config` left it."""
     path = declare(node, "config_file", "", "rig config YAML (config/paper_example1.yaml)", read_only=True)
     overrides = declare(node, "overrides", [], "section.key=value overrides of the config", read_only=True)
     if not path:
         raise ConfigError("config_file='': must name a rig config YAML file")
-    return load_config(installed_path(path), overrides)
+    preloaded = _PRELOADED.get(_config_key(path, overrides))
+    return preloaded if preloaded is not None else load_config(installed_path(path), overrides)
+
+
+# (resolved path, overrides, the file's mtime and size) -> its config, loaded before the node was forked
+_PRELOADED: dict[tuple, SpindleConfig] = {}
+
+
+def _config_key(path: str, overrides: list[str]) -> tuple | None:
+    resolved = installed_path(path)
+    try:
+        stat = os.stat(resolved)
+    except OSError:
+        return None
+    return resolved, tuple(overrides), stat.st_mtime_ns, stat.st_size
+
+
+def preload_config(path: str, overrides: list[str]) -> bool:
+    """Load the config ``path`` + ``overrides`` for the nodes a node starter forks (nodes/_forkserver.py):
+    :func:`declare_config` takes it from here while the file is unchanged (its mtime and size), instead
+    of every node parsing and checking it again (30-40 ms of CPU each on a node's start-up path). A
+    config that fails or warns is not kept: the node loads it and says so itself. True if kept."""
+    key = _config_key(path, overrides)
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            config = load_config(installed_path(path), overrides)
+    except (SpindleSimError, OSError):
+        return False
+    if key is None or caught:
+        return False
+    _PRELOADED[key] = config
+    return True
 
 
 def declare_frf_settings(node, defaults: FrfSettings, warn: Callable[[str], None]) -> FrfSettings:
