@@ -14,6 +14,7 @@
 #      targets hard-code, to this interpreter's include dir and numpy.get_include().
 #   4. `colcon build --symlink-install` of the root ament_cmake package into install/ (interfaces
 #      generated from msg_defs/, Python package, node launchers, config/, launch/).
+#   5. Byte-compiles the package in install/ (compileall), also where PYTHONDONTWRITEBYTECODE is set.
 #
 # Layering (why no `pip install -e .`): the generated modules hdd_spindle_sim.msg / .srv exist only
 # in install/hdd_spindle_sim/lib/python3.11/site-packages/hdd_spindle_sim/, which also holds the
@@ -207,4 +208,10 @@ if os.path.isdir(_SITE):
     _prepend("AMENT_PREFIX_PATH", _PREFIX)
 PY
 echo "import _hdd_spindle_sim_overlay" >"$SITE/hdd_spindle_sim_overlay.pth"
+
+# --- 6. byte-compile our modules --------------------------------------------------------------------
+# With PYTHONDONTWRITEBYTECODE set (some shells and CI images set it) nothing writes __pycache__, and
+# every process of every run (CLI, node starter, .rrd export) would compile the package anew: about
+# 0.13 s of CPU each. compileall writes regardless and skips modules whose cache is current (0.05 s).
+"$VPY" -S -m compileall -q "$INSTALL_SITE/hdd_spindle_sim" >/dev/null || say "warning: byte-compiling $INSTALL_SITE/hdd_spindle_sim failed"
 say "ok: source tools/env.sh (or tools/env.sh CMD...) to use the rig"
