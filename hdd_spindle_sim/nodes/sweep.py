@@ -35,7 +35,7 @@ from hdd_spindle_sim.srv import RunSweep
 
 from ..errors import ConfigError
 from ..rig.sweep_planner import (IDLE_STATES, ImpactSeries, LogLine, SpeedSetpoint, SpindleReading, StatusUpdate,
-                                 SweepOutcome, goal_sweep, planner_for, run_request_sweep, superseded_statuses)
+                                 SweepOutcome, goal_sweep, planner_for, run_request_sweep)
 from ..units import rad_s_to_rpm
 from ._diagnostics import ERROR, WARN, Diagnostics, Health
 from ._main import NodeSpec
@@ -197,19 +197,14 @@ class SweepNode(RigNode):
         self.emit(self.planner.on_frf(int(msg.step_index), stamp_s(msg), wall_s=time.monotonic()))
 
     def emit(self, outputs) -> None:
-        """Publish the planner's outputs in their order; on /sweep/status only the statuses no later one of
-        the same answer supersedes (:func:`superseded_statuses`); the goal's feedback and ``status_file``
-        see every one."""
-        outputs = list(outputs)
-        skip = superseded_statuses(outputs)
-        for i, out in enumerate(outputs):
+        """Publish the planner's outputs in their order."""
+        for out in outputs:
             if isinstance(out, LogLine):
                 log_line(self.get_logger(), out)
             elif isinstance(out, SweepOutcome):
                 self.end_goal(out)
             else:
-                if i not in skip:
-                    self.pub_for[type(out)].publish(to_message(out))
+                self.pub_for[type(out)].publish(to_message(out))
                 if isinstance(out, StatusUpdate):
                     self.mirror_status(out)
 

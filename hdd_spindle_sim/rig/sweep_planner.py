@@ -16,9 +16,7 @@ Rules that hold for every program:
 * Every spindle state is answered with a status stamped like it (a heartbeat: the analysis tags
   records with the status in force at their trigger and must know that no later status is in
   flight; a simulator that times commands by their stamps computes no block past the newest status
-  plus its command lead, so the commands of a state go out before its status). Of the statuses of
-  one answer for one step (a step planned ahead can pass from ramping to impacting on one state)
-  only the last goes out on /sweep/status (:func:`superseded_statuses`).
+  plus its command lead, so the commands of a state go out before its status).
 * A simulator that times commands by their stamps (``command_lead_s`` > 0 on its states) may get
   the next step's speed command ahead, stamped to act when the step's measurement ends; a step
   that starts with its speed command already sent is advanced on the same state, which may show
@@ -483,18 +481,3 @@ def planner_for(config: Any, *, impact_series: bool = True, plan_ahead: bool = T
         return SweepPlanner(config.sweep, RunoutSteps(config.sweep), **kwargs)
     program = ImpactSteps(config.sweep, config.hammer, series=impact_series, plan_ahead=plan_ahead)
     return SweepPlanner(config.sweep, program, **kwargs)
-
-
-def superseded_statuses(outputs) -> set[int]:
-    """Indices of the statuses of one answer (``outputs``) that a later status of the answer supersedes: the
-    same stamp (the answer's state's) and step. Only the last goes on the wire: a consumer takes the status
-    in force at a stamp as the last one at it (analysis/spinup.py), and it still follows the commands."""
-    last: dict[tuple[float, int], int] = {}
-    skip = set()
-    for i, out in enumerate(outputs):
-        if isinstance(out, StatusUpdate):
-            key = (out.stamp_s, out.step_index)
-            if key in last:
-                skip.add(last[key])
-            last[key] = i
-    return skip
