@@ -86,9 +86,9 @@ def test_gaps_duplicates_stalls_and_disk_are_reported(tmp_path):
             # of order, holds the two blocks behind it (a gap once MAX_PENDING_BLOCKS wait)
             for node in ("recorder", "analyzer"):
                 # a stall may be reported before the later blocks have arrived (a loaded machine): wait for
-                # the one that follows the last block, when both streams have their duplicate counted
+                # the one that follows the last block, when both streams have all five blocks counted
                 s = _wait_status(arrays, f"{node}: streams", lambda s: "stalled" in s.message and all(
-                    _values(s).get(f"{kind}_n_duplicate_blocks") == "1" for kind in ("ldv", "force")))
+                    _values(s).get(f"{kind}_n_blocks") == "5" for kind in ("ldv", "force")))
                 v = _values(s)
                 assert _level(s) == 1, (node, s.level, s.message)
                 for kind, topic in (("ldv", "/ldv"), ("force", "/hammer/force")):
