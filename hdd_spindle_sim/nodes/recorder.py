@@ -5,7 +5,7 @@ history (nodes/_qos.recording_qos: nothing is dropped before it is taken); log t
 message's header stamp (sim time; /clock: its value), read from the CDR bytes; /diagnostics, which
 every node stamps with the sim time it last saw, at the newest stamp recorded so far. The bag is
 checkpointed every ``flush_interval_s`` (MCAP chunks of ``chunk_size_bytes``, ``compression`` lz4 by
-default: a fifth of zstd's CPU on the rig's sample blocks for a file 7 % larger, BENCHMARKS.md) and split as rosbag2 splits (``max_bag_size_bytes``, ``max_bag_duration_s``; every file is
+default: about 0.6x zstd's write CPU on the rig's sample blocks for a file 7 % larger, BENCHMARKS.md) and split as rosbag2 splits (``max_bag_size_bytes``, ``max_bag_duration_s``; every file is
 listed in the bag's metadata.yaml). SIGINT/SIGTERM: the recorder takes every message still waiting in its
 subscriptions, then closes the bag properly before the process exits; the launcher stops it last, once
 the publishing nodes have exited, so the bag holds every message they published (their stats files'
