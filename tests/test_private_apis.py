@@ -1,8 +1,9 @@
 """The private internals of third-party libraries are used in one module per library, checked at import.
 
-``hdd_spindle_sim/io/_mcap_ros2_private.py`` (mcap-ros2-support's CDR encoder and array readers) and
+``hdd_spindle_sim/io/_mcap_ros2_private.py`` (mcap-ros2-support's CDR encoder and array readers),
 ``hdd_spindle_sim/nodes/_rclpy_private.py`` (rclpy's descriptor hook, a subscription handle's take, the
-texts of rclpy's errors). References: the pins of setup.py and tools/setup.sh (mcap-ros2-support 0.6.*,
+texts of rclpy's errors) and ``hdd_spindle_sim/nodes/_executor.py`` (rclpy's executor internals: its
+tasks, guard conditions, shutdown flag and rcl's wait set). References: the pins of setup.py and tools/setup.sh (mcap-ros2-support 0.6.*,
 ros-rclpy 9.1.*), read with ``packaging``; the package's source text for the rule that no other module
 names those internals.
 """
@@ -29,13 +30,17 @@ SHIMS = {
     "hdd_spindle_sim.nodes._rclpy_private": (
         "rclpy", ("rclpy", "ros-rclpy"), ("tools/setup.sh", r"'(ros-rclpy\[fastrtps\][^']*)'"),
         r"_apply_descriptor|take_message|rclpy_logging_rcutils_log|for parameter\. Reason|failed to initialize rcl"),
+    "hdd_spindle_sim.nodes._executor": (
+        "rclpy", ("rclpy", "ros-rclpy"), ("tools/setup.sh", r"'(ros-rclpy\[fastrtps\][^']*)'"),
+        r"_rclpy\.WaitSet|_sigint_gc|_tasks_lock|_executor_triggered|_callback_type|_is_shutdown"),
 }
 UNSUPPORTED = {"hdd_spindle_sim.io._mcap_ros2_private": ["0.7.0", "0.5.2", "1.0", "0.60.1"],
-               "hdd_spindle_sim.nodes._rclpy_private": ["9.2.0", "9.0.4", "10.1.0", "9.10.0"]}
+               "hdd_spindle_sim.nodes._rclpy_private": ["9.2.0", "9.0.4", "10.1.0", "9.10.0"],
+               "hdd_spindle_sim.nodes._executor": ["9.2.0", "9.0.4", "10.1.0"]}
 
 
 def _shim(name: str):
-    pytest.importorskip(name.rsplit("._", 1)[1].removesuffix("_private"))   # mcap_ros2, rclpy
+    pytest.importorskip({"mcap-ros2-support": "mcap_ros2"}.get(SHIMS[name][0], SHIMS[name][0]))   # the library
     return importlib.import_module(name)
 
 

@@ -37,6 +37,7 @@ from rclpy.executors import ExternalShutdownException
 
 from ..errors import ConfigError
 from . import _memtrace
+from ._executor import spin as spin_rig
 from ._params import WALL
 from ._rclpy_private import init_error_text, parameter_refusal_reason
 
@@ -87,7 +88,7 @@ class NodeSpec:
 
     name: str                               # the ROS node name (and the prefix of its error line)
     make_node: Callable[[], object]
-    spin: Callable | None = None            # replaces rclpy.spin (the simulator's paced loop)
+    spin: Callable | None = None            # replaces _executor.spin (the simulator's paced loop)
     errors: tuple[type[BaseException], ...] = (ConfigError,)   # a user's mistake: one line, exit 2
     on_error: Callable | None = None        # before the error line (the recorder closes its files)
     finish: Callable | None = None          # at exit (statistics files)
@@ -103,9 +104,9 @@ def run_node(name: str, make_node: Callable[[], object], *, args=None, spin: Cal
              finish: Callable | None = None) -> None:
     """Run the node ``make_node()`` until shutdown.
 
-    ``spin(node)`` replaces ``rclpy.spin`` (the simulator's paced loop); ``on_error(node)`` runs before
-    the error line is printed (the recorder closes its files first); ``finish(node)`` runs at exit
-    (statistics files).
+    ``spin(node)`` replaces :func:`._executor.spin` (``rclpy.spin`` on the rig's executor): the simulator's
+    paced loop; ``on_error(node)`` runs before the error line is printed (the recorder closes its files
+    first); ``finish(node)`` runs at exit (statistics files).
     """
     main_thread = threading.current_thread() is threading.main_thread()
     if main_thread:
@@ -126,7 +127,7 @@ def run_node(name: str, make_node: Callable[[], object], *, args=None, spin: Cal
         _memtrace.dump(name, "built")
         node.log_refusals = True
         watch_launcher(node)
-        (spin or rclpy.spin)(node)
+        (spin or spin_rig)(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:   # RCLError "context is not valid": SIGINT/SIGTERM shut rclpy down mid-wait

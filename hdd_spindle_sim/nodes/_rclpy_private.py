@@ -36,7 +36,8 @@ SUPPORTED = ("9.1",)
 _DISTRIBUTIONS = ("rclpy", "ros-rclpy")
 
 
-def _installed_version() -> str | None:
+def installed_version() -> str | None:
+    """rclpy's installed version (of whichever distribution holds it), None if none is installed."""
     for dist in _DISTRIBUTIONS:
         try:
             return importlib.metadata.version(dist)
@@ -45,7 +46,7 @@ def _installed_version() -> str | None:
     return None
 
 
-require_version(LIBRARY, _installed_version(), SUPPORTED)
+require_version(LIBRARY, installed_version(), SUPPORTED)
 
 from rclpy.exceptions import InvalidHandle, InvalidParameterValueException  # noqa: E402 - after the check
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy  # noqa: E402

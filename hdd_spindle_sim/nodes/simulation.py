@@ -36,7 +36,6 @@ import time
 
 import numpy as np
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import UInt64
 
@@ -48,6 +47,7 @@ from ..model.bearings import defect_frequencies
 from ..rig.pacing import PACING_WINDOW_BLOCKS
 from ..rig.simulator import SpindleSimulator, join_blocks
 from ._diagnostics import Diagnostics, PacingWatch
+from ._executor import RigExecutor
 from ._main import NodeSpec
 from ._params import BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks
 from ._msg import NS, float_array, stamp, stamp_s
@@ -316,7 +316,7 @@ def drain(executor, node, max_callbacks: int = 64) -> None:
 def spin_paced(node: SimulationNode) -> None:
     """Step while allowed (a few blocks between spins keep the executor overhead small), then serve
     callbacks; when paced, block in the wait set until an acknowledgement or a status arrives."""
-    executor = SingleThreadedExecutor()
+    executor = RigExecutor()
     executor.add_node(node)
     while rclpy.ok():
         executor.spin_once(timeout_sec=0.0 if node.ready() else 0.02)
