@@ -54,7 +54,6 @@ DECAY_BLOCK = 32         # steps per row of the free-decay table (decay_table)
 _SHORT_SPAN = 32         # fewer steps: the plain recursion, one vector update per step
 _SCALED_RANGE = 100.0    # largest growth exponent of e^(-i exponent) inside one chunk of the scaled sum
 _MAX_CHUNK = 1024
-_REAL_POWER_ROWS = 16    # blocks of real_powers formed at a time (16 x 64 x 24 complex: 393 kB)
 
 
 @dataclass(frozen=True)
@@ -191,25 +190,6 @@ def powers(exponent: ComplexArray, n: int) -> ComplexArray:
     return (coarse[:, None, :] * fine[None, :, :]).reshape(-1, len(exponent))[:n]
 
 
-def real_powers(exponent: ComplexArray, n: int) -> FloatArray:
-    """``[Re P, -Im P]`` of ``P = powers(exponent, n)`` (the same numbers): ``(n, 2 len(exponent))``, the real
-    table a real product ``Re(P a) = [Re P, -Im P] @ [Re a; Im a]`` takes. Built ``_REAL_POWER_ROWS`` blocks of
-    ``P`` at a time in a buffer that stays in cache, not through a complex table of ``n`` rows (7x faster at
-    8192 x 24)."""
-    exponent = np.asarray(exponent)
-    k = len(exponent)
-    fine, coarse = _power_factors(exponent, n)
-    block, n_coarse = len(fine), len(coarse)
-    out = np.empty((n_coarse, block, 2 * k))
-    buffer = np.empty((min(_REAL_POWER_ROWS, n_coarse), block, k), dtype=complex)
-    for q in range(0, n_coarse, len(buffer)):
-        part = buffer[:min(len(buffer), n_coarse - q)]
-        np.multiply(coarse[q:q + len(part), None, :], fine[None, :, :], out=part)
-        out[q:q + len(part), :, :k] = part.real
-        np.negative(part.imag, out=out[q:q + len(part), :, k:])
-    return out.reshape(n_coarse * block, 2 * k)[:n]
-
-
 def decay_table(exponent: ComplexArray, cv: ComplexArray) -> FloatArray:
     """The free response of the outputs over ``B = DECAY_BLOCK`` steps, for :func:`modal_outputs`:
     ``T`` of shape ``(2 n_modes, B n_out)``, with ``cv`` the outputs' modal matrix ``C V`` (``(n_out, n_modes)``),
@@ -240,6 +220,15 @@ def _free_outputs(exponent: ComplexArray, z_first: ComplexArray, table: FloatArr
         return
     coarse = powers(DECAY_BLOCK * exponent, n_blocks) * z_first
     np.matmul(coarse.view(float), table, out=out[:DECAY_BLOCK * n_blocks].reshape(n_blocks, table.shape[1]))
+
+
+def sum_of_exponentials(exponent: ComplexArray, amplitudes: ComplexArray, n: int) -> FloatArray:
+    """``y_k = Re(sum_c amplitudes[c] e^(k exponent[c]))`` for ``k = 0..n-1``: ``(n, n_out)`` from ``amplitudes``
+    of shape ``(len(exponent), n_out)``, a block of ``DECAY_BLOCK`` steps at a time (:func:`decay_table`,
+    one real product for all blocks)."""
+    y = np.empty((n + DECAY_BLOCK, amplitudes.shape[1]))
+    _free_outputs(exponent, np.ones(len(exponent), dtype=complex), decay_table(exponent, amplitudes.T), y, n)
+    return y[:n]
 
 
 def scaled_chunk(exponent: ComplexArray) -> int:

@@ -26,7 +26,7 @@ import scipy.linalg
 
 from ..model.spindle import SpindleModel
 from .modal_recursion import (ModalBasis, active_span, decay_table, foh_gains, modal_basis, modal_outputs,
-                              real_powers, scaled_chunk, scaled_sum_tables)
+                              scaled_chunk, scaled_sum_tables, sum_of_exponentials)
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -125,7 +125,6 @@ class ExactStepper:
         self._dense_cache: OrderedDict[tuple, object] = OrderedDict()
         self._scaled_cache: OrderedDict[tuple, object] = OrderedDict()
         self.speed_rad_s = 0.0
-        self._powers_entry: tuple | None = None
 
     def set_speed(self, speed_rad_s: float) -> None:
         """Use spin speed ``speed_rad_s`` from the next sample on."""
@@ -262,7 +261,7 @@ class ExactStepper:
         forced = (g_a @ c.T + (g_b @ c.T) * e) / (e[None, :] - lam_d[:, None])   # S, (n_modes, 2 n_lines)
         free = z0 - forced.sum(axis=1)
         # y_k = Re(sum_m cv_m free_m lambda_m^k + sum_l W_l e^(i r_l k)), W = Y+ + conj(Y-) (the output is
-        # real): one table of those powers per speed, one real product per block
+        # real): in blocks of DECAY_BLOCK steps, one real product per block (sum_of_exponentials)
         out_forced = cv @ forced
         w = out_forced[:, :len(rates)] + np.conj(out_forced[:, len(rates):])
         free_out = free[:, None] * cv.T
@@ -270,23 +269,11 @@ class ExactStepper:
         # out of the product: the sums lose only exact zeros
         used = np.flatnonzero(np.any(free_out != 0.0, axis=1))
         amplitudes = np.vstack([free_out[used], w.T])
-        table = self._power_table(n, np.concatenate([exponent[used], 1j * rates]))
-        y = table @ np.vstack([amplitudes.real, amplitudes.imag])
+        y = sum_of_exponentials(np.concatenate([exponent[used], 1j * rates]), amplitudes, n)
         last = np.exp(1j * (n - 1) * r)
         self.x = basis.state(np.exp((n - 1) * exponent) * free + forced @ last)
         self.u_last = np.real(c.T @ last)
         return y
-
-    def _power_table(self, n: int, columns: npt.NDArray[np.complex128]) -> FloatArray:
-        """``[Re P, -Im P]`` of ``P[k] = exp(k columns)``, ``k = 0..n-1`` (:func:`.modal_recursion.real_powers`;
-        ``columns``: the modes' ``lambda dt`` and the lines' ``1j rates``), kept for the last ``columns`` at the
-        longest ``n`` asked for: a speed's table serves every block at that speed."""
-        key = columns.tobytes()
-        entry = self._powers_entry
-        if entry is None or entry[0] != key or len(entry[1]) < n:
-            length = max(n, len(entry[1]) if entry is not None else 0)
-            self._powers_entry = entry = (key, real_powers(columns, length))
-        return entry[1][:n]
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ from hdd_spindle_sim.model.spindle import assemble_spindle
 from hdd_spindle_sim.solve.frf import hammer_point
 from hdd_spindle_sim.solve.modal import modes
 from hdd_spindle_sim.solve.modal_recursion import (decoupled_blocks, filter_modes, foh_gains, modal_basis, powers,
-                                                   real_powers)
+                                                   sum_of_exponentials)
 from hdd_spindle_sim.solve.time_response import (ExactStepper, foh_discretization, half_sine_pulse, input_matrix,
                                                  simulate_bdf, simulate_exact)
 from hdd_spindle_sim.units import rpm_to_rad_s
@@ -393,17 +393,19 @@ def test_modal_hold_gains_equal_the_block_matrix_exponential(s):
 
 def test_power_tables_are_the_powers():
     """powers (P[64 q + r] = P[64 q] P[r]) equals exp(k exponent) computed directly, to 1e-12 relative, and
-    real_powers is exactly [Re P, -Im P] of it (the same numbers, formed a few blocks at a time), for lengths
-    below, at and above the 64-step block and a block count that is not a whole number of its buffers; and
-    with no exponent at all, an empty table of n rows."""
+    sum_of_exponentials (blocks of 32 steps, one real product) is Re(P a) computed directly to 1e-12 of its
+    largest value, for lengths below, at and above the blocks; with no exponent, zeros of n rows."""
     exponent = np.array([-1e-4 + 0.2j, 0.3j, -0.02, 1j * 1.7, 2e-5 - 0.9j])
     for n in (1, 63, 64, 65, 1000, 64 * 16 * 3 + 70):
         p = powers(exponent, n)
         direct = np.exp(np.arange(n)[:, None] * exponent[None, :])
         assert p.shape == (n, len(exponent))
         assert np.max(np.abs(p - direct)) < 1e-12 * np.abs(direct).max()
-        assert np.array_equal(real_powers(exponent, n), np.hstack([p.real, -p.imag]))
-    assert real_powers(np.zeros(0, dtype=complex), 100).shape == (100, 0)   # no mode moves, no line
+        k = np.arange(n)[:, None]
+        amplitudes = np.array([[1.0, 0.5j], [2.0, -1.0], [0.3j, 0.0], [1.0 + 1.0j, 2.0], [-0.5, 0.1]])
+        assert_allclose(sum_of_exponentials(exponent, amplitudes, n), np.real(direct @ amplitudes), rtol=0,
+                        atol=1e-12 * np.abs(direct @ amplitudes).max())
+    assert sum_of_exponentials(np.zeros(0, dtype=complex), np.zeros((0, 3)), 100).shape == (100, 3)
 
 
 def test_scaled_running_sum_equals_the_plain_recursion():
