@@ -7,7 +7,8 @@ band ``f_k +/- w_k`` with ``w_k = BANDWIDTHS_PER_SIDE * zeta_k f_k`` (its half-p
 ``MIN_LINES_PER_SIDE`` lines); modes closer than ``GROUP_REACH`` band half widths (whose skirts
 would bias each other's band) are fitted together over the union of their bands, one pole each, by
 the rational-fraction fit :func:`~hdd_spindle_sim.analysis.modal_fit.fit_poles` weighted by the
-coherence. The exponential window's pole shift is undone exactly (``lambda = lambda_w + 1/tau``). Each
+coherence (every group of a step in one :func:`~hdd_spindle_sim.analysis.modal_fit.fit_bands` call).
+The exponential window's pole shift is undone exactly (``lambda = lambda_w + 1/tau``). Each
 identified pole is paired with the model mode nearest to it; a mode left without a pole is NaN.
 
 A mode is **near a crossing** when a configured bearing defect line (``waviness.lines`` with
@@ -31,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hdd_spindle_sim.analysis.frf_estimate import FrfEstimate
-from hdd_spindle_sim.analysis.modal_fit import fit_poles
+from hdd_spindle_sim.analysis.modal_fit import fit_bands
 from hdd_spindle_sim.analysis.mode_tracking import visible_modes
 from hdd_spindle_sim.errors import ConfigError
 from hdd_spindle_sim.model.bearings import line_frequencies
@@ -173,15 +174,13 @@ def identify_step_modes(model: SpindleModel, step_index: int, speed_rad_s: float
             groups.append([k])
     freq, damp = np.full(n, np.nan), np.full(n, np.nan)
     band_of = np.zeros((n, 2))
-    weights = np.maximum(coh, 1e-6)
     for g in groups:
-        lo = max(float(f[1]), float(fm[g[0]] - half[g[0]]))
-        hi = min(float(f[-1]), float(fm[g[-1]] + half[g[-1]]))
-        band_of[g] = (lo, hi)
-        try:
-            fit = fit_poles(f, h, band_hz=(lo, hi), n_modes=len(g), weights=weights,
-                            exponential_tau_s=tau)
-        except ConfigError:
+        band_of[g] = (max(float(f[1]), float(fm[g[0]] - half[g[0]])),
+                      min(float(f[-1]), float(fm[g[-1]] + half[g[-1]])))
+    fits = fit_bands(f, h, [tuple(band_of[g[0]]) for g in groups], [len(g) for g in groups],
+                     weights=np.maximum(coh, 1e-6), exponential_tau_s=tau) if groups else []
+    for g, fit in zip(groups, fits):
+        if isinstance(fit, ConfigError):
             continue   # too few lines in the band (a coarse FRF) or a pole the window correction refuses
         free = list(g)
         for fp, zp in sorted(zip(fit.frequency_hz, fit.damping_ratio), key=lambda p: min(abs(p[0] - fm[free]))

@@ -111,3 +111,44 @@ def test_errors():
         fit_poles(f, np.ones(10), band_hz=(1, 8), n_modes=0)
     with pytest.raises(ConfigError, match=r"H\.shape=\(9,\)"):
         fit_poles(f, np.ones(9), band_hz=(1, 8))
+
+
+def test_bands_fitted_together_equal_each_band_alone():
+    """fit_bands: one stack of least-squares problems per pass, padded to the largest band. Reference:
+    the exact pole-residue FRF's poles (as in the first test), and each band fitted alone; a band's fit
+    must not depend on the others (their line counts, mode counts, iteration counts), so the stacked
+    answer equals the lone one to round-off. A band with too few lines gets its ConfigError in place."""
+    from hdd_spindle_sim.analysis.modal_fit import fit_bands
+
+    f = np.arange(0.0, 3000.0, 0.5)
+    poles = [pole(700.0, 0.005), pole(706.0, 0.008), pole(1000.0, 0.01), pole(1800.0, 0.003), pole(2500.0, 0.02)]
+    h = pole_residue(f, poles, [1e-3, -2e-3j, 5e-3, 1e-3 + 1e-3j, 4e-3])
+    weights = 0.5 + 0.5 * np.cos(f / 37.0) ** 2
+    bands = [(680.0, 730.0), (2440.0, 2560.0), (990.0, 1010.0), (1800.0, 1801.0), (1790.0, 1810.0)]
+    n_modes = [2, 1, 1, 1, 1]
+    got = fit_bands(f, h, bands, n_modes, weights=weights, exponential_tau_s=None)
+    assert isinstance(got[3], ConfigError) and "holds 3 lines; need >= 5" in str(got[3])
+    for k in (0, 1, 2, 4):
+        alone = fit_bands(f, h, [bands[k]], [n_modes[k]], weights=weights)[0]
+        assert_allclose(got[k].pole_rad_s, alone.pole_rad_s, rtol=1e-12)
+        assert_allclose(got[k].residue_m_per_n_s, alone.residue_m_per_n_s, rtol=1e-9)
+        assert got[k].relative_rms_error == pytest.approx(alone.relative_rms_error, rel=1e-6, abs=1e-15)
+    truth = {0: poles[:2], 1: [poles[4]], 2: [poles[2]], 4: [poles[3]]}
+    for k, ref in truth.items():   # out-of-band poles make the straight-line residual approximate: 2e-5
+        assert_allclose(got[k].pole_rad_s, ref, rtol=2e-5)
+
+
+def test_bands_rank_deficient_and_not_finite():
+    """Two poles asked of a band holding one exact mode (a rank-deficient Levy problem, answered as
+    np.linalg.lstsq answers it: the minimum-norm solution) still return that mode; an FRF of NaN in a
+    band gives no line there (ConfigError), not a failure of the others."""
+    from hdd_spindle_sim.analysis.modal_fit import fit_bands
+
+    f = np.arange(0.0, 2000.0, 1.0)
+    p0 = pole(1000.0, 0.01)
+    h = pole_residue(f, [p0], [5e-3])
+    h[(f > 1500) & (f < 1600)] = np.nan
+    got = fit_bands(f, h, [(950.0, 1050.0), (1510.0, 1590.0)], [2, 1])
+    assert isinstance(got[1], ConfigError)
+    near = got[0].pole_rad_s[np.argmin(np.abs(got[0].pole_rad_s - p0))]
+    assert abs(near / p0 - 1) < 1e-4
