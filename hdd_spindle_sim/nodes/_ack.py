@@ -3,13 +3,20 @@
 A consumer reports the first LDV sample index it has not yet consumed (the minimum over the LDV and
 force streams). It sends at most one acknowledgement per two blocks of progress, plus one from a
 timer (``period_s``) when there is something the simulator has not heard: progress of less than two
-blocks, or a simulator (a publisher of the sample topic) matched since the last acknowledgement,
-and in any case every ``RESEND_S``, so that a simulator restarted between two looks at the
-publisher count still hears where this consumer stands. So pacing costs one small message per few
-blocks instead of two per block, and an idle consumer does not wake the simulator ten times a
-second with what it already knows. Until its first acknowledgement has gone out the timer looks
-every ``FIRST_PERIOD_S``: the simulator computes nothing before every consumer has acknowledged
-once, so the first one is on the rig's start-up path.
+blocks, a simulator (a publisher of the sample topic) matched since the last acknowledgement, or a
+reader of the acknowledgement topic matched since, and in any case every ``RESEND_S``, so that a
+simulator restarted between two looks at the publisher count still hears where this consumer
+stands. So pacing costs one small message per few blocks instead of two per block, and an idle
+consumer does not wake the simulator ten times a second with what it already knows. Until its first
+acknowledgement has gone out to a reader the timer looks every ``FIRST_PERIOD_S``: the simulator
+computes nothing before every consumer has acknowledged once, so the first one is on the rig's
+start-up path.
+
+Discovery is not symmetric: this consumer's subscription can match the simulator's sample writer
+before the simulator's acknowledgement reader matches this consumer's acknowledgement writer. The
+topic is volatile, so an acknowledgement published in between reaches nobody; without the reader
+count it was repeated only by the ``RESEND_S`` keep-alive, and the simulator waited for it (about
+1 s at the start of about half of the Example 2 runs).
 
 A consumer that starts (or restarts) in the middle of a run has consumed nothing, and an
 acknowledgement of 0 would hold the simulator forever: it would wait for a consumer that gets no
@@ -64,7 +71,7 @@ class BlockAcknowledger:
         self._history = SAMPLE_DEPTH * int(block_size)
         self._join_start: int | None = None
         self._period_ns = int(period_s * 1e9)
-        self._publishers_at_send, self._t_sent = 0, -RESEND_S
+        self._publishers_at_send, self._readers_at_send, self._t_sent = 0, 0, -RESEND_S
         self._timer = node.create_timer(min(period_s, FIRST_PERIOD_S), self.on_timer, clock=WALL)
 
     def joined(self, sample_index: int) -> None:
@@ -89,17 +96,20 @@ class BlockAcknowledger:
 
     def on_timer(self) -> None:
         """Send what the simulator has not heard (module docstring): progress since the last
-        acknowledgement, a publisher matched since, or ``RESEND_S`` passed."""
+        acknowledgement, a publisher or an acknowledgement reader matched since, or ``RESEND_S`` passed."""
         publishers = self._source.get_publisher_count()
         if publishers and (min(self.ends.values()) != self._sent or publishers != self._publishers_at_send
+                           or self._pub.get_subscription_count() != self._readers_at_send
                            or time.monotonic() - self._t_sent >= RESEND_S):
             self.send(publishers)
 
     def send(self, publishers: int | None = None) -> None:
         publishers = self._source.get_publisher_count() if publishers is None else publishers
         if publishers > 0:
-            first = self._sent < 0
+            readers = self._pub.get_subscription_count()
+            first = self._readers_at_send == 0 and readers > 0
             self._sent, self._publishers_at_send, self._t_sent = min(self.ends.values()), publishers, time.monotonic()
+            self._readers_at_send = readers
             self._pub.publish(UInt64(data=self._sent))
-            if first:   # the start-up's acknowledgement is out: from now on the timer's own period
+            if first:   # the start-up's acknowledgement is out to a reader: from now on the timer's own period
                 self._timer.timer_period_ns = self._period_ns

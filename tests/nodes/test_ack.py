@@ -75,3 +75,33 @@ def test_the_timer_sends_what_the_simulator_has_not_heard_and_repeats_only_every
         executor.shutdown()
         consumer.destroy_node()
         sim.destroy_node()
+
+
+def test_an_acknowledgement_reader_matched_after_the_first_send_hears_it_within_a_few_periods(rclpy_context):
+    """Discovery is not symmetric: the consumer may see the simulator's sample writer before the
+    simulator's acknowledgement reader is matched, and the volatile topic drops what was published
+    before. The timer resends when a reader appears, well before the ``RESEND_S`` keep-alive (which
+    held the rig's start for about 1 s in half the runs)."""
+    consumer = rclpy.create_node("ack_consumer_late", context=rclpy_context)
+    sim = rclpy.create_node("ack_sim_late", context=rclpy_context)
+    source = consumer.create_subscription(UInt64, "/ack_late/blocks", lambda m: None, ACKS)
+    acks = BlockAcknowledger(consumer, "/ack_late/ack", source, block_size=BLOCK, period_s=0.1)
+    executor = SingleThreadedExecutor(context=rclpy_context)
+    executor.add_node(consumer)
+    executor.add_node(sim)
+    heard: list[tuple[float, int]] = []
+    try:
+        blocks = sim.create_publisher(UInt64, "/ack_late/blocks", ACKS)   # the sample writer first ...
+        _until(executor, lambda: source.get_publisher_count() == 1, "the sample writer was never matched")
+        _spin(executor, 0.1)                                  # ... the first acknowledgement goes to nobody
+        assert acks._sent == 0
+        t_reader = time.monotonic()
+        sim.create_subscription(UInt64, "/ack_late/ack", lambda m: heard.append((time.monotonic(), m.data)), ACKS)
+        _until(executor, lambda: heard, "the late reader never heard an acknowledgement", timeout_s=RESEND_S + 5.0)
+        assert heard[0][1] == 0
+        assert heard[0][0] - t_reader < 0.5 * RESEND_S        # a few timer periods (0.1 s), not the keep-alive
+        del blocks
+    finally:
+        executor.shutdown()
+        consumer.destroy_node()
+        sim.destroy_node()
