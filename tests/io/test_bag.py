@@ -30,7 +30,9 @@ from hdd_spindle_sim.io.bag import (
     BagWarning,
     BagWriter,
     Compression,
+    Qos,
     bag_summary,
+    qos_yaml,
     read_bag,
 )
 
@@ -614,3 +616,19 @@ def test_add_topics_writes_the_metadata_of_one_by_one_once(tmp_path, monkeypatch
     assert "/a" in [t["topic_metadata"]["name"] for t in listed["topics_with_message_count"]]
     one.close()
     many.close()
+
+
+@pytest.mark.parametrize("qos", [QOS_DEFAULT, QOS_LATCHED, Qos(reliability="best_effort", history="keep_all", depth=0),
+                                 Qos(depth=12345)])
+def test_qos_yaml_is_pyyaml_safe_dump_text(qos):
+    """qos_yaml (libyaml's emitter where PyYAML has it, one dump per tuple of profiles) writes the
+    very text of PyYAML's pure-Python ``safe_dump`` of the profiles, alone and in a list, and again from
+    its cache; the default profile is rosbag2's layout (Jazzy's metadata, durations written out)."""
+    for profiles in ([qos], [qos, QOS_DEFAULT]):
+        expected = yaml.safe_dump([p.as_dict() for p in profiles], sort_keys=False, default_flow_style=False)
+        assert qos_yaml(profiles) == expected
+        assert qos_yaml(tuple(profiles)) == expected
+    infinite = "    sec: 9223372036\n    nsec: 854775807\n"
+    assert qos_yaml([QOS_DEFAULT]) == ("- history: keep_last\n  depth: 10\n  reliability: reliable\n  durability: volatile\n"
+                                       f"  deadline:\n{infinite}  lifespan:\n{infinite}  liveliness: automatic\n"
+                                       f"  liveliness_lease_duration:\n{infinite}  avoid_ros_namespace_conventions: false\n")

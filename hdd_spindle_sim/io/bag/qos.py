@@ -8,6 +8,7 @@ writes the defaults.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -16,7 +17,7 @@ import yaml
 
 from hdd_spindle_sim.errors import BagError
 
-from .layout import SAFE_LOADER
+from .layout import SAFE_DUMPER, SAFE_LOADER
 
 # rosbag2 (Jazzy and later) writes an infinite QoS duration as RMW_DURATION_INFINITE split so.
 _INFINITE = {"sec": 9223372036, "nsec": 854775807}
@@ -63,8 +64,18 @@ QOS_LATCHED = Qos(durability="transient_local", depth=1)
 
 
 def qos_yaml(profiles: Iterable[Qos]) -> str:
-    """Dump QoS profiles as the YAML rosbag2 stores in the channel's ``offered_qos_profiles``."""
-    return yaml.safe_dump([p.as_dict() for p in profiles], sort_keys=False, default_flow_style=False)
+    """Dump QoS profiles as the YAML rosbag2 stores in the channel's ``offered_qos_profiles``.
+
+    The text depends on the profiles only: dumped once per tuple of profiles in a process (a recorder
+    registers a dozen channels of two profiles, in every file of a split bag), with libyaml's emitter
+    where PyYAML has it (the same text as PyYAML's own ``safe_dump``: tests/io/test_bag.py)."""
+    return _qos_yaml(tuple(profiles))
+
+
+@functools.lru_cache(maxsize=64)
+def _qos_yaml(profiles: tuple[Qos, ...]) -> str:
+    return yaml.dump([p.as_dict() for p in profiles], Dumper=SAFE_DUMPER, sort_keys=False,
+                     default_flow_style=False)
 
 
 def offered_qos(channel_metadata: dict[str, str]) -> Qos | None:
