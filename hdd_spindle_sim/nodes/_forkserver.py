@@ -12,7 +12,9 @@ checks the config meanwhile. Its stdin is a Unix socket; the first line on it is
 inherit attached (the ROS domain's lease, rig/domain.py): the nodes' environment replaces this
 process's own (it started with the part read at start-up: the BLAS threads, unbuffered output), its
 stderr, until then a temporary file of the launcher's, goes on in ``DIR/node_starter.log`` with what
-it holds, and it loads the run's config once for all the nodes (:func:`preload_run_config`). Then it reads commands on stdin and answers on stdout, one line each:
+it holds, and it loads the run's config once for all the nodes (:func:`preload_run_config`); before it forks
+the first node of ``MODEL_NODES`` it reduces that config's disk once for them (nodes/_params.preload_disks),
+while the node forked before it (the recorder) builds. Then it reads commands on stdin and answers on stdout, one line each:
 
 - ``start NAME MODE`` -> ``started NAME PID``: fork node ``NAME`` (a module of this package: ``sweep``,
   ``simulation``, ...) with ``sys.argv = [NAME, *NODE_ARGS]``, in a session of its own, stdin from
@@ -48,8 +50,10 @@ import sys
 import traceback
 
 from ._main import PARENT_PID_VARIABLE
+from ._params import preload_disks
 
 NODE_MODULES = ("recorder", "analyzer", "sweep", "simulation")
+MODEL_NODES = ("analyzer", "sweep", "simulation")   # may assemble the model: the disk is reduced before the first
 STARTER_LOG = "node_starter.log"   # this process's stderr once the setup line has named the log directory
 MAX_FDS = 16   # descriptors the setup line may carry
 STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
@@ -254,6 +258,7 @@ def serve() -> int:
 
     selector = selectors.DefaultSelector()
     selector.register(0, selectors.EVENT_READ)
+    disks_done = False
     while True:
         if b"\n" not in pending and selector.select(POLL_S):
             data = os.read(0, 4096)
@@ -270,6 +275,10 @@ def serve() -> int:
             if name not in mains:
                 answer(f"error {name} no such node (one of {', '.join(NODE_MODULES)})")
                 continue
+            if name in MODEL_NODES and not disks_done:   # the recorder (started first) builds meanwhile
+                disks_done = True
+                preload_disks()
+                gc.freeze()
             sys.stderr.flush()
             out.flush()
             server_pid = os.getpid()

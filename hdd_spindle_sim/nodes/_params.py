@@ -212,6 +212,36 @@ def preload_config(path: str, overrides: list[str]) -> bool:
     return True
 
 
+# DiskConfig -> its reduced disk, reduced once in the node starter for the nodes it forks
+_PRELOADED_DISKS: dict = {}
+
+
+def preload_disks() -> bool:
+    """Reduce the disk of each config :func:`preload_config` kept, once, for the nodes a node starter
+    forks from then on (``model/disk.assemble_disk``: the plate FE per harmonic and its Craig-Bampton
+    reduction, eq. 14-20, nine tenths of ``assemble_spindle``): :func:`spindle_model` takes it from here
+    instead of the simulator and the analyzer each reducing it again (30-40 ms of CPU each on the
+    start-up path). A disk that cannot be reduced is not kept: the node reduces it and says why itself.
+    True if there is one."""
+    from ..model.disk import assemble_disk
+
+    for config in _PRELOADED.values():
+        if config.disk not in _PRELOADED_DISKS:
+            try:
+                _PRELOADED_DISKS[config.disk] = assemble_disk(config.disk)
+            except Exception:  # noqa: BLE001 - not kept; the node's own assembly raises it where it is handled
+                pass
+    return bool(_PRELOADED_DISKS)
+
+
+def spindle_model(config: SpindleConfig):
+    """``assemble_spindle(config)`` (model/spindle.py, eq. 21), with the disk :func:`preload_disks`
+    reduced where it is this config's disk (an equal DiskConfig: the same FE, the same numbers)."""
+    from ..model.spindle import assemble_spindle
+
+    return assemble_spindle(config, disk=_PRELOADED_DISKS.get(config.disk))
+
+
 def declare_frf_settings(node, defaults: FrfSettings, warn: Callable[[str], None]) -> FrfSettings:
     """Declare one read-only parameter per FRF setting and return the settings they give.
 

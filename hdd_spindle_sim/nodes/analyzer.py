@@ -33,7 +33,8 @@ from ..config import FrfSettings
 from ..io.msg_codec import SETTINGS_TOPIC, encode_frf, encode_frf_settings, encode_runout, encode_step_modes
 from ..units import rad_s_to_rpm
 from ._main import NodeSpec
-from ._params import BusyClock, RigNode, declare, declare_config, declare_frf_settings, declare_stats_file
+from ._params import (BusyClock, RigNode, declare, declare_config, declare_frf_settings, declare_stats_file,
+                      spindle_model)
 from ._ack import BlockAcknowledger
 from ._backlog import backlog
 from ._diagnostics import WARN, Diagnostics, Health, StreamWatch
@@ -54,9 +55,7 @@ class AnalyzerNode(RigNode):
         self.analysis = SpinupAnalyzer.from_config(self.config, trigger_level_n=level)
         self.model = None
         if self.config.frf.modal_fit:
-            from ..model.spindle import assemble_spindle
-
-            self.model = assemble_spindle(self.config)
+            self.model = spindle_model(self.config)
         self.busy = BusyClock()
         self.n_frfs = 0
         self._faults_seen: dict[str, tuple[int, int]] = {}

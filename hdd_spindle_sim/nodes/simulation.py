@@ -49,7 +49,8 @@ from ..rig.simulator import SpindleSimulator, join_blocks
 from ._diagnostics import Diagnostics, PacingWatch
 from ._executor import RigExecutor
 from ._main import NodeSpec
-from ._params import BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks
+from ._params import (BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks,
+                      spindle_model)
 from ._msg import NS, float_array, stamp, stamp_s
 from ._qos import ACKS, EVENTS, LATCHED, SAMPLES, STATE
 
@@ -81,7 +82,7 @@ class SimulationNode(RigNode):
         self.stats_file = declare_stats_file(self)
         config = config.replace(vibrometer=dataclasses.replace(vib, sample_rate_hz=rate, noise_floor_m=noise),
                                 waviness=dataclasses.replace(config.waviness, enabled=waviness))
-        self.sim = SpindleSimulator(config)
+        self.sim = SpindleSimulator(config, model=spindle_model(config))
         self.busy = BusyClock()
         self.last_error = ""
         self._seen_impacts: set[int] = set()

@@ -39,7 +39,8 @@ from ..rig.sweep_planner import (IDLE_STATES, ImpactSeries, LogLine, SpeedSetpoi
 from ..units import rad_s_to_rpm
 from ._diagnostics import ERROR, WARN, Diagnostics, Health
 from ._main import NodeSpec
-from ._params import WALL, BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks
+from ._params import (WALL, BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks,
+                      spindle_model)
 from ._qos import LATCHED, RESULTS, STATE
 from ._rclpy_private import log
 from ._msg import stamp, stamp_s
@@ -55,9 +56,8 @@ def planned_speeds(config) -> tuple[list[float], str]:
     """The configured sweep's speeds up to (not including) its first unstable step, and a note saying
     where and why it stops ('' when every step is stable; analysis.step_stability.sweep_plan)."""
     from ..analysis.step_stability import stop_message, sweep_plan
-    from ..model.spindle import assemble_spindle
 
-    speeds, stop = sweep_plan(config, assemble_spindle(config))
+    speeds, stop = sweep_plan(config, spindle_model(config))
     return speeds, "" if stop is None else f"; {stop_message(stop)}"
 
 
