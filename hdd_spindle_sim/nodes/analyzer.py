@@ -3,7 +3,8 @@ and the step's modal identification on /frf/modes.
 
 Feeds /ldv, /hammer/force, /spindle/state and /sweep/status into the very
 :class:`~hdd_spindle_sim.analysis.spinup.SpinupAnalyzer` that :func:`~hdd_spindle_sim.rig.replay.analyze_bag`
-runs offline, and acknowledges consumed LDV samples on /analyzer/ldv_ack (the simulator's pacing).
+runs offline (the sample blocks taken raw, their samples read in place from the CDR bytes:
+io/cdr_fields.py), and acknowledges consumed LDV samples on /analyzer/ldv_ack (the simulator's pacing).
 The FRF settings are parameters (read-only), one per field of :class:`~hdd_spindle_sim.config.FrfSettings`
 (its names, ranges and choices; ``n_averages`` is a deprecated name of ``impacts_per_step``), whose
 defaults are the config's ``frf`` and ``sweep`` sections; the analyzer publishes the settings once,
@@ -22,6 +23,7 @@ each step's runout on /runout, one Runout message per sensor.
 from __future__ import annotations
 
 from rclpy.logging import LoggingSeverity
+from rclpy.serialization import deserialize_message
 
 from hdd_spindle_sim.msg import Frf, ForceBlock, LdvBlock, RadialProbeBlock, Runout, SpindleState, StepModes, SweepStatus
 from hdd_spindle_sim.msg import FrfSettings as FrfSettingsMsg
@@ -30,6 +32,7 @@ from ..analysis.runout_steps import RunoutStepAnalyzer, StepRunout
 from ..analysis.spinup import SpinupAnalyzer, StepFrf, default_trigger_level_n
 from ..analysis.step_modes import identify_step_modes
 from ..config import FrfSettings
+from ..io.cdr_fields import sample_block
 from ..io.msg_codec import SETTINGS_TOPIC, encode_frf, encode_frf_settings, encode_runout, encode_step_modes
 from ..units import rad_s_to_rpm
 from ._main import NodeSpec
@@ -64,10 +67,14 @@ class AnalyzerNode(RigNode):
         self.pub_settings = self.create_publisher(FrfSettingsMsg, SETTINGS_TOPIC, LATCHED)
         self.watch, self.t_last_s = StreamWatch(), 0.0   # the newest sim time heard (no node clock: module notes)
         self.pub_settings.publish(encode_frf_settings(self.settings, FrfSettingsMsg(), self.t_last_s))
-        self.sub_ldv = self.create_subscription(LdvBlock, "/ldv", lambda m: self.on_block("ldv", m), SAMPLES)
+        # the sample blocks raw, their samples read in place (io/cdr_fields.py): rclpy's decoding of an
+        # 8192-sample LdvBlock (both of its arrays, into new Python objects) cost 0.25-0.4 ms a block
+        self.sub_ldv = self.create_subscription(LdvBlock, "/ldv", lambda raw: self.on_block("ldv", raw), SAMPLES,
+                                                raw=True)
         self.acks = BlockAcknowledger(self, ACK_TOPICS["analyzer"], self.sub_ldv,
                                       block_size=self.config.vibrometer.block_size)
-        self.create_subscription(ForceBlock, "/hammer/force", lambda m: self.on_block("force", m), SAMPLES)
+        self.create_subscription(ForceBlock, "/hammer/force", lambda raw: self.on_block("force", raw), SAMPLES,
+                                 raw=True)
         self.create_subscription(SpindleState, "/spindle/state", self.on_state, STATE)
         self.sub_status = self.create_subscription(SweepStatus, "/sweep/status", self.on_status, STATE)
         self.runout = None
@@ -94,11 +101,16 @@ class AnalyzerNode(RigNode):
                           "/sweep/status heard (joined mid-run): step unknown, dropped")
         return [h]
 
-    def on_block(self, kind: str, msg) -> None:
+    def on_block(self, kind: str, raw: bytes) -> None:
+        """A sample block's CDR bytes (``kind`` ldv or force)."""
         self.watch.block()
-        self.feed(kind, msg)
-        if kind == "ldv":
-            self.feed_runout("ldv", msg)
+        first, _, samples = sample_block(raw)
+        with self.busy("analysis"):
+            frfs = (self.analysis.add_displacement if kind == "ldv" else self.analysis.add_force)(first, samples)
+        for frf in frfs:
+            self.publish_frf(frf)
+        if kind == "ldv" and self.runout is not None:
+            self.feed_runout("ldv", deserialize_message(raw, LdvBlock))
         faults = self.analysis.stream_faults()
         seen = (faults[f"{kind}_n_gaps"], faults[f"{kind}_n_duplicate_blocks"])
         if seen != self._faults_seen.get(kind, (0, 0)):
@@ -106,7 +118,7 @@ class AnalyzerNode(RigNode):
             self.get_logger().warning(f"/{'ldv' if kind == 'ldv' else 'hammer/force'} blocks: {seen[0]} gaps "
                                       f"({faults[f'{kind}_n_missing_samples']} samples missing), {seen[1]} "
                                       f"duplicates so far (by first_sample_index)")
-        self.acks.consumed(kind, msg.first_sample_index + len(msg.force_n if kind == "force" else msg.displacement_m))
+        self.acks.consumed(kind, first + samples.size)
 
     def on_state(self, msg) -> None:
         self.t_last_s = max(self.t_last_s, stamp_s(msg))

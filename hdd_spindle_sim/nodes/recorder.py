@@ -2,7 +2,8 @@
 
 Raw subscriptions (``raw=True``) with the reliability and durability each topic is offered and keep-all
 history (nodes/_qos.recording_qos: nothing is dropped before it is taken); log time = publish time = the
-message's header stamp (sim time; /clock: its value), read from the CDR bytes; /diagnostics, which
+message's header stamp (sim time; /clock: its value), read from the CDR bytes as the few other fields
+the recorder needs are (io/cdr_fields.py: no message is decoded); /diagnostics, which
 every node stamps with the sim time it last saw, at the newest stamp recorded so far. The bag is
 checkpointed every ``flush_interval_s`` (MCAP chunks of ``chunk_size_bytes``, ``compression`` lz4 by
 default: about 0.6x zstd's write CPU on the rig's sample blocks for a file 7 % larger, BENCHMARKS.md) and split as rosbag2 splits (``max_bag_size_bytes``, ``max_bag_duration_s``; every file is
@@ -24,19 +25,18 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import struct
 import time
 
 # the bag writer imports mcap (with zstandard and lz4) as it opens the bag: here too, so that the node
 # starter's one import serves the recorder it forks
 import mcap.writer  # noqa: F401
 import yaml
-from rclpy.serialization import deserialize_message
 
 from ..analysis.block_counter import BlockCounter
 from ..config import config_to_dict
 from ..errors import ConfigError, SpindleSimError
 from ..io.bag import BagWriter, Compression
+from ..io.cdr_fields import header_time_ns, result_step_index, sample_block_fields, sweep_status_state
 from ._main import NodeSpec
 from ._malloc import fix_mmap_threshold
 from ._params import WALL, BusyClock, RigNode, declare, declare_config, declare_stats_file
@@ -44,13 +44,6 @@ from ._ack import BlockAcknowledger
 from ._backlog import backlog
 from ._diagnostics import ERROR, WARN, Diagnostics, Health, StreamWatch
 from ._qos import ACK_TOPICS, bag_qos, message_class, recorded_topics, recording_qos
-
-
-def header_time_ns(cdr: bytes) -> int:
-    """``header.stamp`` (or Clock.clock) of a CDR message whose first field is a Time [ns]."""
-    little = cdr[1] == 1
-    sec, nanosec = struct.unpack_from("<iI" if little else ">iI", cdr, 4)
-    return max(0, sec * 1_000_000_000 + nanosec)
 
 
 MIRROR_PERIOD_S = 0.1   # frf_file: a small JSON rewrite at most this often, not one per /ldv block or step result
@@ -227,19 +220,19 @@ class RecorderNode(RigNode):
             self.bag.write(topic, raw, log_time_ns=t_ns)
         if topic == "/spindle/state" and not self.closed:
             self.acks.joined(round(t_ns * self.config.vibrometer.sample_rate_hz / 1e9))
+        # the few fields needed, read from the bytes (io/cdr_fields.py): no message decoded
         if topic in ("/frf", "/frf/modes", "/runout") and self.frf is not None:
-            self.frf.note_frf(topic, deserialize_message(raw, self.types[topic]).step_index)
+            self.frf.note_frf(topic, result_step_index(raw))
         if topic == "/sweep/status" and self.frf is not None:
-            self.frf.note_status(deserialize_message(raw, self.types[topic]).state)
+            self.frf.note_status(sweep_status_state(raw))
         if topic in SAMPLE_TOPICS:
-            msg = deserialize_message(raw, self.types[topic])
-            values = msg.displacement_m if topic == "/ldv" else msg.force_n
+            first, rate_hz, n = sample_block_fields(raw)
             if not self.closed:   # no acknowledgements while closing (rclpy may be shut down)
-                self.acks.consumed(topic, msg.first_sample_index + len(values))
+                self.acks.consumed(topic, first + n)
             if topic == "/ldv" and self.frf is not None:
-                self.frf.note_ldv_end((msg.first_sample_index + len(values)) / msg.sample_rate_hz)
+                self.frf.note_ldv_end((first + n) / rate_hz)
             self.watch.block()
-            self.count_block(topic, msg.first_sample_index, len(values))
+            self.count_block(topic, first, n)
 
     def count_block(self, topic: str, first: int, n: int) -> None:
         """Count the block with the analyzer's counter (reordering tolerated); log each duplicate and gap."""
