@@ -49,8 +49,6 @@ import socket
 import sys
 import traceback
 
-from ._main import PARENT_PID_VARIABLE
-from ._params import preload_disks
 
 NODE_MODULES = ("recorder", "analyzer", "sweep", "simulation")
 MODEL_NODES = ("analyzer", "sweep", "simulation")   # may assemble the model: the disk is reduced before the first
@@ -152,6 +150,8 @@ def _run_child(name: str, mode: str, log_dir: str, node_args: list[str], main, s
                 comm.write(name[:15])
         except OSError:
             pass
+        from ._main import PARENT_PID_VARIABLE
+
         os.environ[PARENT_PID_VARIABLE] = str(server_pid)
         sys.argv = [name, *node_args]
         code = _exit_code(lambda: (signal.pthread_sigmask(signal.SIG_SETMASK, mask), main()))
@@ -232,6 +232,8 @@ def preload_run_config(node_args: list[str]) -> bool:
 
 
 def serve() -> int:
+    from ._params import preload_disks
+
     mains = {name: importlib.import_module(f"{__package__}.{name}").main for name in NODE_MODULES}
     load_type_support()
     conn = socket.socket(fileno=os.dup(0))   # the launcher's socket (a duplicate: fd 0 stays for the loop)
@@ -304,6 +306,9 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
+    from ._lazy_numpy import defer_unused_numpy_submodules
+
+    defer_unused_numpy_submodules()   # before the imports (serve), light until here
     status = main()
     # its nodes have exited and been reaped, its answers written: the interpreter's teardown (rclpy, numpy,
     # the model's modules) is skipped, as the launcher waits for this process's exit at the end of every run
