@@ -107,6 +107,13 @@ class RigExecutor(SingleThreadedExecutor):
         self.n_short = 0   # callbacks served by the short path
         self.n_long = 0    # spin_once calls handed to rclpy's own path
 
+    def shutdown(self, timeout_sec: float | None = None) -> bool:
+        """rclpy's shutdown (its guard conditions destroyed), and the kept wait set dropped with it: at
+        a known point, not whenever the executor is collected."""
+        done = super().shutdown(timeout_sec)
+        self._plan = None
+        return done
+
     def _entities(self) -> tuple[list, ...]:
         nodes = self.get_nodes()
         return ([s for n in nodes for s in n.subscriptions], [t for n in nodes for t in n.timers],
@@ -185,3 +192,4 @@ def spin(node) -> None:
             executor.spin_once()
     finally:
         executor.remove_node(node)
+        executor.shutdown()

@@ -25,6 +25,8 @@ exits when the launcher is gone.
 
 from __future__ import annotations
 
+import faulthandler
+import io
 import os
 import signal
 import threading
@@ -73,6 +75,21 @@ def one_line(err: BaseException) -> str:
 
 
 _SIGINT_SEEN = threading.Event()
+TEARDOWN_LIMIT_S = 5.0   # the longest a node's teardown (destroy_node, rclpy shutdown) may take
+
+
+def _teardown_watchdog() -> bool:
+    """Arm faulthandler's watchdog over the teardown: once ``TEARDOWN_LIMIT_S`` have passed it writes
+    every thread's stack to stderr (the node's log) and exits the process with status 1. A node's
+    teardown takes milliseconds, but one in about 30 of the rig's runs hung in it (in rclpy or the
+    middleware, with SIGINT and SIGTERM in rclpy's hands), until the launcher killed it 20 s later;
+    by then everything the node owns is written (``finish``). The watchdog is a C thread: it fires even
+    if the hang holds the GIL. False (not armed) when stderr has no file descriptor."""
+    try:
+        faulthandler.dump_traceback_later(TEARDOWN_LIMIT_S, exit=True)
+    except (ValueError, OSError, AttributeError, io.UnsupportedOperation):
+        return False
+    return True
 
 
 def _leave_sigint_to_rclpy(signum, frame) -> None:
@@ -146,5 +163,9 @@ def run_node(name: str, make_node: Callable[[], object], *, args=None, spin: Cal
             _memtrace.dump(name, "end")
             if finish is not None:
                 finish(node)
+        watchdog = main_thread and _teardown_watchdog()
+        if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        if watchdog:
+            faulthandler.cancel_dump_traceback_later()

@@ -319,13 +319,17 @@ def spin_paced(node: SimulationNode) -> None:
     callbacks; when paced, block in the wait set until an acknowledgement or a status arrives."""
     executor = RigExecutor()
     executor.add_node(node)
-    while rclpy.ok():
-        executor.spin_once(timeout_sec=0.0 if node.ready() else 0.02)
-        for _ in range(4):
-            drain(executor, node)
-            if not node.ready():
-                break
-            node.step()
+    try:
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.0 if node.ready() else 0.02)
+            for _ in range(4):
+                drain(executor, node)
+                if not node.ready():
+                    break
+                node.step()
+    finally:
+        executor.remove_node(node)
+        executor.shutdown()
 
 
 def _write_stats(node: SimulationNode) -> None:

@@ -75,3 +75,36 @@ def test_a_sigint_before_rclpy_takes_it_over_is_not_lost():
     by the process to itself at that point, so the window is hit every time."""
     proc = subprocess.run([sys.executable, "-c", WINDOW_CHILD], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0 and "clean exit" in proc.stdout and "Traceback" not in proc.stderr, proc
+
+
+HUNG_TEARDOWN_CHILD = textwrap.dedent("""
+    import time
+    from rclpy.node import Node
+    from hdd_spindle_sim.nodes import _main
+
+    _main.TEARDOWN_LIMIT_S = 1.0
+
+    class HangsInTeardown(Node):
+        def destroy_node(self):
+            print("tearing down", flush=True)
+            time.sleep(60)   # as the rare hang in rclpy's teardown did
+
+    def spin(node):   # returns at once, as a spin ended by a signal would
+        pass
+
+    _main.run_node("hung", lambda: HangsInTeardown("hung"), spin=spin,
+                   finish=lambda node: print("finished", flush=True))
+    print("not reached", flush=True)
+""")
+
+
+def test_a_teardown_that_hangs_ends_the_node_with_its_stacks_dumped():
+    """The teardown watchdog: a node whose destroy_node never returns exits with status 1 about
+    TEARDOWN_LIMIT_S (here 1 s) after its finish ran, with the stacks of its threads in its stderr,
+    instead of hanging until it is killed (a 60 s sleep here; the subprocess timeout is 30 s)."""
+    t0 = time.monotonic()
+    proc = subprocess.run([sys.executable, "-c", HUNG_TEARDOWN_CHILD], capture_output=True, text=True, timeout=30)
+    assert proc.returncode == 1, proc
+    assert "finished" in proc.stdout and "tearing down" in proc.stdout and "not reached" not in proc.stdout, proc
+    assert "Timeout (0:00:01)!" in proc.stderr and "in destroy_node" in proc.stderr, proc.stderr
+    assert time.monotonic() - t0 < 25.0
