@@ -29,12 +29,12 @@ def _pyplot():
 
 
 def _save(fig, path: str | Path) -> Path:
-    """Save atomically: a reader never sees a half-written PNG."""
+    """Save atomically: a reader never sees a half-written PNG. Then close the figure (no ``clf``
+    first: clearing each axes before the figure is dropped cost about 0.02 s an axes)."""
     try:
         with atomic_path(path) as tmp:
             fig.savefig(tmp, dpi=120, bbox_inches="tight", format="png")
     finally:
-        fig.clf()
         _pyplot().close(fig)
     return Path(path)
 
