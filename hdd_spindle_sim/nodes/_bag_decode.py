@@ -52,6 +52,29 @@ def ros_messages(bag: Path, topics: dict[str, str], *, closed: bool = False) -> 
     return messages()
 
 
+class WithoutPandas:
+    """A ``sys.meta_path`` finder (the import system asks its ``find_spec`` first) that makes
+    ``pandas`` unimportable in the export process (:func:`without_pandas`).
+
+    pyarrow's pandas shim imports pandas the first time it converts a Python list (to check for
+    pandas' array types): rerun's first list does it, 0.3-0.4 s of CPU and memory the export, whose
+    data are numpy arrays and lists, never uses. With pandas unimportable pyarrow converts the same
+    way (the .rrd is the same, ``rerun rrd compare``). ``sys.modules["pandas"] = None`` does not do
+    it: pyarrow's compiled import then gets None and rerun warns and drops the time ranges.
+    """
+
+    def find_spec(self, name: str, path: Any = None, target: Any = None) -> None:
+        if name == "pandas" or name.startswith("pandas."):
+            raise ModuleNotFoundError(f"No module named {name!r} (left out of the .rrd export process)", name=name)
+        return None
+
+
+def without_pandas() -> None:
+    """Make pandas unimportable in this process from now on (:class:`WithoutPandas`; once)."""
+    if not any(isinstance(finder, WithoutPandas) for finder in sys.meta_path):
+        sys.meta_path.insert(0, WithoutPandas())
+
+
 def main(argv: list[str] | None = None) -> int:
     """``BAG RRD [--error-log FILE] [--closed] [--model-plots-stdin]``: write the Rerun view of BAG to RRD
     (the export process of the launcher and of the recorder's ``rrd_path``); an error is one line, on
@@ -92,6 +115,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
+    without_pandas()   # before rerun and pyarrow are imported (by bag_to_rrd)
     status = main()
     # The .rrd is complete (flushed, footer written, renamed) when main returns. The interpreter's
     # teardown (rerun's threads, the imported modules) took another 0.5 s, which the launcher waited

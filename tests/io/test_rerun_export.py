@@ -291,3 +291,30 @@ def test_export_process_takes_the_step_models_sent_on_its_stdin(bag, tmp_path):
     assert len(labels) == len(models) >= 2
     assert labels[0][0].startswith("sent_by_launcher ")
     assert all("sent_by_launcher" not in label for step in labels[1:] for label in step)
+
+
+def test_the_export_process_without_pandas_writes_the_same_view(bag, tmp_path):
+    """The export process leaves pandas unimportable (nodes/_bag_decode.without_pandas: pyarrow's shim
+    imported it on rerun's first list): in a process like it, rerun warns of nothing (a warning is an
+    error here; ``sys.modules["pandas"] = None`` made rerun drop the blueprint's time ranges), pandas
+    stays out, and the file is the one written where pandas is importable (``rerun rrd compare``)."""
+    pytest.importorskip("rclpy")
+    from rrd_read import ENV, RERUN_CLI
+
+    if RERUN_CLI is None:
+        pytest.skip("rerun CLI not found beside the interpreter or on PATH")
+    path, _ = bag
+    with_pandas = bag_to_rrd(path, tmp_path / "with_pandas.rrd", bag_closed=True)
+    code = ("import sys, warnings; warnings.simplefilter('error')\n"
+            "from hdd_spindle_sim.nodes._bag_decode import without_pandas\n"
+            "without_pandas()\n"
+            "from hdd_spindle_sim.rig.rerun_export import bag_to_rrd\n"
+            f"bag_to_rrd({str(path)!r}, {str(tmp_path / 'without.rrd')!r}, bag_closed=True)\n"
+            "assert 'pandas' not in sys.modules\n"
+            "try:\n    import pandas\nexcept ModuleNotFoundError:\n    print('no pandas')\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip() == "no pandas"
+    same = subprocess.run([RERUN_CLI, "rrd", "compare", "--unordered", str(with_pandas), str(tmp_path / "without.rrd")],
+                          capture_output=True, text=True, env=ENV, timeout=120)
+    assert same.returncode == 0, same.stdout[-2000:] + same.stderr[-2000:]
