@@ -29,6 +29,8 @@ shutdown flag (``_is_shutdown``), a guard condition's ``_executor_triggered`` ma
 from __future__ import annotations
 
 import inspect
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 from ..errors import require_version
 from ._rclpy_private import LIBRARY, SUPPORTED, installed_version, take
@@ -183,13 +185,20 @@ class RigExecutor(SingleThreadedExecutor):
         return None
 
 
-def spin(node) -> None:
-    """``rclpy.spin(node)`` on a :class:`RigExecutor` of its own: until rclpy is shut down."""
+@contextmanager
+def serving(node) -> Iterator[RigExecutor]:
+    """A :class:`RigExecutor` of ``node``'s own for the ``with`` block; removed and shut down after it."""
     executor = RigExecutor(context=node.context)
+    executor.add_node(node)
     try:
-        executor.add_node(node)
-        while executor.context.ok() and not executor._is_shutdown:
-            executor.spin_once()
+        yield executor
     finally:
         executor.remove_node(node)
         executor.shutdown()
+
+
+def spin(node) -> None:
+    """``rclpy.spin(node)`` on a :class:`RigExecutor` of its own: until rclpy is shut down."""
+    with serving(node) as executor:
+        while executor.context.ok() and not executor._is_shutdown:
+            executor.spin_once()

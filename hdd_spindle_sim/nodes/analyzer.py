@@ -105,10 +105,7 @@ class AnalyzerNode(RigNode):
         """A sample block's CDR bytes (``kind`` ldv or force)."""
         self.watch.block()
         first, _, samples = sample_block(raw)
-        with self.busy("analysis"):
-            frfs = (self.analysis.add_displacement if kind == "ldv" else self.analysis.add_force)(first, samples)
-        for frf in frfs:
-            self.publish_frf(frf)
+        self.analyse(self.analysis.add_displacement if kind == "ldv" else self.analysis.add_force, first, samples)
         if kind == "ldv" and self.runout is not None:
             self.feed_runout("ldv", deserialize_message(raw, LdvBlock))
         faults = self.analysis.stream_faults()
@@ -151,8 +148,12 @@ class AnalyzerNode(RigNode):
                                f"NRRO 3 sigma {ldv.nrro_3sigma_m:.3g} m")
 
     def feed(self, kind: str, msg) -> None:
+        self.analyse(self.analysis.feed, kind, msg)
+
+    def analyse(self, add, *args) -> None:
+        """``add(*args)``, a SpinupAnalyzer input, on the analysis clock; publish the FRFs it completes."""
         with self.busy("analysis"):
-            frfs = self.analysis.feed(kind, msg)
+            frfs = add(*args)
         for frf in frfs:
             self.publish_frf(frf)
 

@@ -47,7 +47,7 @@ from ..model.bearings import defect_frequencies
 from ..rig.pacing import PACING_WINDOW_BLOCKS
 from ..rig.simulator import SpindleSimulator, join_blocks
 from ._diagnostics import Diagnostics, PacingWatch
-from ._executor import RigExecutor
+from ._executor import serving
 from ._main import NodeSpec
 from ._params import (BusyClock, RigNode, declare, declare_config, declare_stats_file, on_set_checks,
                       spindle_model)
@@ -317,9 +317,7 @@ def drain(executor, node, max_callbacks: int = 64) -> None:
 def spin_paced(node: SimulationNode) -> None:
     """Step while allowed (a few blocks between spins keep the executor overhead small), then serve
     callbacks; when paced, block in the wait set until an acknowledgement or a status arrives."""
-    executor = RigExecutor()
-    executor.add_node(node)
-    try:
+    with serving(node) as executor:
         while rclpy.ok():
             executor.spin_once(timeout_sec=0.0 if node.ready() else 0.02)
             for _ in range(4):
@@ -327,9 +325,6 @@ def spin_paced(node: SimulationNode) -> None:
                 if not node.ready():
                     break
                 node.step()
-    finally:
-        executor.remove_node(node)
-        executor.shutdown()
 
 
 def _write_stats(node: SimulationNode) -> None:
