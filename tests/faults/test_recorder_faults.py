@@ -29,7 +29,8 @@ from hdd_spindle_sim.io.bag import BagWarning, bag_summary  # noqa: E402
 from hdd_spindle_sim.config import load_config  # noqa: E402
 from hdd_spindle_sim.rig.launcher import bytes_needed, run_rig  # noqa: E402
 
-# 31 steps: long enough (~3 s wall) to kill the recorder more than one flush interval into the sweep
+# 41 steps, 18.3 s of sim time: with the simulator paced by the wall clock (real_time), long enough to kill the
+# recorder or fill its disk several flush intervals into the sweep and well before its end
 LONG = ["sweep.stop_speed_rpm=11700", "sweep.step_speed_rpm=292.5", "sweep.record_length_s=0.05"]
 
 
@@ -51,8 +52,12 @@ def test_sigkill_of_the_recorder_costs_at_most_one_flush_interval(tmp_path, flus
     Data lost = sim time the sweep had reached at the kill minus the end of the last LDV block in the
     bag; bounded by flush_interval_s of wall time (times the measured real-time factor) + 0.3 s.
     """
+    # real_time: the 18.3 s sweep takes 18.3 s of wall time, so the kill at >= 3 s of sim time lands mid-sweep on
+    # any machine (at full speed the sweep could end within the simulator's pacing window of the kill, and
+    # the run then ended "ok" on a bag short of its last checkpoint's FRFs)
     rig = RigThread(tmp_path, LONG, stall_timeout_s=3.0, stop_timeout_s=3.0,
-                    node_params={"recorder": {"flush_interval_s": flush_interval_s}})
+                    node_params={"recorder": {"flush_interval_s": flush_interval_s},
+                                 "spindle_sim": {"real_time": True}})
     rig.start()
     # from the first status past sim time 0: the sweep's first status can come long before the simulator
     # starts (it waits for every consumer), and then seconds of sim time may pass in one flush interval
@@ -66,7 +71,8 @@ def test_sigkill_of_the_recorder_costs_at_most_one_flush_interval(tmp_path, flus
         # trail the sweep by the 16-block pacing window) have passed,
         # however slowly a loaded machine started the graph
         late = time.monotonic() - t_first > 1.5 * flush_interval_s + 0.2 and st["sim_time_s"] >= 3.0
-        if late or st["step_index"] >= st["n_steps"] - 3:
+        assert st["step_index"] < st["n_steps"] - 3, f"the sweep neared its end before the kill: {st}"
+        if late:
             break
         prev = st
     os.kill(pid, signal.SIGKILL)
@@ -217,8 +223,10 @@ def test_disk_filling_up_mid_run_stops_the_recorder_with_one_line(tmp_path, moun
     # room for the start-up check of the whole sweep and 2 MB more, so the filler ends the run mid-sweep
     mounts(disk, f"size={(bytes_needed(load_config(CONFIG, LONG)) >> 10) + 2048}k")
     out = disk / "out"
-    rig = RigThread(out, LONG, stall_timeout_s=3.0, stop_timeout_s=3.0,
-                    node_params={"recorder": {"flush_interval_s": 0.25}}, start_nodes=start_nodes)
+    # real_time: the disk fills at step 8 of 41 with ~14 s of the sweep's wall time left (at full speed
+    # the sweep could end before the recorder's next checkpoint)
+    rig = RigThread(out, LONG, stall_timeout_s=3.0, stop_timeout_s=3.0, start_nodes=start_nodes,
+                    node_params={"recorder": {"flush_interval_s": 0.25}, "spindle_sim": {"real_time": True}})
     rig.start()
     wait_status(out, lambda s: s["step_index"] >= 8)
     with open(disk / "filler", "wb", buffering=0) as f:   # fill every free block (unbuffered: no flush at close)
