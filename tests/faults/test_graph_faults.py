@@ -70,11 +70,12 @@ def test_sigkill_of_the_launcher_stops_every_node_and_leaves_a_closed_bag(tmp_pa
     from _faultrig import CONFIG, SWEEP, closed_bag_summary
     from hdd_spindle_sim.rig.domain import lease_domain
 
+    # real_time: the 4.2 s sweep takes 4.2 s of wall time, so it is still going at the kill at step 2 (~1 s)
+    # on any machine (at 60-70x a sweep of 30 s of sim time lasts 0.5 s)
     code = ("import sys; from hdd_spindle_sim.rig.launcher import run_rig; "
             "run_rig(sys.argv[1], sys.argv[2], overrides=sys.argv[4:], progress=False, ros_domain_id=101, "
-            "start_nodes=sys.argv[3])")
-    sweep = SWEEP[:2] + ["sweep.record_length_s=1.0"]   # ~40 s of sim time: still going at the kill
-    launcher = subprocess.Popen([sys.executable, "-c", code, str(CONFIG), str(tmp_path), start_nodes, *sweep])
+            "start_nodes=sys.argv[3], node_params={'spindle_sim': {'real_time': True}})")
+    launcher = subprocess.Popen([sys.executable, "-c", code, str(CONFIG), str(tmp_path), start_nodes, *SWEEP])
     try:
         wait_status(tmp_path, lambda s: s["step_index"] >= 2 or launcher.poll() is not None)
         assert launcher.poll() is None, f"the launcher exited with {launcher.returncode} before the kill"

@@ -196,10 +196,11 @@ def test_rrd_verifies(run):
                                              (signal.SIGINT, "composed")])
 def test_interrupted_run_leaves_readable_bag_and_rrd(tmp_path, sig, start_nodes):
     """A run stopped by SIGINT / SIGTERM mid-sweep still leaves a readable bag and a verifiable .rrd
-    (the nodes in processes of their own, or composed in one)."""
+    (the nodes in processes of their own, or composed in one). The simulator runs at real time: the 52 s
+    sweep lasts under a second at 60-70x, and could end before the first checkpoint."""
     code = (f"from hdd_spindle_sim.rig.launcher import run_rig\n"
             f"run_rig({str(CONFIG)!r}, {str(tmp_path)!r}, progress=False, overrides=['sweep.record_length_s=0.05'], "
-            f"start_nodes={start_nodes!r})\n")
+            f"start_nodes={start_nodes!r}, node_params={{'spindle_sim': {{'real_time': True}}}})\n")
     proc = subprocess.Popen([sys.executable, "-c", code], env=os.environ.copy())
     deadline = time.monotonic() + 60
     status = tmp_path / "logs" / "status.json"
