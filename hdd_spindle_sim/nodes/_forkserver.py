@@ -32,8 +32,10 @@ traced ROS 2 build's tracing); LTTng's own fork hooks (``ust_before_fork`` / ``u
 what ``liblttng-ust-fork.so`` wraps ``fork`` with) are called around every fork, so a node's tracing
 starts over in the child as in a process of its own. SIGINT and SIGTERM stay blocked from before the
 fork until the node's ``main`` runs: a stop sent as a node starts ends that node (as ``python -m``
-ends on it: status -2 for SIGINT), never code of this server in the child. The node's ``/proc/PID/comm`` is its name (what
-``ps -e`` and ``top`` show); its command line is this process's.
+ends on it: status -2 for SIGINT), never code of this server in the child; the child takes SIGINT and
+SIGTERM as a process started from a foreground shell does, also when this server inherited SIGINT
+ignored (a shell's background job), which would have dropped such a stop. The node's
+``/proc/PID/comm`` is its name (what ``ps -e`` and ``top`` show); its command line is this process's.
 """
 
 from __future__ import annotations
@@ -154,6 +156,11 @@ def _run_child(name: str, mode: str, log_dir: str, node_args: list[str], main, s
 
         os.environ[PARENT_PID_VARIABLE] = str(server_pid)
         sys.argv = [name, *node_args]
+        # as a process of its own from a foreground shell, whatever this server inherited: under a shell's
+        # background job SIGINT is ignored, and a stop held blocked across the fork was dropped as it was
+        # unblocked (the node then ran on until its starter ended)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
         code = _exit_code(lambda: (signal.pthread_sigmask(signal.SIG_SETMASK, mask), main()))
     finally:
         try:

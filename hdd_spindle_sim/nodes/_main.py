@@ -11,7 +11,9 @@ inherited "ignore SIGINT" (a job started in the background by a shell) is overri
 A second SIGINT while the recorder closes its files does not interrupt it. A SIGINT between the
 handler's replacement and ``rclpy.init`` (rclpy's handler not in yet) is noted and acted on after the
 init as rclpy would (shutdown): before, it was lost and the node ran on (seen as a stop sent as a
-forked node started, never ending it).
+forked node started, never ending it). One that comes while the node is built ends it cleanly too:
+rcl then refuses to create the node's next entity on the context rclpy shut down (a ValueError or
+an RCLError, with a traceback and status 1 before).
 
 A user's mistake (``errors``, and rclpy's refusals of bad ``--ros-args``: ``ROS_ARGUMENT_ERRORS``)
 prints one line, ``<name>: error: ...``, and exits with status 2, no traceback.
@@ -158,6 +160,9 @@ def run_node(name: str, make_node: Callable[[], object], *, args=None, spin: Cal
         except OSError:   # e.g. the log is on a full disk
             pass
         raise SystemExit(2)
+    except Exception:   # a stop as the node was built: rcl refuses an entity on the context it shut down
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             _memtrace.dump(name, "end")

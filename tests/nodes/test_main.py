@@ -77,6 +77,40 @@ def test_a_sigint_before_rclpy_takes_it_over_is_not_lost():
     assert proc.returncode == 0 and "clean exit" in proc.stdout and "Traceback" not in proc.stderr, proc
 
 
+BUILD_CHILD = textwrap.dedent("""
+    import os, signal, time
+    import rclpy
+    from rclpy.action import ActionServer
+    from rclpy.node import Node
+    from hdd_spindle_sim.action import Sweep
+    from hdd_spindle_sim.nodes import _main
+
+    def make_node():   # a SIGINT while the node is built: rclpy shuts its context down before the next entity
+        node = Node("building")
+        os.kill(os.getpid(), signal.SIGINT)
+        deadline = time.monotonic() + 10
+        while rclpy.ok() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        print("context shut down" if not rclpy.ok() else "context still valid", flush=True)
+        ActionServer(node, Sweep, "/late", execute_callback=lambda goal: None)   # rcl: ValueError
+        return node
+
+    _main.run_node("building", make_node)
+    print("clean exit", flush=True)
+""")
+
+
+def test_a_sigint_while_the_node_is_built_ends_it_cleanly():
+    """A SIGINT that comes while make_node runs: rclpy shuts the context down, and rcl refuses the node's
+    next entity on it (here an action server, as the sweep node's: a ValueError). The node ends cleanly
+    (0, no traceback), as a stop; before, the refusal came out as a traceback and status 1 (2 in 80 stops
+    sent 0.25-0.9 s after a forked node started). The signal is sent by the process to itself mid-build,
+    so the window is hit every time."""
+    proc = subprocess.run([sys.executable, "-c", BUILD_CHILD], capture_output=True, text=True, timeout=60)
+    assert "context shut down" in proc.stdout, proc
+    assert proc.returncode == 0 and "clean exit" in proc.stdout and "Traceback" not in proc.stderr, proc
+
+
 HUNG_TEARDOWN_CHILD = textwrap.dedent("""
     import time
     from rclpy.node import Node

@@ -26,7 +26,8 @@ PARAMS = Path(__file__).resolve().parents[2] / "config" / "params_example2.yaml"
 
 
 @pytest.fixture
-def node_env():
+def node_env(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)   # the nodes' relative outputs (the recorder's rig_example2/bag) land there, not in the repo
     with lease_domain() as lease:
         env = dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                    PYTHONUNBUFFERED="1", OPENBLAS_NUM_THREADS="1", HDD_SPINDLE_SIM_LAUNCHER_PID=str(os.getpid()))
@@ -127,7 +128,8 @@ def test_signals_reach_a_forked_node_as_a_process_of_its_own(tmp_path, node_env,
     assert starter.proc.returncode == 0
 
 
-def test_a_stop_as_a_node_starts_ends_it_by_the_signal_and_never_in_the_starter(tmp_path, node_env):
+@pytest.mark.parametrize("inherited", ["default", "ignored"])
+def test_a_stop_as_a_node_starts_ends_it_by_the_signal_and_never_in_the_starter(tmp_path, node_env, inherited):
     """SIGINT sent before the node is forked reaches it when the launcher reads the fork's ``started``
     line: by then the child may still be before its ``main`` (SIGINT held blocked across the fork: it
     ends as ``python -m`` ends on SIGINT then, status -2) or already in run_node (which stops cleanly,
@@ -135,8 +137,15 @@ def test_a_stop_as_a_node_starts_ends_it_by_the_signal_and_never_in_the_starter(
     before SIGINT was blocked across the fork it raised KeyboardInterrupt inside the starter's loop, in
     the child (a traceback in node_starter.log, status 1); before run_node noted an early SIGINT, one
     landing between its handler and rclpy's was lost and the node ran on (this test timed out, about
-    1 run in 10). The starter serves on."""
-    starter = _starter(tmp_path, node_env)
+    1 run in 10). The starter serves on. ``ignored``: the starter inherits SIGINT ignored (as a shell's
+    background job runs the launcher); before the node reset it, a stop held blocked across the fork
+    was dropped as the node unblocked it, and the node ran on (this test timed out every time)."""
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if inherited == "ignored" else None
+    try:
+        starter = _starter(tmp_path, node_env)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
     try:
         nodes = [starter.start(name) for name in ("sweep", "recorder")]
         for node in nodes:
