@@ -145,7 +145,7 @@ def print_streaming(model, speed, b, c_theta, fs) -> None:
             return np.array([scipy.signal.lfilter([1.0], [1.0, -lam], row) for lam, row in zip(lam_d, by_mode)]).T
 
         z0, tables = np.zeros(len(exponent), complex), scaled_sum_tables(exponent)   # cached per speed, as in the rig
-        best, out = best_of({"filter_modes": lambda: filter_modes(exponent, drive, z0, lambda: tables),
+        best, out = best_of({"filter_modes": lambda: filter_modes(exponent, drive, z0, lambda n_steps: tables),
                              "lfilter per mode": lfilter_per_mode}, 5)
         ref = out["lfilter per mode"]
         diff = float(np.abs(out["filter_modes"] - ref).max() / np.abs(ref).max())
