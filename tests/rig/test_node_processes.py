@@ -139,7 +139,8 @@ def test_a_stop_as_a_node_starts_ends_it_by_the_signal_and_never_in_the_starter(
     landing between its handler and rclpy's was lost and the node ran on (this test timed out, about
     1 run in 10). The starter serves on. ``ignored``: the starter inherits SIGINT ignored (as a shell's
     background job runs the launcher); before the node reset it, a stop held blocked across the fork
-    was dropped as the node unblocked it, and the node ran on (this test timed out every time)."""
+    was dropped as the node unblocked it, and the node ran on (this test timed out; 2 of 2 tries outside
+    pytest hung, both nodes each time)."""
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if inherited == "ignored" else None
     try:
         starter = _starter(tmp_path, node_env)
