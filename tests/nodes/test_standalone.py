@@ -183,15 +183,23 @@ def test_idle_graph_records_at_most_at_the_real_time_rate(standalone):
 
 def test_diagnostics_report_each_nodes_health(standalone):
     """/diagnostics (DiagnosticArray, once a second per node) names every node's checks; the idle graph
-    is healthy (OK, no gap, no duplicate); the recorder's free disk is the disk's (within 50 MB)."""
+    is healthy (OK, no gap, no duplicate), its disk check as healthy as the disk (a CI run with 633 MB
+    free got the warning, rightly); the recorder's free disk is the disk's (within 50 MB)."""
     latest = {}
     for array in standalone["diagnostics"]:
         for status in array.status:
             latest[status.name] = status
     names = {"recorder: streams", "recorder: disk", "analyzer: streams", "sweep: sweep", "spindle_sim: pacing"}
     assert names <= set(latest), sorted(latest)
+    # the recorder's disk check warns below ten times min_free_disk_bytes (its default, 100 MiB) free: on a
+    # machine that short of disk it must say so, near that line it may say either
+    warn_below = 10 * (100 << 20)
     for name in names:
         s = latest[name]
+        if name == "recorder: disk" and standalone["free_disk"] < warn_below + 50e6:
+            if standalone["free_disk"] < warn_below - 50e6:
+                assert s.level in (b"\x01", b"\x02") and "MB free at the bag" in s.message, (name, s.level, s.message)
+            continue
         # OK, or a warning about the machine's load only (a block late by > 2 s, no real time possible)
         load_only = all(p.startswith(("stalled", "behind the wall clock")) for p in s.message.split("; "))
         assert s.hardware_id == "hdd_spindle_rig" and (s.level in (0, b"\x00") or (s.level == b"\x01" and load_only)), \
