@@ -149,9 +149,6 @@ def run_node(name: str, make_node: Callable[[], object], *, args=None, spin: Cal
         (spin or spin_rig)(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except RuntimeError:   # RCLError "context is not valid": SIGINT/SIGTERM shut rclpy down mid-wait
-        if rclpy.ok():
-            raise
     except (*errors, *ROS_ARGUMENT_ERRORS) as err:
         if node is not None and on_error is not None:
             on_error(node)
@@ -160,7 +157,9 @@ def run_node(name: str, make_node: Callable[[], object], *, args=None, spin: Cal
         except OSError:   # e.g. the log is on a full disk
             pass
         raise SystemExit(2)
-    except Exception:   # a stop as the node was built: rcl refuses an entity on the context it shut down
+    # a stop once SIGINT/SIGTERM shut rclpy down: mid-wait (RCLError "context is not valid") or as the node
+    # was built (rcl refuses its next entity on that context: a ValueError); anything else is raised
+    except Exception:
         if rclpy.ok():
             raise
     finally:

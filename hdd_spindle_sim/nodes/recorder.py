@@ -46,6 +46,8 @@ from ._diagnostics import ERROR, WARN, Diagnostics, Health, StreamWatch
 from ._qos import ACK_TOPICS, bag_qos, message_class, recorded_topics, recording_qos
 
 
+MIN_FREE_DISK_BYTES = 100 << 20   # min_free_disk_bytes' default: below it the disk check is an error
+WARN_FREE_FACTOR = 10   # below this many times min_free_disk_bytes free, a warning
 MIRROR_PERIOD_S = 0.1   # frf_file: a small JSON rewrite at most this often, not one per /ldv block or step result
 ENDING_STATES = ("analyzing", "done", "failed", "canceled")   # /sweep/status at the sweep's end: frf_file at once
 DRAIN_LIMIT_S = 5.0     # at the end, the longest the recorder goes on taking what its subscriptions hold
@@ -70,7 +72,7 @@ def disk_health(bag: BagWriter, min_free: int, last: tuple[float, int]) -> tuple
                    "write_rate_bytes_per_s": rate, "recording_left_s": left_s}
     if free < min_free or left_s < 60.0:
         disk.worse(ERROR, f"{free / 1e6:.0f} MB free at the bag ({left_s:.0f} s of recording left)")
-    elif free < 10 * min_free or left_s < 600.0:
+    elif free < WARN_FREE_FACTOR * min_free or left_s < 600.0:
         disk.worse(WARN, f"{free / 1e6:.0f} MB free at the bag ({left_s:.0f} s of recording left)")
     else:
         disk.message = f"{free / 1e9:.1f} GB free at the bag"
@@ -154,7 +156,7 @@ class RecorderNode(RigNode):
         max_duration = declare(self, "max_bag_duration_s", 0.0, "start a new bag file for a message more than "
                                "this past the current file's first one (sim time; rosbag2 --max-bag-duration; "
                                "0 = no split)", low=0.0, high=1e9, read_only=True)
-        self.min_free = declare(self, "min_free_disk_bytes", 100 << 20, "free disk at the bag below which "
+        self.min_free = declare(self, "min_free_disk_bytes", MIN_FREE_DISK_BYTES, "free disk at the bag below which "
                                 "/diagnostics reports an error (a warning below 10 times that)", low=0, high=1 << 62,
                                 read_only=True)
         self.stats_file = declare_stats_file(self)

@@ -191,9 +191,11 @@ def test_diagnostics_report_each_nodes_health(standalone):
             latest[status.name] = status
     names = {"recorder: streams", "recorder: disk", "analyzer: streams", "sweep: sweep", "spindle_sim: pacing"}
     assert names <= set(latest), sorted(latest)
-    # the recorder's disk check warns below ten times min_free_disk_bytes (its default, 100 MiB) free: on a
-    # machine that short of disk it must say so, near that line it may say either
-    warn_below = 10 * (100 << 20)
+    # the recorder's disk check warns below WARN_FREE_FACTOR times min_free_disk_bytes (at its default) free:
+    # on a machine that short of disk it must say so, near that line it may say either
+    from hdd_spindle_sim.nodes.recorder import MIN_FREE_DISK_BYTES, WARN_FREE_FACTOR
+
+    warn_below = WARN_FREE_FACTOR * MIN_FREE_DISK_BYTES
     for name in names:
         s = latest[name]
         if name == "recorder: disk" and standalone["free_disk"] < warn_below + 50e6:
